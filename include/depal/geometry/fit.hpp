@@ -1,0 +1,65 @@
+#pragma once
+// Least-squares fits shared by every algorithm: 2D lines, 3D lines, planes, rigid transforms.
+// All fits are total least squares (orthogonal distances), units follow the input (mm).
+
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "depal/geometry/types.hpp"
+
+namespace depal {
+
+/// Infinite 2D line { p : normal . p = offset }, |normal| = 1, with a point on it and its
+/// direction (direction = normal rotated by -90 deg, i.e. (n.y, -n.x)).
+struct Line2 {
+  Vec2 point = Vec2::Zero();      ///< centroid of the fitted points
+  Vec2 direction = Vec2::UnitX();  ///< unit direction
+  Vec2 normal = Vec2::UnitY();     ///< unit normal
+  double offset = 0.0;             ///< normal . point
+  double rms = 0.0;                ///< RMS orthogonal residual of the fit
+  double signed_distance(const Vec2& p) const { return normal.dot(p) - offset; }
+};
+
+/// Orthogonal least-squares line through points (optionally weighted, weights >= 0).
+/// Returns nullopt for fewer than 2 points or when all points coincide.
+std::optional<Line2> fit_line2(std::span<const Vec2> points, std::span<const double> weights = {});
+
+/// Intersection of two infinite lines; nullopt when they are parallel within 1e-9 rad.
+std::optional<Vec2> intersect(const Line2& a, const Line2& b);
+
+/// Infinite 3D line through point with unit direction.
+struct Line3 {
+  Vec3 point = Vec3::Zero();
+  Vec3 direction = Vec3::UnitX();
+  double rms = 0.0;  ///< RMS orthogonal residual of the fit
+  double distance(const Vec3& p) const { return (p - point).cross(direction).norm(); }
+};
+
+/// Orthogonal least-squares 3D line; nullopt for fewer than 2 distinct points.
+std::optional<Line3> fit_line3(std::span<const Vec3> points);
+
+/// Closest points between two 3D lines (s on a, t on b); nullopt when parallel.
+struct ClosestPoints {
+  Vec3 on_a, on_b;
+  double distance;
+};
+std::optional<ClosestPoints> closest_points(const Line3& a, const Line3& b);
+
+/// Plane { p : normal . p = offset }, |normal| = 1.
+struct Plane {
+  Vec3 normal = Vec3::UnitZ();
+  double offset = 0.0;
+  Vec3 centroid = Vec3::Zero();
+  double rms = 0.0;  ///< RMS orthogonal residual
+  double signed_distance(const Vec3& p) const { return normal.dot(p) - offset; }
+};
+
+/// Orthogonal least-squares plane; nullopt for fewer than 3 points or collinear points.
+std::optional<Plane> fit_plane(std::span<const Vec3> points);
+
+/// Closed-form absolute orientation (SVD with the reflection fix): the rigid T minimising
+/// sum |T * from_i - to_i|^2. Requires >= 3 non-collinear pairs (nullopt otherwise).
+std::optional<Iso3> fit_rigid_transform(std::span<const Vec3> from, std::span<const Vec3> to);
+
+}  // namespace depal

@@ -1,0 +1,73 @@
+#include "depal/interfaces/scan_csv.hpp"
+
+#include <gtest/gtest.h>
+
+#include <sstream>
+
+#include "depal/interfaces/error.hpp"
+
+namespace depal::io {
+namespace {
+
+PolarScan parse(const std::string& text) {
+  std::istringstream in(text);
+  return parse_scan_csv(in, "SCAN.csv");
+}
+
+std::string error_of(const std::string& text) {
+  try {
+    parse(text);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ScanCsv, ParsesReturnsAndNoReturns) {
+  const auto s = parse("angle_deg,range_mm\n-1,1000\n0,\n1,nan\n2,0\n3,-5\n4,1234.5\n");
+  ASSERT_EQ(s.beams.size(), 6u);
+  EXPECT_TRUE(s.beams[0].valid());
+  EXPECT_FALSE(s.beams[1].valid());
+  EXPECT_FALSE(s.beams[2].valid());
+  EXPECT_FALSE(s.beams[3].valid());
+  EXPECT_FALSE(s.beams[4].valid());
+  EXPECT_DOUBLE_EQ(s.beams[5].range_mm, 1234.5);
+  EXPECT_NEAR(s.beams[0].angle_rad, deg2rad(-1), 1e-15);
+}
+
+TEST(ScanCsv, RoundTrip) {
+  PolarScan s;
+  for (int i = 0; i < 50; ++i) {
+    Beam b;
+    b.angle_rad = deg2rad(-50 + 0.25 * i);
+    if (i % 7) b.range_mm = 900.0 + 10 * i;
+    s.beams.push_back(b);
+  }
+  std::ostringstream out;
+  write_scan_csv(out, s);
+  const auto back = parse(out.str());
+  ASSERT_EQ(back.beams.size(), s.beams.size());
+  for (size_t i = 0; i < s.beams.size(); ++i) {
+    EXPECT_NEAR(back.beams[i].angle_rad, s.beams[i].angle_rad, 1e-9);
+    EXPECT_EQ(back.beams[i].valid(), s.beams[i].valid());
+    if (s.beams[i].valid()) {
+      EXPECT_DOUBLE_EQ(back.beams[i].range_mm, s.beams[i].range_mm);
+    }
+  }
+}
+
+TEST(ScanCsv, BadInputNamesFileAndLine) {
+  EXPECT_EQ(error_of(""), "SCAN.csv: empty file (expected header 'angle_deg,range_mm')");
+  EXPECT_NE(error_of("angle,range\n1,2\n").find("SCAN.csv:1: expected header"), std::string::npos);
+  EXPECT_NE(error_of("angle_deg,range_mm\n1,2\nx,3\n").find("SCAN.csv:3: bad angle_deg 'x'"),
+            std::string::npos);
+  EXPECT_NE(error_of("angle_deg,range_mm\n1,2,3\n").find("SCAN.csv:2: expected 2 fields"),
+            std::string::npos);
+  EXPECT_NE(error_of("angle_deg,range_mm\n1,12abc\n").find("SCAN.csv:2: bad range_mm"),
+            std::string::npos);
+  EXPECT_NE(error_of("angle_deg,range_mm\n1,2\n1,3\n").find("SCAN.csv:3: angles must increase"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace depal::io
