@@ -7,6 +7,20 @@
 // Points are in any 2D frame in mm (the scanner plane for 2D scans; (position along the line,
 // height) profiles for range images), ordered along the scan. Callers pass valid points only and
 // keep their own index map.
+//
+// Stages (the rows of the paper's Table 2):
+//   1. quality: rho = mean RMSE of 3-point line fits over smooth points, eq. (5); a point is not
+//      smooth when its two neighbours differ in depth by more than 2 (R + E);
+//   2. split: recursive Duda-Hart split with T_split = rho + R (robust: see below);
+//   3. approximation: least-squares refit of every segment;
+//   4. merge: neighbours whose normals differ by less than AON are merged and refitted;
+//   5. edges: jump (eq. 3) and crease (eq. 4) strengths between consecutive segments.
+//
+// kRobust keeps these stages and adds: mixed-pixel / outlier rejection before the split (a point
+// far from the extrapolations of both neighbour pairs), a split threshold that also covers the
+// measured noise (quantisation + random error), an iteratively trimmed refit, a minimum segment
+// support, and merging only of neighbours that are also collinear and close (not parallel faces
+// at different depths).
 
 #include <span>
 #include <vector>
@@ -20,17 +34,34 @@ enum class SegmentationMethod {
   kRobust,  ///< the paper's structure hardened against quantisation, noise and mixed pixels
 };
 
+/// What the "y value" (depth) of a point is, for the 2 (R + E) discontinuity test and the jump
+/// edge strength.
+enum class DepthAxis {
+  kRange,  ///< distance from the origin: points in a line scanner's frame (sensor at origin)
+  kY,      ///< the y coordinate: (position, depth) profiles
+};
+
 struct ScanLineConfig {
   SegmentationMethod method = SegmentationMethod::kRobust;
-  double resolution_mm = 10.0;   ///< R: the sensor's range resolution (vendor figure)
-  double random_error_mm = 5.0;  ///< E: the sensor's random error (vendor figure)
-  double merge_angle_deg = 2.0;  ///< AON: merge neighbours whose normals differ by less
+  double resolution_mm = 10.0;          ///< R: the sensor's range resolution (vendor figure)
+  double random_error_mm = 5.0;         ///< E: the sensor's random error (vendor figure)
+  double merge_angle_deg = 2.0;         ///< AON: merge neighbours whose normals differ by less
+  DepthAxis depth = DepthAxis::kRange;  ///< how a point's depth is measured
+  /// kRobust only: segments with fewer supporting points are dropped (noise, mixed pixels).
+  int min_support = 5;
+  /// kRobust only: segments shorter than this (mm, end to end) are dropped as fragments.
+  double min_length_mm = 30.0;
+  /// kRobust only: T_split >= split_sigmas * (robust noise sigma, orthogonal, mm).
+  double split_sigmas = 4.0;
+  /// kRobust only: refit drops points farther than trim_sigmas * sigma (mm) from the line.
+  double trim_sigmas = 3.0;
 };
 
 struct ScanLineSegment {
   int first = 0;  ///< index of the first input point of the segment
   int last = 0;   ///< index of the last input point (inclusive)
-  Line2 line;     ///< final fitted line
+  /// Final fitted line; its normal points toward the sensor (against the depth direction).
+  Line2 line;
   Vec2 start = Vec2::Zero();  ///< first supporting point projected onto the line
   Vec2 end = Vec2::Zero();    ///< last supporting point projected onto the line
   int support = 0;            ///< points used in the final fit
@@ -38,11 +69,11 @@ struct ScanLineSegment {
 };
 
 struct ScanLineEdge {
-  int left = 0;   ///< index into segments of the segment before the edge
-  int right = 0;  ///< index into segments of the segment after the edge (left + 1)
+  int left = 0;                  ///< index into segments of the segment before the edge
+  int right = 0;                 ///< index into segments of the segment after the edge (left + 1)
   Vec2 position = Vec2::Zero();  ///< edge location (midpoint of the two edge points)
-  double jump_mm = 0.0;          ///< jump edge strength, eq. (3)
-  double crease_deg = 0.0;       ///< crease edge strength, eq. (4)
+  double jump_mm = 0.0;          ///< jump edge strength, eq. (3), along the depth direction
+  double crease_deg = 0.0;       ///< crease edge strength, eq. (4): angle between the normals
 };
 
 struct ScanLineTimings {  ///< microseconds per stage (the split of Table 2)
@@ -53,12 +84,29 @@ struct ScanLineTimings {  ///< microseconds per stage (the split of Table 2)
 struct ScanLineResult {
   std::vector<ScanLineSegment> segments;  ///< in scan order
   std::vector<ScanLineEdge> edges;        ///< between consecutive segments
-  double rho_mm = 0.0;      ///< image quality measure rho, eq. (5)
-  double t_split_mm = 0.0;  ///< split threshold used
-  int smooth_points = 0;    ///< N_p: points that entered the rho estimate
-  int rejected_points = 0;  ///< points dropped as mixed pixels / outliers (robust method)
+  double rho_mm = 0.0;                    ///< image quality measure rho, eq. (5)
+  double t_split_mm = 0.0;                ///< split threshold used
+  double noise_sigma_mm = 0.0;  ///< kRobust: robust orthogonal noise estimate (0 for kPaper)
+  int smooth_points = 0;        ///< N_p: points that entered the rho estimate
+  /// Robust method: input points in no segment's final fit (mixed pixels, outliers, fragments).
+  int rejected_points = 0;
   ScanLineTimings timing;
 };
+
+/// Reusable scratch buffers: pass the same workspace (and result) to repeated calls so the hot
+/// path does not allocate once the buffers have grown. Not shared between threads.
+struct ScanLineWorkspace {
+  std::vector<int> kept;                   ///< indices of the points that survived rejection
+  std::vector<char> usable;                ///< per input point: survived the rejection stage
+  std::vector<double> weights;             ///< per input point, 0 = not used in the current fit
+  std::vector<double> scratch;             ///< noise samples for the robust sigma
+  std::vector<std::pair<int, int>> stack;  ///< split recursion (positions in `kept`)
+  std::vector<std::pair<int, int>> spans;  ///< split result (positions in `kept`, inclusive)
+};
+
+/// Segments `points`; allocation-free once `workspace` and `out` have grown.
+void segment_scan_line(std::span<const Vec2> points, const ScanLineConfig& config,
+                       ScanLineWorkspace& workspace, ScanLineResult& out);
 
 ScanLineResult segment_scan_line(std::span<const Vec2> points, const ScanLineConfig& config);
 

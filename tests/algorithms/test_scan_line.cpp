@@ -1,0 +1,180 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "depal/algorithms/scan_line.hpp"
+
+namespace depal::algo {
+namespace {
+
+// A line scanner at the origin looking at a convex right-angle corner (apex at `apex`, faces at
+// +-45 deg to the line of sight) in front of a far wall: exact geometry by ray casting in 2D.
+
+double ray_hit(const std::vector<std::pair<Vec2, Vec2>>& walls, const Vec2& dir) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const auto& [a, b] : walls) {
+    const Vec2 e = b - a;
+    const double den = dir.x() * (-e.y()) - dir.y() * (-e.x());
+    if (std::abs(den) < 1e-12) continue;
+    // Solve s * dir = a + t * e.
+    const double s = (a.x() * (-e.y()) - a.y() * (-e.x())) / den;
+    const double t = (dir.x() * a.y() - dir.y() * a.x()) / den;
+    if (s > 0 && t >= 0 && t <= 1) best = std::min(best, s);
+  }
+  return best;
+}
+
+struct Scene2 {
+  std::vector<std::pair<Vec2, Vec2>> walls;
+  Vec2 apex, side_a, side_b;  // corner apex and unit side directions
+};
+
+Scene2 corner_scene() {
+  Scene2 s;
+  s.apex = Vec2(700, 30);
+  s.side_a = Vec2(std::cos(deg2rad(40)), std::sin(deg2rad(40)));
+  s.side_b = Vec2(std::cos(deg2rad(-50)), std::sin(deg2rad(-50)));
+  s.walls.push_back({s.apex, s.apex + 300 * s.side_a});
+  s.walls.push_back({s.apex, s.apex + 250 * s.side_b});
+  s.walls.push_back({Vec2(1500, -2000), Vec2(1500, 2000)});  // far wall behind
+  return s;
+}
+
+std::vector<Vec2> scan(const Scene2& s, double noise_mm, double quant_mm, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0.0, 1.0);
+  std::vector<Vec2> pts;
+  for (int i = 0; i <= 400; ++i) {
+    const double a = deg2rad(-50.0 + 0.25 * i);
+    const Vec2 d(std::cos(a), std::sin(a));
+    double r = ray_hit(s.walls, d);
+    if (!std::isfinite(r)) continue;
+    r += noise_mm * n(rng);
+    if (quant_mm > 0) r = std::round(r / quant_mm) * quant_mm;
+    pts.push_back(r * d);
+  }
+  return pts;
+}
+
+// The segment whose line best matches the wall through p with direction dir.
+const ScanLineSegment* find_segment(const ScanLineResult& r, const Vec2& p, const Vec2& dir) {
+  const ScanLineSegment* best = nullptr;
+  double best_score = 1e9;
+  for (const auto& s : r.segments) {
+    const double ang = std::acos(std::min(1.0, std::abs(s.line.direction.dot(dir))));
+    const double off = std::abs(s.line.signed_distance(p));
+    if (ang < deg2rad(5) && off < 20 && off + 100 * ang < best_score) {
+      best_score = off + 100 * ang;
+      best = &s;
+    }
+  }
+  return best;
+}
+
+TEST(ScanLine, NoiseFreeCornerGivesThreeExactSegments) {
+  const Scene2 sc = corner_scene();
+  const auto pts = scan(sc, 0.0, 0.0, 1);
+  for (auto method : {SegmentationMethod::kPaper, SegmentationMethod::kRobust}) {
+    ScanLineConfig cfg;
+    cfg.method = method;
+    const auto r = segment_scan_line(pts, cfg);
+    const auto* a = find_segment(r, sc.apex, sc.side_a);
+    const auto* b = find_segment(r, sc.apex, sc.side_b);
+    ASSERT_NE(a, nullptr);
+    ASSERT_NE(b, nullptr);
+    EXPECT_NEAR(std::abs(a->line.signed_distance(sc.apex)), 0.0, 0.5);
+    EXPECT_NEAR(std::abs(b->line.signed_distance(sc.apex)), 0.0, 0.5);
+    EXPECT_NEAR(r.rho_mm, 0.0, 0.05);  // only the apex triple is not collinear
+    EXPECT_NEAR(r.t_split_mm, cfg.resolution_mm, 0.05);
+    // Normals face the sensor at the origin.
+    EXPECT_LT(a->line.offset, 0.0);
+    EXPECT_LT(b->line.offset, 0.0);
+  }
+}
+
+TEST(ScanLine, EdgeStrengthsAtCreaseAndJump) {
+  const Scene2 sc = corner_scene();
+  const auto pts = scan(sc, 0.0, 0.0, 1);
+  const auto r = segment_scan_line(pts, ScanLineConfig{});
+  ASSERT_EQ(r.edges.size() + 1, r.segments.size());
+  bool crease = false, jump = false;
+  for (const auto& e : r.edges) {
+    if ((e.position - sc.apex).norm() < 10) {
+      crease = true;
+      EXPECT_NEAR(e.crease_deg, 90.0, 0.5);
+      EXPECT_LT(e.jump_mm, 5.0);
+    } else if (e.jump_mm > 100.0) {
+      jump = true;
+    }
+  }
+  EXPECT_TRUE(crease);
+  EXPECT_TRUE(jump);
+}
+
+TEST(ScanLine, RobustRecoversSidesUnderLmsNoise) {
+  // 5 mm noise and 10 mm quantisation: the robust fit keeps each side within 1 deg and 3 mm
+  // of the truth, with a single segment per face, over several noise draws.
+  const Scene2 sc = corner_scene();
+  for (unsigned seed = 1; seed <= 20; ++seed) {
+    const auto pts = scan(sc, 5.0, 10.0, seed);
+    const auto r = segment_scan_line(pts, ScanLineConfig{});
+    const auto* a = find_segment(r, sc.apex, sc.side_a);
+    const auto* b = find_segment(r, sc.apex, sc.side_b);
+    ASSERT_NE(a, nullptr) << seed;
+    ASSERT_NE(b, nullptr) << seed;
+    EXPECT_LT(std::acos(std::abs(a->line.direction.dot(sc.side_a))), deg2rad(1.0)) << seed;
+    EXPECT_LT(std::acos(std::abs(b->line.direction.dot(sc.side_b))), deg2rad(1.0)) << seed;
+    EXPECT_GT(a->length_mm(), 250.0) << seed;  // one segment per face, not fragments
+    EXPECT_GT(b->length_mm(), 200.0) << seed;
+    EXPECT_GT(r.noise_sigma_mm, 1.0);
+    EXPECT_LT(r.noise_sigma_mm, 8.0);
+  }
+}
+
+TEST(ScanLine, RobustRejectsMixedPixelAtJump) {
+  Scene2 sc = corner_scene();
+  auto pts = scan(sc, 0.0, 0.0, 1);
+  // Replace the first point of the far wall after the corner's upper side by a mixed pixel.
+  size_t k = 0;
+  for (size_t i = 1; i < pts.size(); ++i)
+    if (pts[i].norm() - pts[i - 1].norm() > 300.0) k = i;
+  ASSERT_GT(k, 0u);
+  pts[k] = 0.5 * (pts[k - 1] + pts[k]);
+  ScanLineConfig cfg;
+  const auto r = segment_scan_line(pts, cfg);
+  EXPECT_GE(r.rejected_points, 1);
+  for (const auto& s : r.segments)
+    EXPECT_FALSE(s.first <= static_cast<int>(k) && static_cast<int>(k) <= s.last &&
+                 s.support < cfg.min_support);
+}
+
+TEST(ScanLine, DegenerateInputs) {
+  for (auto method : {SegmentationMethod::kPaper, SegmentationMethod::kRobust}) {
+    ScanLineConfig cfg;
+    cfg.method = method;
+    EXPECT_TRUE(segment_scan_line({}, cfg).segments.empty());
+    const std::vector<Vec2> one{Vec2(1, 1)};
+    EXPECT_TRUE(segment_scan_line(one, cfg).segments.empty());
+    const std::vector<Vec2> same(10, Vec2(500, 0));
+    EXPECT_NO_THROW(segment_scan_line(same, cfg));
+  }
+}
+
+TEST(ScanLine, WorkspaceReuseGivesIdenticalResults) {
+  const Scene2 sc = corner_scene();
+  const auto pts = scan(sc, 5.0, 10.0, 7);
+  ScanLineWorkspace ws;
+  ScanLineResult a, b;
+  segment_scan_line(pts, ScanLineConfig{}, ws, a);
+  segment_scan_line(pts, ScanLineConfig{}, ws, b);
+  ASSERT_EQ(a.segments.size(), b.segments.size());
+  for (size_t i = 0; i < a.segments.size(); ++i) {
+    EXPECT_EQ(a.segments[i].first, b.segments[i].first);
+    EXPECT_EQ(a.segments[i].line.offset, b.segments[i].line.offset);
+  }
+  EXPECT_EQ(a.rho_mm, b.rho_mm);
+}
+
+}  // namespace
+}  // namespace depal::algo
