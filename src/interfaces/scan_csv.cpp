@@ -5,6 +5,7 @@
 #include <istream>
 #include <sstream>
 
+#include "depal/interfaces/csv.hpp"
 #include "depal/interfaces/error.hpp"
 #include "depal/interfaces/text.hpp"
 
@@ -12,28 +13,15 @@ namespace depal::io {
 
 namespace {
 
-bool is_nan_word(std::string_view s) { return s == "nan" || s == "NaN" || s == "NAN"; }
+bool is_nan_word(std::string_view s) {
+  return s == "nan" || s == "NaN" || s == "NAN";
+}
 
 }  // namespace
 
 PolarScan parse_scan_csv(std::istream& in, const std::string& name) {
   PolarScan scan;
-  std::string line;
-  int line_no = 0;
-  bool header_seen = false;
-  while (std::getline(in, line)) {
-    ++line_no;
-    const std::string_view t = trim(line);
-    if (!header_seen) {
-      if (t != "angle_deg,range_mm")
-        throw InputError(name, line_no, "expected header 'angle_deg,range_mm', got '" + std::string(t) + "'");
-      header_seen = true;
-      continue;
-    }
-    if (t.empty()) continue;  // a blank line (e.g. trailing) carries no beam
-    const auto fields = split(t, ',');
-    if (fields.size() != 2)
-      throw InputError(name, line_no, "expected 2 fields (angle_deg,range_mm), got " + std::to_string(fields.size()));
+  for_each_csv_record(in, name, "angle_deg,range_mm", [&](int line_no, const auto& fields) {
     const auto angle = parse_double(fields[0]);
     if (!angle || !std::isfinite(*angle))
       throw InputError(name, line_no, "bad angle_deg '" + std::string(trim(fields[0])) + "'");
@@ -49,8 +37,7 @@ PolarScan parse_scan_csv(std::istream& in, const std::string& name) {
     if (!scan.beams.empty() && b.angle_rad <= scan.beams.back().angle_rad)
       throw InputError(name, line_no, "angles must increase strictly");
     scan.beams.push_back(b);
-  }
-  if (!header_seen) throw InputError(name, 0, "empty file (expected header 'angle_deg,range_mm')");
+  });
   return scan;
 }
 
@@ -63,8 +50,9 @@ void write_scan_csv(std::ostream& out, const PolarScan& scan) {
   out << "angle_deg,range_mm\n";
   char buf[64];
   for (const Beam& b : scan.beams) {
-    const int n = b.valid() ? std::snprintf(buf, sizeof buf, "%.6g,%.6g\n", rad2deg(b.angle_rad), b.range_mm)
-                            : std::snprintf(buf, sizeof buf, "%.6g,\n", rad2deg(b.angle_rad));
+    const int n =
+        b.valid() ? std::snprintf(buf, sizeof buf, "%.6g,%.6g\n", rad2deg(b.angle_rad), b.range_mm)
+                  : std::snprintf(buf, sizeof buf, "%.6g,\n", rad2deg(b.angle_rad));
     out.write(buf, n);
   }
 }
