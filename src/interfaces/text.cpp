@@ -12,6 +12,17 @@
 
 namespace depal::io {
 
+namespace {
+
+// from_chars takes no '+'; skips one, but refuses a second sign after it ("+-5").
+bool skip_plus(const char*& first, std::string_view s) {
+  if (*first != '+') return true;
+  ++first;
+  return first == s.data() + s.size() || (*first != '-' && *first != '+');
+}
+
+}  // namespace
+
 std::vector<std::string_view> split(std::string_view s, char delim) {
   std::vector<std::string_view> out;
   size_t start = 0;
@@ -39,7 +50,7 @@ std::optional<double> parse_double(std::string_view s) {
   if (s.empty()) return std::nullopt;
   double v = 0.0;
   const char* first = s.data();
-  if (*first == '+') ++first;
+  if (!skip_plus(first, s)) return std::nullopt;
   const auto [ptr, ec] = std::from_chars(first, s.data() + s.size(), v);
   if (ec != std::errc() || ptr != s.data() + s.size()) return std::nullopt;
   return v;
@@ -50,7 +61,7 @@ std::optional<long long> parse_int(std::string_view s) {
   if (s.empty()) return std::nullopt;
   long long v = 0;
   const char* first = s.data();
-  if (*first == '+') ++first;
+  if (!skip_plus(first, s)) return std::nullopt;
   const auto [ptr, ec] = std::from_chars(first, s.data() + s.size(), v);
   if (ec != std::errc() || ptr != s.data() + s.size()) return std::nullopt;
   return v;
