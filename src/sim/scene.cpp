@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "depal/geometry/box_overlap.hpp"
+
 namespace depal::sim {
 
 OrientedBox Scene::pallet_body() const {
@@ -14,32 +16,19 @@ OrientedBox Scene::pallet_body() const {
 std::vector<int> Scene::boxes_on_top_of(int index, double tolerance_mm) const {
   std::vector<int> result;
   const OrientedBox& base = boxes[static_cast<size_t>(index)].box;
-  // A box lies on `base` when some of its corners/bottom points sit inside base's volume grown
-  // upward by the tolerance and its centre is above base's centre.
-  OrientedBox grown = base;
-  grown.size_mm += Vec3::Constant(2.0 * tolerance_mm);
+  const double base_radius = base.half().norm();
+  // A box lies on `base` when, lowered by the tolerance, it would interpenetrate base (an exact
+  // separating-axis test, so even a sliver of overlap counts) and its centre is above base's.
+  // Boxes leaning on base from the side are reported too: lifting base would move them.
   for (size_t j = 0; j < boxes.size(); ++j) {
     if (static_cast<int>(j) == index || !boxes[j].present) continue;
-    const OrientedBox& other = boxes[j].box;
-    if (other.centre().z() <= base.centre().z()) continue;
-    // Sample the other box's lowest face densely enough to catch partial overlaps.
-    const auto corners = other.corners_world();
-    double zmin = corners[0].z();
-    for (const auto& c : corners) zmin = std::min(zmin, c.z());
-    bool touching = false;
-    const Vec3 h = other.half();
-    for (int iu = 0; iu <= 8 && !touching; ++iu) {
-      for (int iv = 0; iv <= 8 && !touching; ++iv) {
-        for (int iw = 0; iw <= 8 && !touching; ++iw) {
-          const Vec3 p_box(-h.x() + h.x() * iu / 4.0, -h.y() + h.y() * iv / 4.0,
-                           -h.z() + h.z() * iw / 4.0);
-          const Vec3 p = other.T_world_box * p_box;
-          if (p.z() > zmin + tolerance_mm + 1e-9) continue;
-          touching = grown.contains(p);
-        }
-      }
-    }
-    if (touching) result.push_back(static_cast<int>(j));
+    OrientedBox lowered = boxes[j].box;
+    if (lowered.centre().z() <= base.centre().z()) continue;
+    if ((lowered.centre() - base.centre()).norm() >
+        base_radius + lowered.half().norm() + tolerance_mm)
+      continue;
+    lowered.T_world_box.translation().z() -= tolerance_mm;
+    if (boxes_overlap(base, lowered)) result.push_back(static_cast<int>(j));
   }
   return result;
 }
@@ -53,7 +42,17 @@ std::optional<SceneHit> raycast(const Scene& scene, const Vec3& origin_world, co
   };
   for (size_t i = 0; i < scene.boxes.size(); ++i) {
     if (!scene.boxes[i].present) continue;
-    consider(intersect_ray(scene.boxes[i].box, origin_world, dir_world), static_cast<int>(i));
+    const OrientedBox& box = scene.boxes[i].box;
+    // Bounding-sphere rejection before the slab test: most rays miss most boxes.
+    const Vec3 to_centre = box.centre() - origin_world;
+    const double along = to_centre.dot(dir_world);
+    const double r2 = box.half().squaredNorm();
+    const double off2 = to_centre.squaredNorm() - along * along;
+    if (off2 > r2) continue;
+    const double r = std::sqrt(r2);
+    if (along + r < 0.0) continue;
+    if (along - r > (best ? best->distance_mm : max_range_mm)) continue;
+    consider(intersect_ray(box, origin_world, dir_world), static_cast<int>(i));
   }
   consider(intersect_ray(scene.pallet_body(), origin_world, dir_world), kPalletHit);
   // Ground plane z = -base_height.

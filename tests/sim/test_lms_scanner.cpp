@@ -1,8 +1,7 @@
-#include "depal/sim/lms_scanner.hpp"
-
 #include <gtest/gtest.h>
 
 #include "depal/geometry/pose.hpp"
+#include "depal/sim/lms_scanner.hpp"
 
 namespace depal::sim {
 namespace {

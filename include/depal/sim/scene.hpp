@@ -27,8 +27,9 @@ struct Scene {
 
   /// The pallet body as a box (from the ground up to z = 0).
   OrientedBox pallet_body() const;
-  /// Indices of the present boxes that rest on box `index` (their lowest part lies within
-  /// tolerance_mm of its volume): such a box cannot be lifted.
+  /// Indices of the present boxes that rest on (or lean on) box `index`: their centre is higher
+  /// than its centre and, lowered by tolerance_mm, they would interpenetrate it (exact
+  /// separating-axis test). Box `index` cannot be lifted while any of them is there.
   std::vector<int> boxes_on_top_of(int index, double tolerance_mm = 2.0) const;
 };
 
