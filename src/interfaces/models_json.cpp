@@ -5,7 +5,7 @@
 #include <stdexcept>
 
 #include "depal/interfaces/error.hpp"
-#include "depal/interfaces/json.hpp"
+#include "depal/interfaces/json_fields.hpp"
 #include "depal/interfaces/text.hpp"
 
 namespace depal::io {
@@ -85,7 +85,7 @@ class ModelsReader {
   ModelsReader(std::string_view text, const std::string& name) : text_(text), name_(name) {}
 
   std::vector<algo::BoxModel> read() {
-    const json j = parse_json(text_, name_);
+    const json j = parse_json(std::string(text_), name_);
     if (!j.is_object()) fail(1, "top level must be an object {\"models\": [...]}");
     for (const auto& [key, v] : j.items())
       if (key != "models")

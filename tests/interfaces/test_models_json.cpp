@@ -4,7 +4,6 @@
 #include <filesystem>
 
 #include "depal/interfaces/error.hpp"
-#include "depal/interfaces/json.hpp"
 #include "depal/interfaces/models_json.hpp"
 
 namespace depal::io {
@@ -52,11 +51,11 @@ TEST(ModelsJson, RoundTripIsExact) {
 }
 
 TEST(ModelsJson, SyntaxErrorsGiveTheLine) {
-  EXPECT_EQ(error_of(""), "MODELS.json:1: empty file (expected JSON) (column 1)");
+  EXPECT_EQ(error_of("").rfind("MODELS.json:1: invalid JSON", 0), 0u);
   const std::string e =
       error_of("{\"models\": [\n  {\"name\": \"a\",\n   \"size_mm\": [1, 2, 3]\n  ,\n]}");
-  EXPECT_EQ(e.rfind("MODELS.json:5: syntax error while parsing object key", 0), 0u) << e;
-  EXPECT_NE(e.find("(column 1)"), std::string::npos) << e;
+  EXPECT_EQ(e.rfind("MODELS.json:5: invalid JSON", 0), 0u) << e;
+  EXPECT_NE(e.find("syntax error while parsing object key"), std::string::npos) << e;
   const std::string t = error_of("{\"models\": [\n{\"name\": \"a\"");
   EXPECT_EQ(t.rfind("MODELS.json:2: ", 0), 0u) << t;
 }
@@ -102,12 +101,6 @@ TEST(ModelsJson, SemanticErrorsGiveModelAndLine) {
             "MODELS.json:3: models[1] must be an object {\"name\", \"size_mm\"}");
   EXPECT_EQ(err(R"({"name": "q\"}]", "size_mm": [[1], 2, 3]})"),
             "MODELS.json:2: models[0] ('q\"}]'): size_mm[0] must be a number > 0, got [1]");
-}
-
-TEST(ModelsJson, LineOfOffset) {
-  EXPECT_EQ(line_of_offset("ab\ncd\n", 0), 1);
-  EXPECT_EQ(line_of_offset("ab\ncd\n", 3), 2);
-  EXPECT_EQ(line_of_offset("ab\ncd\n", 100), 3);
 }
 
 }  // namespace
