@@ -50,6 +50,41 @@ TEST_F(CliConvert, CarmenLogToScanFiles) {
   EXPECT_DOUBLE_EQ(s.beams[0].range_mm, 3460.0);
 }
 
+TEST_F(CliConvert, ColaBCaptureToScanFiles) {
+  DEPAL_REQUIRE_SHARED_DATA(cola, "sick_cola");
+  const fs::path out = dir_ / "out";
+  ASSERT_EQ(convert("cola-b", (cola / "lms111_from_scanner.cola").string(), out), 0)
+      << stderr_text();
+  const auto doc = nlohmann::json::parse(io::read_file((out / "scans.json").string()));
+  ASSERT_EQ(doc.at("scan_count"), 175);
+  EXPECT_EQ(doc.at("summary").at("skipped_frames"), 0);
+  int repeats = 0;
+  for (const auto& h : doc.at("scans")) repeats += h.at("repeat_of_previous").get<bool>();
+  EXPECT_EQ(repeats, 3);
+  const auto& h = doc.at("scans")[0];
+  EXPECT_EQ(h.at("serial_number"), 0x0114097A);
+  EXPECT_EQ(h.at("scan_frequency_hz"), 50.0);
+  EXPECT_EQ(h.at("channels")[0].at("content"), "DIST1");
+  const PolarScan s = io::read_scan_csv((out / "scan_0174.csv").string());
+  ASSERT_EQ(s.beams.size(), 541u);
+  EXPECT_NEAR(rad2deg(s.beams.front().angle_rad), -45.0, 1e-9);
+  EXPECT_NEAR(rad2deg(s.beams.back().angle_rad), 225.0, 1e-9);
+}
+
+TEST_F(CliConvert, DamagedFramesAreWarnedAndSkipped) {
+  DEPAL_REQUIRE_SHARED_DATA(cola, "sick_cola");
+  std::string bytes = io::read_file((cola / "lms111_from_scanner.cola").string());
+  bytes[bytes.size() - 1] ^= 0x01;  // checksum of the last frame
+  const fs::path in = dir_ / "damaged.cola";
+  io::write_file_atomic(in.string(), bytes);
+  ASSERT_EQ(convert("cola-b", in.string(), dir_ / "out"), 0) << stderr_text();
+  EXPECT_NE(stderr_text().find("warning: 1 frame(s)"), std::string::npos) << stderr_text();
+  EXPECT_NE(stderr_text().find("checksum mismatch"), std::string::npos) << stderr_text();
+  const auto doc = nlohmann::json::parse(io::read_file((dir_ / "out" / "scans.json").string()));
+  EXPECT_EQ(doc.at("scan_count"), 174);
+  EXPECT_EQ(doc.at("summary").at("skipped_frames"), 1);
+}
+
 TEST_F(CliConvert, BadInputExitsTwoAndNamesTheFile) {
   const fs::path bad = dir_ / "bad.log";
   io::write_file_atomic(bad.string(), "FLASER 180 1 2 3\n");
@@ -59,6 +94,11 @@ TEST_F(CliConvert, BadInputExitsTwoAndNamesTheFile) {
   EXPECT_EQ(convert("carmen", (dir_ / "missing.log").string(), dir_ / "out"), 2);
   EXPECT_NE(stderr_text().find("missing.log: cannot open"), std::string::npos) << stderr_text();
   EXPECT_EQ(convert("nosuch", bad.string(), dir_ / "out"), 2);
+  EXPECT_EQ(convert("cola-b", bad.string(), dir_ / "out"), 2);
+  EXPECT_NE(stderr_text().find("bad.log: no CoLa-B telegram found"), std::string::npos)
+      << stderr_text();
+  EXPECT_EQ(convert("cola-a", bad.string(), dir_ / "out"), 2);
+  EXPECT_FALSE(fs::exists(dir_ / "out" / "scans.json"));
 }
 
 }  // namespace
