@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <istream>
+#include <optional>
 #include <sstream>
 
 #include "depal/interfaces/csv.hpp"
@@ -17,13 +18,34 @@ bool is_nan_word(std::string_view s) {
   return s == "nan" || s == "NaN" || s == "NAN";
 }
 
+// The degrees text of a beam's angle: 6 significant digits as a rule, more when that would not read
+// back strictly between the previous beam (as written) and the next one, and, when rad2deg merged
+// beams a few ulps apart, the next double above the previous beam: a written scan stays readable.
+std::string angle_text(double angle_rad, std::optional<double> prev_deg, double next_rad) {
+  const auto reads = [](const char* text) { return deg2rad(parse_double(text).value_or(NAN)); };
+  const double prev_rad = prev_deg ? deg2rad(*prev_deg) : -HUGE_VAL;
+  char buf[40];
+  for (int digits = 6; digits <= 17; ++digits) {
+    std::snprintf(buf, sizeof buf, "%.*g", digits, rad2deg(angle_rad));
+    const double r = reads(buf);
+    if (r > prev_rad && r < next_rad) return buf;
+  }
+  if (prev_deg && !(reads(buf) > prev_rad)) {
+    double deg = *prev_deg;
+    do deg = std::nextafter(deg, HUGE_VAL);
+    while (deg2rad(deg) <= prev_rad && std::isfinite(deg));
+    std::snprintf(buf, sizeof buf, "%.17g", deg);
+  }
+  return buf;
+}
+
 }  // namespace
 
 PolarScan parse_scan_csv(std::istream& in, const std::string& name) {
   PolarScan scan;
   for_each_csv_record(in, name, "angle_deg,range_mm", [&](int line_no, const auto& fields) {
     const auto angle = parse_double(fields[0]);
-    if (!angle || !std::isfinite(*angle))
+    if (!angle || !std::isfinite(*angle) || !std::isfinite(deg2rad(*angle)))
       throw InputError(name, line_no, "bad angle_deg '" + std::string(trim(fields[0])) + "'");
     Beam b;
     b.angle_rad = deg2rad(*angle);
@@ -48,12 +70,19 @@ PolarScan read_scan_csv(const std::string& path) {
 
 void write_scan_csv(std::ostream& out, const PolarScan& scan) {
   out << "angle_deg,range_mm\n";
-  char buf[64];
-  for (const Beam& b : scan.beams) {
-    const int n =
-        b.valid() ? std::snprintf(buf, sizeof buf, "%.6g,%.6g\n", rad2deg(b.angle_rad), b.range_mm)
-                  : std::snprintf(buf, sizeof buf, "%.6g,\n", rad2deg(b.angle_rad));
-    out.write(buf, n);
+  char range[40];
+  std::optional<double> prev_deg;
+  for (size_t i = 0; i < scan.beams.size(); ++i) {
+    const Beam& b = scan.beams[i];
+    const double next_rad = i + 1 < scan.beams.size() ? scan.beams[i + 1].angle_rad : HUGE_VAL;
+    const std::string angle = angle_text(b.angle_rad, prev_deg, next_rad);
+    prev_deg = parse_double(angle);
+    out << angle << ',';
+    if (b.valid()) {
+      std::snprintf(range, sizeof range, "%.6g", b.range_mm);
+      out << range;
+    }
+    out << '\n';
   }
 }
 

@@ -56,6 +56,29 @@ TEST(ScanCsv, RoundTrip) {
   }
 }
 
+// Found by fuzz_scan_csv: beams closer than 6 significant digits were written with equal angles,
+// and a huge angle became an infinite one, so the written file could not be read back.
+TEST(ScanCsv, WrittenScansAreAlwaysReadable) {
+  const auto back = [](const std::string& text) {
+    std::ostringstream out;
+    write_scan_csv(out, parse(text));
+    return parse(out.str());
+  };
+  const auto close = back("angle_deg,range_mm\n1.0000001,5\n1.0000002,6\n1.00000021,\n");
+  ASSERT_EQ(close.beams.size(), 3u);
+  EXPECT_LT(close.beams[0].angle_rad, close.beams[1].angle_rad);
+  EXPECT_NEAR(close.beams[1].angle_rad, deg2rad(1.0000002), 1e-15);
+  // Adjacent doubles in radians that rad2deg maps to one value stay strictly increasing.
+  PolarScan tight;
+  double a = 0.3;
+  for (int i = 0; i < 100; ++i, a = std::nextafter(a, 1.0)) tight.beams.push_back({a, 1000.0});
+  std::ostringstream out;
+  write_scan_csv(out, tight);
+  EXPECT_EQ(parse(out.str()).beams.size(), 100u);
+  EXPECT_NE(error_of("angle_deg,range_mm\n1e308,2\n").find("SCAN.csv:2: bad angle_deg"),
+            std::string::npos);
+}
+
 TEST(ScanCsv, BadInputNamesFileAndLine) {
   EXPECT_EQ(error_of(""), "SCAN.csv: empty file (expected header 'angle_deg,range_mm')");
   EXPECT_NE(error_of("angle,range\n1,2\n").find("SCAN.csv:1: expected header"), std::string::npos);
