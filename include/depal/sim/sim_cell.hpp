@@ -1,0 +1,82 @@
+#pragma once
+// The simulated cell devices: a robot with a trapezoidal velocity profile that refuses targets
+// outside its workspace, a vacuum gripper whose reading depends on how much of the cup lies on a
+// box face, and the LMS line scanner carried by the tool. They act on a Scene (pallet frame).
+
+#include <optional>
+
+#include "depal/cell/cell_config.hpp"
+#include "depal/cell/devices.hpp"
+#include "depal/sim/lms_scanner.hpp"
+#include "depal/sim/scene.hpp"
+
+namespace depal::sim {
+
+/// The real installation, which may differ from what the cell believes (CellConfig): e.g. the
+/// true sensor mount when T_tool_sensor comes from a noisy calibration.
+struct CellTruth {
+  Iso3 T_base_pallet = Iso3::Identity();
+  Iso3 T_tool_sensor = Iso3::Identity();
+  static CellTruth from(const cell::CellConfig& c) { return {c.T_base_pallet, c.T_tool_sensor}; }
+};
+
+/// Time (s) of a rest-to-rest move over `distance` with speed and acceleration limits
+/// (trapezoidal profile; triangular when the cruise speed is never reached).
+double trapezoid_time_s(double distance, double speed, double accel);
+
+class SimRobot : public cell::Robot {
+ public:
+  SimRobot(const cell::Workspace& workspace, const cell::MotionLimits& limits,
+           const Iso3& T_base_tool_start);
+  Iso3 pose() const override { return pose_; }
+  cell::MoveResult move_linear(const Iso3& T_base_tool) override;
+  double clock_s() const override { return clock_s_; }
+  void dwell(double seconds) override { clock_s_ += seconds; }
+  /// Time the move to T_base_tool would take (no motion).
+  double move_time_s(const Iso3& T_base_tool) const;
+
+ private:
+  cell::Workspace workspace_;
+  cell::MotionLimits limits_;
+  Iso3 pose_;
+  double clock_s_ = 0.0;
+};
+
+/// Cup-on-face model: the fraction f of the square cup (sampled on a grid) lying on the top face
+/// of the box under it gives vacuum = max_vacuum * f^6, so any leak path (an edge, a gap between
+/// boxes) drops the reading far below the threshold while a fully seated cup reads max_vacuum.
+class SimGripper : public cell::Gripper {
+ public:
+  SimGripper(const cell::GripperConfig& config, const CellTruth& truth, const cell::Robot& robot,
+             Scene& scene);
+  double vacuum_kpa() override;
+  cell::GripResult grip() override;
+  void release() override { held_.reset(); }
+  std::optional<int> held() const { return held_; }
+  /// Box under the cup and the fraction of the cup on its top face (index -1 when none).
+  std::pair<int, double> contact() const;
+
+ private:
+  cell::GripperConfig config_;
+  CellTruth truth_;
+  const cell::Robot& robot_;
+  Scene& scene_;
+  std::optional<int> held_;
+};
+
+class SimLineScanner : public cell::LineScanner {
+ public:
+  SimLineScanner(const LmsConfig& config, const CellTruth& truth, const cell::Robot& robot,
+                 const Scene& scene);
+  PolarScan scan() override;
+  double scan_time_s() const override { return 0.013; }  ///< LMS200 (paper 001)
+  Iso3 T_pallet_sensor() const;                          ///< true sensor pose now
+
+ private:
+  LmsScanner lms_;
+  CellTruth truth_;
+  const cell::Robot& robot_;
+  const Scene& scene_;
+};
+
+}  // namespace depal::sim
