@@ -69,7 +69,7 @@ bool collides(const OrientedBox& b, const Scene& scene, const OrientedBox& palle
 }
 
 /// Lowers the box from above the pile until it touches something (5 mm steps, then bisection
-/// to 1e-5 mm); it ends up touching but not interpenetrating.
+/// to 1e-9 mm); it ends up touching but not interpenetrating.
 void drop(OrientedBox& b, const Scene& scene, const OrientedBox& pallet) {
   double highest = 0.0;
   for (const SceneBox& o : scene.boxes) highest = std::max(highest, top_z(o.box));
@@ -84,7 +84,7 @@ void drop(OrientedBox& b, const Scene& scene, const OrientedBox& pallet) {
     }
     z_clear = z;
   }
-  for (int i = 0; i < 20; ++i) {
+  for (int i = 0; i < 32; ++i) {
     z = 0.5 * (z_clear + z_hit);
     (collides(b, scene, pallet) ? z_hit : z_clear) = z;
   }

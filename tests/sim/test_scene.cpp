@@ -4,24 +4,19 @@
 
 #include "depal/geometry/pose.hpp"
 #include "depal/sim/scene.hpp"
+#include "support/sim_fixtures.hpp"
 
 namespace depal::sim {
 namespace {
 
-SceneBox make(const Vec3& centre, const Vec3& size, const Mat3& R = Mat3::Identity()) {
-  SceneBox b;
-  b.box.size_mm = size;
-  b.box.T_world_box.linear() = R;
-  b.box.T_world_box.translation() = centre;
-  return b;
-}
+using test::scene_box;
 
 TEST(SceneOnTop, FlatStackAndNeighbours) {
   Scene s;
-  s.boxes.push_back(make(Vec3(0, 0, 90), Vec3(400, 300, 180)));     // 0: base
-  s.boxes.push_back(make(Vec3(50, 20, 240), Vec3(300, 200, 120)));  // 1: on 0
-  s.boxes.push_back(make(Vec3(402, 0, 90), Vec3(400, 300, 180)));   // 2: beside 0, 2 mm gap
-  s.boxes.push_back(make(Vec3(402, 0, 240), Vec3(300, 200, 120)));  // 3: on 2 only
+  s.boxes.push_back(scene_box(Vec3(0, 0, 90), Vec3(400, 300, 180)));     // 0: base
+  s.boxes.push_back(scene_box(Vec3(50, 20, 240), Vec3(300, 200, 120)));  // 1: on 0
+  s.boxes.push_back(scene_box(Vec3(402, 0, 90), Vec3(400, 300, 180)));   // 2: beside 0, 2 mm gap
+  s.boxes.push_back(scene_box(Vec3(402, 0, 240), Vec3(300, 200, 120)));  // 3: on 2 only
   EXPECT_EQ(s.boxes_on_top_of(0), std::vector<int>({1}));
   EXPECT_TRUE(s.boxes_on_top_of(1).empty());
   EXPECT_EQ(s.boxes_on_top_of(2), std::vector<int>({3}));
@@ -32,9 +27,9 @@ TEST(SceneOnTop, FlatStackAndNeighbours) {
 
 TEST(SceneOnTop, SliverOverlapAndFloatingBox) {
   Scene s;
-  s.boxes.push_back(make(Vec3(0, 0, 90), Vec3(400, 300, 180)));
+  s.boxes.push_back(scene_box(Vec3(0, 0, 90), Vec3(400, 300, 180)));
   // Overlaps box 0's top by only a 12 mm x 10 mm sliver at one corner.
-  s.boxes.push_back(make(Vec3(200 + 150 - 12, 150 + 100 - 10, 240), Vec3(300, 200, 120)));
+  s.boxes.push_back(scene_box(Vec3(200 + 150 - 12, 150 + 100 - 10, 240), Vec3(300, 200, 120)));
   EXPECT_EQ(s.boxes_on_top_of(0), std::vector<int>({1}));
   // 5 mm above the top (more than the 2 mm tolerance): not resting on it.
   s.boxes[1].box.T_world_box.translation() = Vec3(0, 0, 245);
@@ -44,9 +39,9 @@ TEST(SceneOnTop, SliverOverlapAndFloatingBox) {
 
 TEST(SceneOnTop, TiltedBoxRestingOnEdge) {
   Scene s;
-  s.boxes.push_back(make(Vec3(0, 0, 90), Vec3(400, 300, 180)));
+  s.boxes.push_back(scene_box(Vec3(0, 0, 90), Vec3(400, 300, 180)));
   const Mat3 R = Eigen::AngleAxisd(deg2rad(5), Vec3::UnitY()).toRotationMatrix();
-  SceneBox t = make(Vec3(0, 0, 0), Vec3(300, 200, 120), R);
+  SceneBox t = scene_box(Vec3(0, 0, 0), Vec3(300, 200, 120), R);
   double zmin = 1e9;
   for (const Vec3& c : t.box.corners_world()) zmin = std::min(zmin, c.z());
   t.box.T_world_box.translation().z() = 180.0 - zmin;  // lowest edge touches the top
@@ -61,8 +56,8 @@ TEST(SceneRaycast, MatchesBruteForceIntersection) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   Scene s;
   for (int i = 0; i < 25; ++i)
-    s.boxes.push_back(make(Vec3(u(rng) * 500, u(rng) * 250, 100 + u(rng) * 80), Vec3(120, 90, 60),
-                           rot_z(u(rng) * kPi)));
+    s.boxes.push_back(scene_box(Vec3(u(rng) * 500, u(rng) * 250, 100 + u(rng) * 80),
+                                Vec3(120, 90, 60), rot_z(u(rng) * kPi)));
   s.boxes[3].present = false;
   int box_hits = 0;
   for (int k = 0; k < 2000; ++k) {

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "depal/sim/sweep.hpp"
+#include "support/sim_fixtures.hpp"
 
 namespace depal::sim {
 namespace {
@@ -11,17 +12,8 @@ namespace {
 Scene one_box() {
   Scene s;
   s.pallet.size_mm = Vec2(1500, 700);
-  SceneBox b;
-  b.box.size_mm = Vec3(400, 300, 180);
-  b.box.T_world_box.translation() = Vec3(0, 0, 90);
-  s.boxes.push_back(b);
+  s.boxes.push_back(test::scene_box(Vec3(0, 0, 90), Vec3(400, 300, 180)));
   return s;
-}
-
-bool same(const Vec3& a, const Vec3& b) {
-  if (!OrganizedCloud::valid(a) || !OrganizedCloud::valid(b))
-    return OrganizedCloud::valid(a) == OrganizedCloud::valid(b);
-  return a == b;
 }
 
 TEST(Sweep, DefaultGeometry) {
@@ -54,15 +46,11 @@ TEST(Sweep, DeterministicForSameSeed) {
   const SweepSensor sensor(SweepConfig{});
   const Scene s = one_box();
   const SweepScan a = sensor.scan(s), b = sensor.scan(s);
-  for (size_t i = 0; i < a.cloud.points_mm.size(); ++i)
-    ASSERT_TRUE(same(a.cloud.points_mm[i], b.cloud.points_mm[i])) << i;
-  EXPECT_EQ(a.cloud.label, b.cloud.label);
+  test::expect_identical_clouds(a.cloud, b.cloud);
   SweepConfig other;
   other.lms.seed = 99;
   const SweepScan c = SweepSensor(other).scan(s);
-  int differ = 0;
-  for (size_t i = 0; i < a.cloud.points_mm.size(); ++i)
-    differ += !same(a.cloud.points_mm[i], c.cloud.points_mm[i]);
+  const int differ = test::differing_pixels(a.cloud, c.cloud);
   EXPECT_GT(differ, 1000);
 }
 
