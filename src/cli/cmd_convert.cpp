@@ -15,6 +15,7 @@
 #include "depal/interfaces/carmen.hpp"
 #include "depal/interfaces/cola.hpp"
 #include "depal/interfaces/error.hpp"
+#include "depal/interfaces/lms2xx.hpp"
 #include "depal/interfaces/scan_csv.hpp"
 #include "depal/interfaces/text.hpp"
 
@@ -41,6 +42,12 @@ Converted convert_carmen(const std::string& path) {
 
 std::span<const std::uint8_t> bytes_of(const std::string& s) {
   return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
+}
+
+nlohmann::json skipped_json(const std::vector<io::sick::FrameIssue>& skipped) {
+  nlohmann::json j = nlohmann::json::array();
+  for (const auto& s : skipped) j.push_back({{"byte_offset", s.offset}, {"reason", s.reason}});
+  return j;
 }
 
 // Skipped frames are reported on stderr (first few in full) and counted in scans.json.
@@ -88,18 +95,52 @@ Converted convert_cola(const std::string& path, bool binary) {
   return c;
 }
 
+Converted convert_lms2xx(const std::string& path, const io::sick::Lms2xxConfig& config) {
+  const std::string bytes = io::read_file(path);
+  const io::sick::Lms2xxDecodeResult r = io::sick::decode_lms2xx(bytes_of(bytes));
+  if (r.scans.empty() && r.other_telegrams.empty())
+    throw io::InputError(path, 0,
+                         "no LMS2xx telegram with a valid CRC found (" +
+                             std::to_string(r.skipped.size()) + " damaged)");
+  warn_skipped(path, r.skipped);
+  Converted c;
+  for (std::size_t i = 0; i < r.scans.size(); ++i) {
+    nlohmann::json h = io::sick::lms2xx_header_json(r.scans[i]);
+    h["byte_offset"] = r.scan_offsets[i];
+    c.scans.push_back(io::sick::to_polar_scan(r.scans[i], config));
+    h["start_angle_deg"] =
+        rad2deg(c.scans.back().beams.empty() ? 0.0 : c.scans.back().beams[0].angle_rad);
+    c.headers.push_back(std::move(h));
+  }
+  nlohmann::json others = nlohmann::json::object();
+  for (const auto& [cmd, n] : r.other_telegrams) {
+    char name[8];
+    std::snprintf(name, sizeof name, "0x%02X", cmd);
+    others[name] = n;
+  }
+  c.summary = {{"other_telegrams", others},
+               {"skipped_frames", r.skipped.size()},
+               {"skipped", skipped_json(r.skipped)},
+               {"garbage_bytes", r.garbage_bytes},
+               {"distance_bits", config.distance_bits}};
+  return c;
+}
+
 std::string scan_file_name(size_t index) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "scan_%04zu.csv", index);
   return buf;
 }
 
-int run_convert(const std::string& format, const std::string& in, const std::string& out_dir) {
+int run_convert(const std::string& format, const std::string& in, const std::string& out_dir,
+                const io::sick::Lms2xxConfig& lms2xx) {
   Converted c;
   if (format == "carmen") {
     c = convert_carmen(in);
   } else if (format == "cola-b" || format == "cola-a") {
     c = convert_cola(in, format == "cola-b");
+  } else if (format == "lms2xx") {
+    c = convert_lms2xx(in, lms2xx);
   } else {
     throw std::invalid_argument("unknown --format '" + format + "'");
   }
@@ -131,11 +172,31 @@ const bool registered = register_command(
       auto out_dir = std::make_shared<std::string>();
       app.add_option("--format", *format, "Input format")
           ->required()
-          ->check(CLI::IsMember({"carmen", "cola-b", "cola-a"}));
+          ->check(CLI::IsMember({"carmen", "cola-b", "cola-a", "lms2xx"}));
       app.add_option("--in", *in, "Input file")->required();
       app.add_option("--out-dir", *out_dir, "Output folder for scan_NNNN.csv and scans.json")
           ->required();
-      return [=] { return run_convert(*format, *in, *out_dir); };
+      auto lms = std::make_shared<io::sick::Lms2xxConfig>();
+      auto start = std::make_shared<double>(0.0);
+      auto step = std::make_shared<double>(0.0);
+      app.add_option("--distance-bits", lms->distance_bits,
+                     "lms2xx: bits of each value holding the distance (13 = 8/80 m modes, 14, 15, "
+                     "16 = 32 m immediate)")
+          ->check(CLI::Range(13, 16));
+      auto* o_start = app.add_option("--start-deg", *start,
+                                     "lms2xx: angle of the first beam (default: from the count, "
+                                     "centred on the x axis)");
+      auto* o_step = app.add_option("--step-deg", *step, "lms2xx: angular step");
+      o_start->needs(o_step);
+      o_step->needs(o_start);
+      return [=] {
+        io::sick::Lms2xxConfig config = *lms;
+        if (o_start->count()) {
+          config.start_angle_deg = *start;
+          config.step_deg = *step;
+        }
+        return run_convert(*format, *in, *out_dir, config);
+      };
     });
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "depal/interfaces/lms2xx.hpp"
 #include "depal/interfaces/scan_csv.hpp"
 #include "depal/interfaces/text.hpp"
 #include "support/shared_data.hpp"
@@ -85,6 +86,35 @@ TEST_F(CliConvert, DamagedFramesAreWarnedAndSkipped) {
   EXPECT_EQ(doc.at("summary").at("skipped_frames"), 1);
 }
 
+TEST_F(CliConvert, Lms2xxSerialCaptureToScanFiles) {
+  io::sick::Lms2xxScan scan;
+  for (int i = 0; i < 401; ++i) scan.values.push_back(static_cast<std::uint16_t>(1000 + i));
+  std::string bytes = "\x06";  // an ACK byte before the reply, as on the serial line
+  for (int k = 0; k < 2; ++k) {
+    const auto f = io::sick::lms2xx_frame(0x80, io::sick::encode_lms2xx_b0(scan));
+    bytes.append(f.begin(), f.end());
+  }
+  const fs::path in = dir_ / "lms200.bin";
+  io::write_file_atomic(in.string(), bytes);
+  const fs::path out = dir_ / "out";
+  ASSERT_EQ(convert("lms2xx", in.string(), out), 0) << stderr_text();
+  const auto doc = nlohmann::json::parse(io::read_file((out / "scans.json").string()));
+  EXPECT_EQ(doc.at("scan_count"), 2);
+  EXPECT_EQ(doc.at("scans")[1].at("unit_mm"), 1.0);
+  const PolarScan s = io::read_scan_csv((out / "scan_0001.csv").string());
+  ASSERT_EQ(s.beams.size(), 401u);
+  EXPECT_NEAR(rad2deg(s.beams.front().angle_rad), -50.0, 1e-9);
+  EXPECT_NEAR(rad2deg(s.beams.back().angle_rad), 50.0, 1e-9);
+  EXPECT_DOUBLE_EQ(s.beams[400].range_mm, 1400.0);
+  // Explicit angles.
+  EXPECT_EQ(
+      run_shell(cli_path() + " convert --format lms2xx --in '" + in.string() + "' --out-dir '" +
+                (dir_ / "out2").string() + "' --start-deg 40 --step-deg 0.25 2>/dev/null"),
+      0);
+  const PolarScan t = io::read_scan_csv((dir_ / "out2" / "scan_0000.csv").string());
+  EXPECT_NEAR(rad2deg(t.beams.back().angle_rad), 140.0, 1e-9);
+}
+
 TEST_F(CliConvert, BadInputExitsTwoAndNamesTheFile) {
   const fs::path bad = dir_ / "bad.log";
   io::write_file_atomic(bad.string(), "FLASER 180 1 2 3\n");
@@ -98,6 +128,8 @@ TEST_F(CliConvert, BadInputExitsTwoAndNamesTheFile) {
   EXPECT_NE(stderr_text().find("bad.log: no CoLa-B telegram found"), std::string::npos)
       << stderr_text();
   EXPECT_EQ(convert("cola-a", bad.string(), dir_ / "out"), 2);
+  EXPECT_EQ(convert("lms2xx", bad.string(), dir_ / "out"), 2);
+  EXPECT_NE(stderr_text().find("no LMS2xx telegram"), std::string::npos) << stderr_text();
   EXPECT_FALSE(fs::exists(dir_ / "out" / "scans.json"));
 }
 
