@@ -234,15 +234,20 @@ class HeaderParser {
   std::vector<std::pair<std::string, int>> seen_;
 };
 
+/// PCL stores packed colours in F4 fields named rgb/rgba and writes them in ascii as the uint32
+/// bit pattern; this reader accepts that (an integer token) and ordinary floats.
+bool is_packed_colour(const PcdField& f) {
+  return f.type == 'F' && f.size == 4 && (f.name == "rgb" || f.name == "rgba");
+}
+
 /// Parses one ASCII token into the field's binary representation at `out`.
 bool parse_token(std::string_view tok, const PcdField& f, std::uint8_t* out) {
   const char* b = tok.data();
   const char* e = tok.data() + tok.size();
   if (b != e && *b == '+') ++b;
   if (f.type == 'F') {
-    // PCL writes a packed colour in a float field as its integer bit pattern.
-    if (f.size == 4 && (f.name == "rgb" || f.name == "rgba") &&
-        tok.find_first_of(".eEnN") == std::string_view::npos && tok.front() != '-') {
+    if (is_packed_colour(f) && tok.find_first_of(".eEnN") == std::string_view::npos &&
+        tok.front() != '-') {
       std::uint32_t bits = 0;
       const auto r = std::from_chars(b, e, bits);
       if (r.ec != std::errc() || r.ptr != e) return false;
@@ -351,7 +356,9 @@ void parse_compressed(std::string_view body, const HeaderParser& hp, PcdCloud& c
 void append_value(std::string& out, const PcdField& f, const std::uint8_t* p) {
   char buf[64];
   std::to_chars_result r{buf, std::errc()};
-  if (f.type == 'F') {
+  if (is_packed_colour(f)) {
+    r = std::to_chars(buf, buf + sizeof buf, load<std::uint32_t>(p));
+  } else if (f.type == 'F') {
     const double probe = f.size == 4 ? load<float>(p) : load<double>(p);
     if (std::isnan(probe)) {
       out += "nan";

@@ -79,9 +79,10 @@ PcdCloud every_type_cloud() {
   h.points = 15;
   h.viewpoint = {0.25, -1.5, 3, 0, 1, 0, 0};
   const std::vector<std::tuple<const char*, int, char, int>> spec{
-      {"f4", 4, 'F', 1}, {"f8", 8, 'F', 1}, {"u1", 1, 'U', 1},  {"u2", 2, 'U', 1},
-      {"u4", 4, 'U', 1}, {"u8", 8, 'U', 1}, {"i1", 1, 'I', 1},  {"i2", 2, 'I', 1},
-      {"i4", 4, 'I', 1}, {"i8", 8, 'I', 1}, {"vec", 4, 'F', 3}, {"hist", 2, 'U', 4}};
+      {"f4", 4, 'F', 1},  {"f8", 8, 'F', 1}, {"u1", 1, 'U', 1},  {"u2", 2, 'U', 1},
+      {"u4", 4, 'U', 1},  {"u8", 8, 'U', 1}, {"i1", 1, 'I', 1},  {"i2", 2, 'I', 1},
+      {"i4", 4, 'I', 1},  {"i8", 8, 'I', 1}, {"vec", 4, 'F', 3}, {"hist", 2, 'U', 4},
+      {"rgba", 4, 'F', 1}};
   std::size_t offset = 0;
   for (const auto& [name, size, type, count] : spec) {
     h.fields.push_back(PcdField{name, size, type, count, offset});
@@ -133,6 +134,12 @@ TEST(Pcd, EveryTypeRoundTripsExactlyInAllEncodings) {
 TEST(Pcd, IntegerExtremesSurviveAscii) {
   const PcdCloud c = every_type_cloud();
   const PcdCloud back = parse_pcd_raw(format_pcd(c, PcdEncoding::ascii), "t.pcd");
+  // A packed colour keeps its exact bits (random here: some are NaN or integral float patterns).
+  const std::size_t rgba = c.header.fields[12].offset;
+  for (std::size_t i = 0; i < c.header.points; ++i) {
+    const std::size_t at = i * c.header.point_step() + rgba;
+    EXPECT_EQ(std::memcmp(&c.data[at], &back.data[at], 4), 0) << i;
+  }
   // Random bytes cover the full range of every integer type; check the decoding is two's
   // complement.
   for (std::size_t i = 0; i < c.header.points; ++i) {
