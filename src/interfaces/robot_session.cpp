@@ -219,11 +219,13 @@ std::string RobotSession::handle_line(std::string_view line) {
   if (!authenticated_) {
     // Before authentication only HELLO is answered; nothing tells what else would be valid.
     if (cmd && std::holds_alternative<HelloCmd>(*cmd)) return hello(std::get<HelloCmd>(*cmd));
-    return desk_.refuse(id_, ErrorCode::kNotAuthenticated, "send HELLO <token> first");
+    return format_error(ErrorCode::kNotAuthenticated, "send HELLO <token> first");
   }
+  // Lines that are not commands are answered but not logged: a flood of them must not stall the
+  // server with a disk sync per line.
   if (!cmd) {
     const ParseError& e = std::get<ParseError>(parsed);
-    return desk_.refuse(id_, e.code, e.message);
+    return format_error(e.code, e.message);
   }
   if (const auto* h = std::get_if<HelloCmd>(cmd)) return hello(*h);
   if (std::holds_alternative<PickCmd>(*cmd)) return desk_.pick(id_);

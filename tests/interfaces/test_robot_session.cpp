@@ -215,9 +215,13 @@ TEST(RobotSession, EveryAcknowledgementIsLoggedBeforeTheReplyAndARestartResumes)
       EXPECT_EQ(records.back().kind, LogKind::kResult);
       EXPECT_EQ(records.back().ok, i == 0);
     }
-    EXPECT_EQ(s.feed("bogus\n").substr(0, 8), "ERR 400 ");
-    EXPECT_EQ(log.read_all().back().kind, LogKind::kRefusal);
-    EXPECT_EQ(log.read_all().back().code, 400);
+    const size_t before = log.read_all().size();
+    EXPECT_EQ(s.feed("bogus\n").substr(0, 8), "ERR 400 ");  // no command: not logged
+    EXPECT_EQ(s.feed("RESULT 77 OK\n").substr(0, 8), "ERR 404 ");
+    const auto records = log.read_all();
+    ASSERT_EQ(records.size(), before + 1);
+    EXPECT_EQ(records.back().kind, LogKind::kRefusal);
+    EXPECT_EQ(records.back().code, 404);
     open_id = parse_pick(s.feed("PICK\n")).first;  // never reported: the "robot" dies
   }
   PickLog log(db.path.string());

@@ -5,10 +5,11 @@
 // PickDesk is the one shared state of a server: the cell (PickService), the pick outstanding at
 // the robot, the ids and the pick log. RobotSession is one connection: it frames the byte stream
 // into lines, enforces authentication and answers each line through the desk. Every reply that
-// acknowledges something (PICK, EMPTY, HUMAN, RESULT's OK, an ERR) is stored in the pick log, when
-// there is one, before the reply is returned; when the log cannot store it, the reply is
-// `ERR 500` and nothing is acknowledged (a grasp that could not be logged is kept and handed out by
-// the next PICK).
+// acknowledges something (PICK, EMPTY, HUMAN, RESULT's OK) and every refusal of a command (ERR
+// 403, 404, 408, 409, 413, 500, 503) is stored in the pick log, when there is one, before the reply
+// is returned; when the log cannot store an acknowledgement, the reply is `ERR 500` and nothing is
+// acknowledged (a grasp that could not be logged is kept and handed out by the next PICK). Lines
+// that are no command at all (ERR 400, 422, and 401 before authentication) are only answered.
 
 #include <cstdint>
 #include <optional>
