@@ -51,7 +51,7 @@ TEST(Camera3d, ProjectionRoundTrip) {
       ++checked;
     }
   EXPECT_GT(checked, 5000);
-  // Looking down from 1.5 m: the image centre sees the box top at z = 180.
+  // Looking down from 2 m: the image centre sees the box top at z = 180.
   EXPECT_NEAR(f.cloud.at(240, 320).z(), 180.0, 1e-6);
   EXPECT_FALSE(cam.project(Vec3(0, 0, 2000)).has_value());  // behind the camera
 }
@@ -66,17 +66,17 @@ TEST(Camera3d, BoxTopWithinDepthNoise) {
       const Vec3& p = f.cloud.at(r, c);
       if (!OrganizedCloud::valid(p) || std::abs(p.x()) > 180 || std::abs(p.y()) > 130) continue;
       EXPECT_EQ(f.cloud.label[static_cast<size_t>(r * 640 + c)], 1u);
-      // depth 1320 mm: sigma 0.5 + 1.425e-6 z^2 = 3.0 mm, disparity step 5.5 mm
-      EXPECT_NEAR(p.z(), 180.0, 5 * 3.0 + 5.6);
+      // depth 1820 mm: sigma 0.5 + 1.425e-6 z^2 = 5.2 mm, disparity step 10.5 mm
+      EXPECT_NEAR(p.z(), 180.0, 5 * 5.2 + 10.6);
       sum += p.z() - 180.0;
       sum2 += (p.z() - 180.0) * (p.z() - 180.0);
       ++n;
     }
-  ASSERT_GT(n, 10000);
+  ASSERT_GT(n, 6000);
   const double mean = sum / n, sigma = std::sqrt(sum2 / n - mean * mean);
-  EXPECT_NEAR(mean, 0.0, 0.5);
-  EXPECT_GT(sigma, 2.5);
-  EXPECT_LT(sigma, 4.5);
+  EXPECT_NEAR(mean, 0.0, 1.0);
+  EXPECT_GT(sigma, 4.5);  // sqrt(5.2^2 + 10.5^2 / 12) = 6.0
+  EXPECT_LT(sigma, 7.5);
 }
 
 TEST(Camera3d, DepthIsQuantisedInDisparity) {
@@ -96,7 +96,7 @@ TEST(Camera3d, DepthIsQuantisedInDisparity) {
 }
 
 TEST(Camera3d, NoReturnAtSteepIncidence) {
-  // The box's -x face (x = 300) faces the camera at about 78 deg incidence.
+  // The box's -x face (x = 300) faces the camera at about 81 deg incidence.
   const Scene s = box_at(Vec3(500, 0, 90));
   auto face_points = [&](const CameraConfig& cfg) {
     const CameraFrame f = CameraSensor(cfg).capture(s);
@@ -114,13 +114,13 @@ TEST(Camera3d, NoReturnAtSteepIncidence) {
 TEST(Camera3d, NoReturnOutsideDepthRange) {
   const Scene s = box_at(Vec3(0, 0, 90));
   CameraConfig cfg = ideal_config();
-  cfg.max_depth_mm = 1400.0;  // box top at 1320, pallet at 1500
+  cfg.max_depth_mm = 1900.0;  // box top at 1820, pallet at 2000
   const CameraFrame f = CameraSensor(cfg).capture(s);
   for (const Vec3& p : f.cloud.points_mm)
     if (OrganizedCloud::valid(p)) {
       EXPECT_NEAR(p.z(), 180.0, 1e-6);
     }
-  EXPECT_GT(count_valid(f.cloud), 10000);
+  EXPECT_GT(count_valid(f.cloud), 6000);
   cfg.max_depth_mm = 1000.0;
   EXPECT_EQ(count_valid(CameraSensor(cfg).capture(s).cloud), 0);
 }
