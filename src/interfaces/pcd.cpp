@@ -26,13 +26,18 @@ constexpr long long kMaxDimension = 1LL << 31;
 // LZF's densest code is 3 bytes for a 264-byte back reference, so no valid block expands more.
 constexpr std::uint64_t kLzfMaxRatio = 88;
 
+/// Blank-separated tokens; like PCL, '\r' separates too (stray CRs in CRLF files).
+bool is_blank(char c) {
+  return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f';
+}
+
 std::vector<std::string_view> tokens(std::string_view line) {
   std::vector<std::string_view> out;
   size_t i = 0;
   while (i < line.size()) {
-    while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
+    while (i < line.size() && is_blank(line[i])) ++i;
     const size_t b = i;
-    while (i < line.size() && line[i] != ' ' && line[i] != '\t') ++i;
+    while (i < line.size() && !is_blank(line[i])) ++i;
     if (i > b) out.push_back(line.substr(b, i - b));
   }
   return out;
@@ -240,11 +245,33 @@ bool is_packed_colour(const PcdField& f) {
   return f.type == 'F' && f.size == 4 && (f.name == "rgb" || f.name == "rgba");
 }
 
+/// A float/double token; values too small for T round to a denormal or zero (as printf'ed
+/// denormals from other writers can be), values too large are refused.
+template <typename T>
+bool parse_float(const char* b, const char* e, std::uint8_t* out) {
+  T v = 0;
+  auto r = std::from_chars(b, e, v);
+  if (r.ec == std::errc::result_out_of_range) {
+    long double wide = 0;
+    r = std::from_chars(b, e, wide);
+    if (r.ec != std::errc() || std::abs(wide) > std::numeric_limits<T>::max()) return false;
+    v = static_cast<T>(wide);
+  } else if (r.ec != std::errc()) {
+    return false;
+  }
+  if (r.ptr != e) return false;
+  store(out, v);
+  return true;
+}
+
 /// Parses one ASCII token into the field's binary representation at `out`.
 bool parse_token(std::string_view tok, const PcdField& f, std::uint8_t* out) {
   const char* b = tok.data();
   const char* e = tok.data() + tok.size();
-  if (b != e && *b == '+') ++b;
+  if (b != e && *b == '+') {
+    ++b;
+    if (b != e && *b == '-') return false;  // "+-5"
+  }
   if (f.type == 'F') {
     if (is_packed_colour(f) && tok.find_first_of(".eEnN") == std::string_view::npos &&
         tok.front() != '-') {
@@ -254,18 +281,7 @@ bool parse_token(std::string_view tok, const PcdField& f, std::uint8_t* out) {
       store(out, bits);
       return true;
     }
-    if (f.size == 4) {
-      float v = 0;
-      const auto r = std::from_chars(b, e, v);
-      if (r.ec != std::errc() || r.ptr != e) return false;
-      store(out, v);
-    } else {
-      double v = 0;
-      const auto r = std::from_chars(b, e, v);
-      if (r.ec != std::errc() || r.ptr != e) return false;
-      store(out, v);
-    }
-    return true;
+    return f.size == 4 ? parse_float<float>(b, e, out) : parse_float<double>(b, e, out);
   }
   if (f.type == 'U') {
     std::uint64_t v = 0;
