@@ -65,23 +65,19 @@ sim::Scene layered(int layers) {
   return s;
 }
 
-struct CellRig {
-  CellConfig cell = CellConfig::paper_setup();
-  sim::Scene scene;
-  sim::SimRobot robot{cell.workspace, cell.motion,
-                      cell.T_base_pallet* tool_down_pose(Vec3(0, 600, 700), 0)};
-  sim::SimGripper gripper{cell.gripper, sim::CellTruth::from(cell), robot, scene};
-  sim::SimLineScanner scanner{sim::LmsConfig::lms200_paper(), sim::CellTruth::from(cell), robot,
-                              scene};
-  explicit CellRig(sim::Scene s) : scene(std::move(s)) {}
+struct CellRig : sim::SimCell {
+  explicit CellRig(sim::Scene s)
+      : SimCell(CellConfig::paper_setup(), std::move(s),
+                sim::CellTruth::from(CellConfig::paper_setup())) {}
+  sim::SimLineScanner& scanner = line_scanner;
 };
 
 TEST(Layer2dFlow, FirstScanHeightIsEquationOne) {
   CellRig run(sim::Scene{});
-  Layer2dFlow flow(run.cell, {}, run.robot, run.gripper, run.scanner,
+  Layer2dFlow flow(run.config, {}, run.robot, run.gripper, run.scanner,
                    [](const PolarScan&) { return std::vector<LayerCorner>{}; });
   // T_h = Hh_max + H_p - L_h / 2 above the ground = 750 + 1000 - 75; pallet frame: minus H_p.
-  EXPECT_DOUBLE_EQ(flow.first_scan_height() + run.cell.base_height_mm, 750.0 + 1000.0 - 75.0);
+  EXPECT_DOUBLE_EQ(flow.first_scan_height() + run.config.base_height_mm, 750.0 + 1000.0 - 75.0);
   const Iso3 T = flow.scan_pose(500.0, 0);
   EXPECT_NEAR(T.linear().col(2).z(), 1.0, 1e-12);  // z_s up: scan plane parallel to the ground
   // y_s at 45 deg to the pallet sides, 300 mm off the corner.
@@ -91,7 +87,7 @@ TEST(Layer2dFlow, FirstScanHeightIsEquationOne) {
 
 TEST(Layer2dFlow, EmptyPalletDescendsLayerByLayerThenStops) {
   CellRig run(sim::Scene{});
-  Layer2dFlow flow(run.cell, {}, run.robot, run.gripper, run.scanner,
+  Layer2dFlow flow(run.config, {}, run.robot, run.gripper, run.scanner,
                    [](const PolarScan&) { return std::vector<LayerCorner>{}; });
   EXPECT_TRUE(std::holds_alternative<PalletEmpty>(flow.next_pick()));
   int descents = 0;
@@ -103,7 +99,7 @@ TEST(Layer2dFlow, EmptyPalletDescendsLayerByLayerThenStops) {
 
 TEST(Layer2dFlow, NoCornerMeansTwoReviewMovesThenIntervention) {
   CellRig run(layered(1));
-  Layer2dFlow flow(run.cell, {}, run.robot, run.gripper, run.scanner,
+  Layer2dFlow flow(run.config, {}, run.robot, run.gripper, run.scanner,
                    [](const PolarScan&) { return std::vector<LayerCorner>{}; });
   const NextPick n = flow.next_pick();
   ASSERT_TRUE(std::holds_alternative<HumanIntervention>(n));
@@ -125,9 +121,10 @@ TEST(Layer2dFlow, UnloadsEveryBoxWithTheOrientationTest) {
                       Quat(Eigen::AngleAxisd(kPi / 2, Vec3::UnitZ())));
     }
     const int count = turned ? 8 : 12;
-    Layer2dFlow flow(run.cell, {}, run.robot, run.gripper, run.scanner,
+    Layer2dFlow flow(run.config, {}, run.robot, run.gripper, run.scanner,
                      TruthDetector{run.scene, run.scanner});
-    const auto result = sim::unload(flow, flow.log(), run.cell, run.robot, run.gripper, run.scene);
+    const auto result =
+        sim::unload(flow, flow.log(), run.config, run.robot, run.gripper, run.scene);
     EXPECT_TRUE(result.pallet_empty);
     EXPECT_EQ(result.picked, count) << "turned " << turned;
     EXPECT_EQ(result.failed, 0);
@@ -149,9 +146,9 @@ TEST(Layer2dFlow, UnloadsEveryBoxWithTheOrientationTest) {
 
 TEST(Layer2dFlow, SideLengthEvidenceSkipsTheTest) {
   CellRig run(layered(1));
-  Layer2dFlow flow(run.cell, {}, run.robot, run.gripper, run.scanner,
+  Layer2dFlow flow(run.config, {}, run.robot, run.gripper, run.scanner,
                    TruthDetector{run.scene, run.scanner, true});
-  const auto result = sim::unload(flow, flow.log(), run.cell, run.robot, run.gripper, run.scene);
+  const auto result = sim::unload(flow, flow.log(), run.config, run.robot, run.gripper, run.scene);
   EXPECT_EQ(result.picked, 6);
   for (const auto& s : flow.log().steps())
     if (s.kind == StepKind::kTest) {
@@ -161,7 +158,7 @@ TEST(Layer2dFlow, SideLengthEvidenceSkipsTheTest) {
 
 TEST(Layer2dFlow, ProtocolMisuseThrows) {
   CellRig run(layered(1));
-  Layer2dFlow flow(run.cell, {}, run.robot, run.gripper, run.scanner,
+  Layer2dFlow flow(run.config, {}, run.robot, run.gripper, run.scanner,
                    TruthDetector{run.scene, run.scanner});
   const NextPick n = flow.next_pick();
   ASSERT_TRUE(std::holds_alternative<Grasp>(n));
