@@ -16,22 +16,16 @@
 #include "depal/interfaces/cola.hpp"
 #include "depal/interfaces/error.hpp"
 #include "depal/interfaces/lms2xx.hpp"
-#include "depal/interfaces/scan_csv.hpp"
 #include "depal/interfaces/text.hpp"
+#include "scan_export.hpp"
 
 namespace depal::cli {
 
 namespace {
 
-struct Converted {
-  std::vector<PolarScan> scans;
-  std::vector<nlohmann::json> headers;  ///< one per scan
-  nlohmann::json summary;               ///< format-specific counts (skipped messages/frames, ...)
-};
-
-Converted convert_carmen(const std::string& path) {
+ScanSet convert_carmen(const std::string& path) {
   io::CarmenLog log = io::read_carmen_log(path);
-  Converted c;
+  ScanSet c;
   for (io::CarmenScan& s : log.scans) {
     c.headers.push_back(io::carmen_header_json(s));
     c.scans.push_back(std::move(s.scan));
@@ -61,7 +55,7 @@ void warn_skipped(const std::string& in, const std::vector<io::sick::FrameIssue>
   if (skipped.size() > kShown) std::cerr << "  ...\n";
 }
 
-Converted convert_cola(const std::string& path, bool binary) {
+ScanSet convert_cola(const std::string& path, bool binary) {
   const std::string bytes = io::read_file(path);
   const io::sick::ColaDecodeResult r =
       binary ? io::sick::decode_cola_b(bytes_of(bytes)) : io::sick::decode_cola_a(bytes_of(bytes));
@@ -71,7 +65,7 @@ Converted convert_cola(const std::string& path, bool binary) {
                              std::to_string(r.skipped.size()) + " damaged frames, " +
                              std::to_string(r.garbage_bytes) + " bytes outside frames)");
   warn_skipped(path, r.skipped);
-  Converted c;
+  ScanSet c;
   for (std::size_t i = 0; i < r.scans.size(); ++i) {
     nlohmann::json h = io::sick::lmd_header_json(r.scans[i]);
     // A retransmitted copy (same counters, same values) is kept but marked.
@@ -95,7 +89,7 @@ Converted convert_cola(const std::string& path, bool binary) {
   return c;
 }
 
-Converted convert_lms2xx(const std::string& path, const io::sick::Lms2xxConfig& config) {
+ScanSet convert_lms2xx(const std::string& path, const io::sick::Lms2xxConfig& config) {
   const std::string bytes = io::read_file(path);
   const io::sick::Lms2xxDecodeResult r = io::sick::decode_lms2xx(bytes_of(bytes));
   if (r.scans.empty() && r.other_telegrams.empty())
@@ -103,7 +97,7 @@ Converted convert_lms2xx(const std::string& path, const io::sick::Lms2xxConfig& 
                          "no LMS2xx telegram with a valid CRC found (" +
                              std::to_string(r.skipped.size()) + " damaged)");
   warn_skipped(path, r.skipped);
-  Converted c;
+  ScanSet c;
   for (std::size_t i = 0; i < r.scans.size(); ++i) {
     nlohmann::json h = io::sick::lms2xx_header_json(r.scans[i]);
     h["byte_offset"] = r.scan_offsets[i];
@@ -126,15 +120,9 @@ Converted convert_lms2xx(const std::string& path, const io::sick::Lms2xxConfig& 
   return c;
 }
 
-std::string scan_file_name(size_t index) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "scan_%04zu.csv", index);
-  return buf;
-}
-
 int run_convert(const std::string& format, const std::string& in, const std::string& out_dir,
                 const io::sick::Lms2xxConfig& lms2xx) {
-  Converted c;
+  ScanSet c;
   if (format == "carmen") {
     c = convert_carmen(in);
   } else if (format == "cola-b" || format == "cola-a") {
@@ -144,21 +132,7 @@ int run_convert(const std::string& format, const std::string& in, const std::str
   } else {
     throw std::invalid_argument("unknown --format '" + format + "'");
   }
-  nlohmann::json scans = nlohmann::json::array();
-  for (size_t i = 0; i < c.scans.size(); ++i) {
-    const std::string file = scan_file_name(i);
-    io::write_scan_csv(out_dir + "/" + file, c.scans[i]);
-    nlohmann::json h = c.headers[i];
-    h["index"] = i;
-    h["file"] = file;
-    scans.push_back(std::move(h));
-  }
-  nlohmann::json doc = {{"format", format},
-                        {"source", in},
-                        {"scan_count", c.scans.size()},
-                        {"summary", c.summary},
-                        {"scans", std::move(scans)}};
-  io::write_file_atomic(out_dir + "/scans.json", doc.dump(2) + "\n");
+  write_scan_set(out_dir, format, in, c);
   std::cerr << "depal convert: " << c.scans.size() << " scans from " << in << " -> " << out_dir
             << "\n";
   return kExitOk;
