@@ -425,26 +425,8 @@ std::string header_text(const PcdHeader& h, PcdEncoding encoding) {
   return s;
 }
 
-}  // namespace
-
-std::size_t PcdHeader::point_step() const {
-  std::size_t s = 0;
-  for (const PcdField& f : fields) s += f.bytes();
-  return s;
-}
-
-int PcdHeader::find(std::string_view name) const {
-  for (size_t i = 0; i < fields.size(); ++i)
-    if (fields[i].name == name) return static_cast<int>(i);
-  return -1;
-}
-
-double PcdCloud::value(std::size_t point, int field, int element) const {
-  const PcdField& f = header.fields.at(static_cast<size_t>(field));
-  if (point >= header.points || element < 0 || element >= f.count)
-    throw std::out_of_range("PcdCloud::value");
-  const std::uint8_t* p =
-      data.data() + point * header.point_step() + f.offset + static_cast<size_t>(element * f.size);
+/// One element of field f at p, as double.
+double decode(const PcdField& f, const std::uint8_t* p) {
   switch (f.type) {
     case 'F':
       return f.size == 4 ? static_cast<double>(load<float>(p)) : load<double>(p);
@@ -471,6 +453,28 @@ double PcdCloud::value(std::size_t point, int field, int element) const {
           return static_cast<double>(load<std::int64_t>(p));
       }
   }
+}
+
+}  // namespace
+
+std::size_t PcdHeader::point_step() const {
+  std::size_t s = 0;
+  for (const PcdField& f : fields) s += f.bytes();
+  return s;
+}
+
+int PcdHeader::find(std::string_view name) const {
+  for (size_t i = 0; i < fields.size(); ++i)
+    if (fields[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+double PcdCloud::value(std::size_t point, int field, int element) const {
+  const PcdField& f = header.fields.at(static_cast<size_t>(field));
+  if (point >= header.points || element < 0 || element >= f.count)
+    throw std::out_of_range("PcdCloud::value");
+  return decode(f, data.data() + point * header.point_step() + f.offset +
+                       static_cast<size_t>(element * f.size));
 }
 
 PcdCloud parse_pcd_raw(std::string_view bytes, const std::string& name) {
@@ -526,11 +530,18 @@ OrganizedCloud parse_pcd(std::string_view bytes, const std::string& name) {
   cloud.points_mm.resize(h.points);
   if (label >= 0) cloud.label.resize(h.points);
   const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::size_t step = h.point_step();
+  const PcdField& fx = h.fields[static_cast<size_t>(xyz[0])];
+  const PcdField& fy = h.fields[static_cast<size_t>(xyz[1])];
+  const PcdField& fz = h.fields[static_cast<size_t>(xyz[2])];
+  const PcdField* fl = label >= 0 ? &h.fields[static_cast<size_t>(label)] : nullptr;
   for (std::size_t i = 0; i < h.points; ++i) {
-    Vec3 p(raw.value(i, xyz[0]), raw.value(i, xyz[1]), raw.value(i, xyz[2]));
+    const std::uint8_t* rec = raw.data.data() + i * step;
+    const Vec3 p(decode(fx, rec + fx.offset), decode(fy, rec + fy.offset),
+                 decode(fz, rec + fz.offset));
     cloud.points_mm[i] = p.allFinite() ? Vec3(1000.0 * p) : Vec3(nan, nan, nan);
-    if (label >= 0) {
-      const double l = raw.value(i, label);
+    if (fl) {
+      const double l = decode(*fl, rec + fl->offset);
       if (l < 0)
         throw InputError(name, 0,
                          "negative label " + std::to_string(l) + " at point " + std::to_string(i));
