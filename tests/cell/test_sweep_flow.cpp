@@ -4,30 +4,12 @@
 
 #include "depal/cell/sweep_flow.hpp"
 #include "depal/geometry/pose.hpp"
+#include "depal/sim/oracle_perception.hpp"
 #include "depal/sim/scenes3d.hpp"
 #include "depal/sim/unload.hpp"
 
 namespace depal::cell {
 namespace {
-
-// Test double for issue 3's detector, from the simulator's truth: every box that shows in at
-// least 200 pixels of the image, at its true pose. It tests the flow's decisions.
-struct TruthDetector {
-  const sim::Scene& scene;
-  std::vector<BoxDetection> operator()(const OrganizedCloud& cloud) const {
-    std::map<int, int> pixels;
-    for (size_t i = 0; i < cloud.label.size(); ++i)
-      if (cloud.label[i] > 0 && OrganizedCloud::valid(cloud.points_mm[i]))
-        ++pixels[static_cast<int>(cloud.label[i]) - 1];
-    std::vector<BoxDetection> out;
-    for (const auto& [index, n] : pixels) {
-      if (n < 200) continue;
-      const auto& b = scene.boxes[static_cast<size_t>(index)];
-      out.push_back({b.box.T_world_box, b.box.size_mm, b.model, true, 1.0});
-    }
-    return out;
-  }
-};
 
 CellConfig rig_config(const sim::Scene& s) {
   CellConfig c = CellConfig::paper_setup();
@@ -54,7 +36,7 @@ TEST(TopFace, FindsTheUpwardFaceOfAnyBoxOrientation) {
 
 TEST(Sweep3dFlow, EmptyPalletIsEmpty) {
   CellRig rig(sim::Scene{});
-  Sweep3dFlow flow(rig.config, {}, rig.robot, rig.scanner, TruthDetector{rig.scene});
+  Sweep3dFlow flow(rig.config, {}, rig.robot, rig.scanner, sim::oracle_sweep_detector(rig.scene));
   EXPECT_TRUE(std::holds_alternative<PalletEmpty>(flow.next_pick()));
   EXPECT_EQ(flow.log().steps().back().kind, StepKind::kEmpty);
 }
@@ -66,7 +48,7 @@ TEST(Sweep3dFlow, UnloadsJumbledPilesTopDown) {
   for (std::uint64_t seed : {1u, 2u}) {
     CellRig rig(sim::generate_scene(sim::SceneKind::jumbled, gen, seed));
     const int boxes = static_cast<int>(rig.scene.boxes.size());
-    Sweep3dFlow flow(rig.config, {}, rig.robot, rig.scanner, TruthDetector{rig.scene});
+    Sweep3dFlow flow(rig.config, {}, rig.robot, rig.scanner, sim::oracle_sweep_detector(rig.scene));
     const auto r = sim::unload(flow, flow.log(), rig.config, rig.robot, rig.gripper, rig.scene);
     EXPECT_TRUE(r.pallet_empty) << (r.intervention_reasons.empty() ? ""
                                                                    : r.intervention_reasons[0]);
@@ -86,7 +68,7 @@ TEST(Sweep3dFlow, UnverifiedDetectionsAreNeverActedOn) {
   gen.jumbled_box_count = 3;
   CellRig rig(sim::generate_scene(sim::SceneKind::jumbled, gen, 5));
   Sweep3dFlow flow(rig.config, {}, rig.robot, rig.scanner, [&](const OrganizedCloud& c) {
-    auto d = TruthDetector{rig.scene}(c);
+    auto d = sim::oracle_sweep_detector(rig.scene)(c);
     for (auto& b : d) b.verified = false;
     return d;
   });
