@@ -16,6 +16,7 @@
 #include "depal/interfaces/cola.hpp"
 #include "depal/interfaces/error.hpp"
 #include "depal/interfaces/lms2xx.hpp"
+#include "depal/interfaces/pcap_json.hpp"
 #include "depal/interfaces/text.hpp"
 #include "scan_export.hpp"
 
@@ -55,16 +56,18 @@ void warn_skipped(const std::string& in, const std::vector<io::sick::FrameIssue>
   if (skipped.size() > kShown) std::cerr << "  ...\n";
 }
 
-ScanSet convert_cola(const std::string& path, bool binary) {
-  const std::string bytes = io::read_file(path);
+// `bytes` is the scanner's byte stream (raw capture, or the payloads of a JSON capture).
+ScanSet convert_cola(const std::string& path, std::span<const std::uint8_t> bytes, bool binary) {
   const io::sick::ColaDecodeResult r =
-      binary ? io::sick::decode_cola_b(bytes_of(bytes)) : io::sick::decode_cola_a(bytes_of(bytes));
+      binary ? io::sick::decode_cola_b(bytes) : io::sick::decode_cola_a(bytes);
   if (r.scans.empty() && r.other_telegrams.empty())
     throw io::InputError(path, 0,
                          std::string("no CoLa-") + (binary ? "B" : "A") + " telegram found (" +
                              std::to_string(r.skipped.size()) + " damaged frames, " +
                              std::to_string(r.garbage_bytes) + " bytes outside frames)");
   warn_skipped(path, r.skipped);
+  if (r.scans.empty())
+    std::cerr << "depal convert: warning: no LMDscandata telegram in " << path << "\n";
   ScanSet c;
   for (std::size_t i = 0; i < r.scans.size(); ++i) {
     nlohmann::json h = io::sick::lmd_header_json(r.scans[i]);
@@ -126,7 +129,16 @@ int run_convert(const std::string& format, const std::string& in, const std::str
   if (format == "carmen") {
     c = convert_carmen(in);
   } else if (format == "cola-b" || format == "cola-a") {
-    c = convert_cola(in, format == "cola-b");
+    const std::string bytes = io::read_file(in);
+    c = convert_cola(in, bytes_of(bytes), format == "cola-b");
+  } else if (format == "pcap-json") {
+    const io::sick::PcapJsonPayloads cap = io::sick::parse_pcap_json(io::read_file(in), in);
+    // CoLa-B frames start with 02 02 02 02; CoLa-A ones with a single STX.
+    const auto& b = cap.bytes;
+    const bool binary = b.size() >= 4 && b[0] == 2 && b[1] == 2 && b[2] == 2 && b[3] == 2;
+    c = convert_cola(in, b, binary);
+    c.summary["dialect"] = binary ? "cola-b" : "cola-a";
+    c.summary["packets"] = cap.packets;
   } else if (format == "lms2xx") {
     c = convert_lms2xx(in, lms2xx);
   } else {
@@ -146,7 +158,7 @@ const bool registered = register_command(
       auto out_dir = std::make_shared<std::string>();
       app.add_option("--format", *format, "Input format")
           ->required()
-          ->check(CLI::IsMember({"carmen", "cola-b", "cola-a", "lms2xx"}));
+          ->check(CLI::IsMember({"carmen", "cola-b", "cola-a", "lms2xx", "pcap-json"}));
       app.add_option("--in", *in, "Input file")->required();
       app.add_option("--out-dir", *out_dir, "Output folder for scan_NNNN.csv and scans.json")
           ->required();
