@@ -25,6 +25,13 @@ CameraConfig ideal_config() {
   return c;
 }
 
+/// A quarter-resolution camera (160 x 120, same field of view) keeps the tests fast where the
+/// full image adds nothing.
+CameraConfig quarter(CameraConfig c) {
+  c.intrinsics = CameraIntrinsics{160, 120, 131.25, 131.25, 79.5, 59.5};
+  return c;
+}
+
 int count_valid(const OrganizedCloud& c) {
   int n = 0;
   for (const Vec3& p : c.points_mm) n += OrganizedCloud::valid(p);
@@ -80,7 +87,7 @@ TEST(Camera3d, BoxTopWithinDepthNoise) {
 }
 
 TEST(Camera3d, DepthIsQuantisedInDisparity) {
-  CameraConfig cfg = ideal_config();
+  CameraConfig cfg = quarter(ideal_config());
   cfg.disparity_baseline_mm = 75.0;
   const CameraFrame f = CameraSensor(cfg).capture(box_at(Vec3(0, 0, 90)));
   const double fb = cfg.intrinsics.fx * 75.0;
@@ -92,7 +99,7 @@ TEST(Camera3d, DepthIsQuantisedInDisparity) {
     EXPECT_NEAR(steps, std::round(steps), 1e-6);
     ++n;
   }
-  EXPECT_GT(n, 100000);
+  EXPECT_GT(n, 160 * 120 / 2);
 }
 
 TEST(Camera3d, NoReturnAtSteepIncidence) {
@@ -105,29 +112,29 @@ TEST(Camera3d, NoReturnAtSteepIncidence) {
       n += OrganizedCloud::valid(p) && std::abs(p.x() - 300.0) < 1e-6 && p.z() > 5 && p.z() < 175;
     return n;
   };
-  CameraConfig cfg = ideal_config();
+  CameraConfig cfg = quarter(ideal_config());
   EXPECT_EQ(face_points(cfg), 0);
   cfg.max_incidence_deg = 89.0;
-  EXPECT_GT(face_points(cfg), 50);
+  EXPECT_GT(face_points(cfg), 10);
 }
 
 TEST(Camera3d, NoReturnOutsideDepthRange) {
   const Scene s = box_at(Vec3(0, 0, 90));
-  CameraConfig cfg = ideal_config();
+  CameraConfig cfg = quarter(ideal_config());
   cfg.max_depth_mm = 1900.0;  // box top at 1820, pallet at 2000
   const CameraFrame f = CameraSensor(cfg).capture(s);
   for (const Vec3& p : f.cloud.points_mm)
     if (OrganizedCloud::valid(p)) {
       EXPECT_NEAR(p.z(), 180.0, 1e-6);
     }
-  EXPECT_GT(count_valid(f.cloud), 6000);
+  EXPECT_GT(count_valid(f.cloud), 300);
   cfg.max_depth_mm = 1000.0;
   EXPECT_EQ(count_valid(CameraSensor(cfg).capture(s).cloud), 0);
 }
 
 TEST(Camera3d, MixedPixelsAtDepthEdges) {
   const Scene s = box_at(Vec3(0, 0, 90));
-  CameraConfig cfg = ideal_config();
+  CameraConfig cfg = quarter(ideal_config());
   auto mixed = [&](const CameraConfig& c) {
     int n = 0;
     for (const Vec3& p : CameraSensor(c).capture(s).cloud.points_mm) {
@@ -141,18 +148,18 @@ TEST(Camera3d, MixedPixelsAtDepthEdges) {
   };
   EXPECT_EQ(mixed(cfg), 0);
   cfg.footprint_samples = 3;
-  EXPECT_GT(mixed(cfg), 100);
+  EXPECT_GT(mixed(cfg), 20);
 }
 
 TEST(Camera3d, DeterministicForSameSeed) {
   const Scene s = box_at(Vec3(0, 0, 90));
-  CameraConfig cfg;
+  CameraConfig cfg = quarter(CameraConfig{});
   const CameraFrame a = CameraSensor(cfg).capture(s), b = CameraSensor(cfg).capture(s);
   cfg.seed = 2;
   const CameraFrame c = CameraSensor(cfg).capture(s);
   test::expect_identical_clouds(a.cloud, b.cloud);
   const int differ = test::differing_pixels(a.cloud, c.cloud);
-  EXPECT_GT(differ, 10000);
+  EXPECT_GT(differ, 500);
 }
 
 TEST(Camera3d, RejectsBadConfig) {
