@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "depal/geometry/box.hpp"
+#include "depal/geometry/box_overlap.hpp"
 #include "depal/geometry/pose.hpp"
 
 namespace depal::cell {
@@ -19,20 +20,10 @@ std::string fmt(const char* f, double a, double b = 0.0, double c = 0.0) {
   return buf;
 }
 
-/// Footprints (xy rectangles of the box corners) closer than `gap` to each other.
-bool footprints_near(const BoxDetection& a, const BoxDetection& b, double gap) {
-  OrientedBox ga{a.T_pallet_box, a.size_mm + Vec3::Constant(2.0 * gap)};
-  const OrientedBox bb{b.T_pallet_box, b.size_mm};
-  // Conservative: any corner or the centre of one inside the other (grown), either way round.
-  OrientedBox gb{b.T_pallet_box, b.size_mm + Vec3::Constant(2.0 * gap)};
-  const OrientedBox ab{a.T_pallet_box, a.size_mm};
-  auto touches = [](const OrientedBox& grown, const OrientedBox& other) {
-    if (grown.contains(other.centre())) return true;
-    for (const Vec3& c : other.corners_world())
-      if (grown.contains(c)) return true;
-    return false;
-  };
-  return touches(ga, bb) || touches(gb, ab);
+/// The two detected boxes come within `gap` of each other (separating-axis distance).
+bool boxes_near(const BoxDetection& a, const BoxDetection& b, double gap) {
+  return sat_separation(OrientedBox{a.T_pallet_box, a.size_mm},
+                        OrientedBox{b.T_pallet_box, b.size_mm}) < gap;
 }
 
 }  // namespace
@@ -137,7 +128,7 @@ Sweep3dFlow::Choice Sweep3dFlow::choose() {
     for (size_t j = 0; j < detections_.size() && why.empty(); ++j) {
       if (j == i) continue;
       const TopFace g = top_face(detections_[j].T_pallet_box, detections_[j].size_mm);
-      if (g.centre.z() > f.centre.z() + 5.0 && footprints_near(d, detections_[j], 5.0))
+      if (g.centre.z() > f.centre.z() + 5.0 && boxes_near(d, detections_[j], 5.0))
         why = "another detected box lies on it";
     }
     Iso3 T = Iso3::Identity();
@@ -233,7 +224,7 @@ void Sweep3dFlow::report_result(std::uint64_t id, bool ok, std::optional<double>
     detections_.erase(detections_.begin() + outstanding_index_);
     bool disturbed = false;
     for (const BoxDetection& d : detections_)
-      disturbed = disturbed || footprints_near(picked, d, config_.clearance_mm);
+      disturbed = disturbed || boxes_near(picked, d, config_.clearance_mm);
     if (disturbed || detections_.empty()) {
       image_valid_ = false;
       detail += detections_.empty() ? "; image used up: re-sweep"

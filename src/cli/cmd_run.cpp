@@ -37,7 +37,8 @@ int run_run(const RunOptions& o) {
   std::string report_path;
   if (!o.report.empty()) {
     io::ReportInput in;
-    in.title = o.mode + " unloading of " + std::filesystem::path(o.scene).filename().string();
+    in.title = o.mode + " unloading of " + std::filesystem::path(o.scene).filename().string() +
+               " (" + o.perception + " perception)";
     in.scene = &finished.cell->scene;
     in.result = &r;
     in.log = finished.log;
