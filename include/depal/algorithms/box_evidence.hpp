@@ -1,0 +1,87 @@
+#pragma once
+// What the range image says about a hypothesised box: the strengthened part of the verification
+// (beyond paper 000). The pixels whose rays meet the box (grown by a margin) are found by a flood
+// fill from a seed pixel and classified along their rays:
+//   * support: the point lies on the box's visible surface (within the tolerance);
+//   * contradiction: the ray passed through the box's (shrunk) volume - the box cannot be there;
+//   * occluder: the point lies in front of the box; over the grasp face it means "on top".
+// On the grasp face (the face whose outward normal is nearest up) it also measures the coverage,
+// a plane fit (the paper's plane-fit test) and, for each of its four sides, how much of the side
+// is backed by a height discontinuity just outside it (edges must be real, so touching boxes of
+// the same height are refused instead of guessed).
+
+#include <array>
+#include <optional>
+#include <vector>
+
+#include "depal/geometry/box.hpp"
+#include "depal/geometry/fit.hpp"
+#include "depal/geometry/scan.hpp"
+
+namespace depal::algo {
+
+struct EvidenceConfig {
+  double surface_tolerance_mm = 15.0;  ///< |distance along the ray| to the surface for support
+  double margin_mm = 15.0;             ///< region = box grown by this; contradictions: shrunk by it
+  double coverage_cell_mm = 15.0;      ///< grid cell for the grasp face coverage
+  double side_band_mm = 15.0;          ///< a side point lies within this (inward) of the side
+  double side_outward_mm = 6.0;        ///< ... or this far outside it (pose uncertainty)
+  double side_step_mm = 20.0;          ///< height step just outside the face that marks a real side
+  double riser_beyond_mm = 15.0;       ///< a step up must lie at most this far beyond the side
+  int side_search_px = 3;              ///< pixels searched outward for the first valid one
+  double side_bin_mm = 20.0;           ///< bin length for the side support fraction
+  int max_region_pixels = 400000;      ///< flood fill bound
+  int seed_window_px = 6;              ///< seeds searched within this of the seed pixel
+};
+
+/// Reusable buffers (sized to the image on first use); not shared between threads.
+struct EvidenceWorkspace {
+  std::vector<int> stamp;  ///< per pixel: id of the last measurement that visited it
+  std::vector<char> face;  ///< per pixel: 1 = grasp-face support in the current measurement
+  std::vector<int> queue;
+  std::vector<int> face_pixels;
+  std::vector<Vec3> points;
+  std::vector<char> cells;
+  int id = 0;
+};
+
+struct BoxEvidence {
+  bool seeded = false;              ///< a seed pixel was found near the seed position
+  int region_pixels = 0;            ///< pixels whose rays meet the grown box
+  int support = 0;                  ///< points on the box's visible surface
+  int contradictions = 0;           ///< rays through the shrunk box volume
+  int on_top = 0;                   ///< occluders in front of the grasp face
+  int grasp_face = 0;               ///< 0..5 = -x, +x, -y, +y, -z, +z of the box frame
+  int face_points = 0;              ///< support points on the grasp face
+  double coverage = 0.0;            ///< fraction of grasp-face grid cells with a support point
+  std::optional<Plane> face_plane;  ///< least-squares plane of the grasp-face support points
+  std::array<double, 4>
+      side_support{};  ///< per side (-a, +a, -b, +b of the face): fraction of bins
+  /// Side points in face coordinates (u along the face's first axis, v along the second, mm from
+  /// the face centre), for the pose refinement.
+  std::array<std::vector<Vec2>, 4> side_points;
+  double contradiction_fraction() const {
+    return support + contradictions > 0 ? double(contradictions) / (support + contradictions) : 1.0;
+  }
+  double min_side_support() const;
+};
+
+/// Index (0..5) of the box face whose outward normal is nearest +z (up).
+int grasp_face_of(const OrientedBox& box);
+/// The face's two in-plane box axes (a < b) and its outward normal.
+struct FaceFrame {
+  int axis;     ///< normal axis
+  double sign;  ///< +1 or -1
+  int a, b;     ///< in-plane axes
+  Vec3 centre, normal, u, v;
+  Vec2 half;  ///< half sizes along u, v
+};
+FaceFrame face_frame(const OrientedBox& box, int face);
+
+/// `cloud` is in the detection frame (z up); viewpoint nullopt = parallel rays along -z.
+/// seed_pixel is (col, row).
+BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, const Vec2& seed_pixel,
+                        const std::optional<Vec3>& viewpoint, const EvidenceConfig& config,
+                        EvidenceWorkspace& ws);
+
+}  // namespace depal::algo

@@ -1,0 +1,111 @@
+#pragma once
+// Hypothesis generation and verification (paper 000, section 2.4, Figs. 5 and 6), strengthened.
+//
+// For every scene vertex (highest first) and every model LFS (largest face first) a pose
+// hypothesis is formed (box_hypothesis.hpp) and verified:
+//   paper:  adjacent vertices (closer than the largest model diagonal) are back-transformed into
+//           the model frame, V_M^a = R^-1 (V_S^a - t), and compatible when their direction is on
+//           the model's feature sphere; two compatible vertices sharing no edge with each other or
+//           the generating vertex verify a box, two compatible (or one diagonal) a surface, one
+//           sharing an edge needs the plane-fit test; none: rejected;
+//   added:  compatible vertices must also lie near the model vertex with matching edge
+//           directions, and the range image
+//           must agree (box_evidence.hpp): no rays through the box volume, the grasp face seen,
+//           planar and bounded by real height steps on all four sides. The pose is then refined
+//           from the grasp face's plane and sides and verified again with the refined pose.
+// A verified box's compatible vertices leave the list (paper), and so do vertices at its corners.
+// Every refusal is counted by reason.
+
+#include <array>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "depal/algorithms/box_evidence.hpp"
+#include "depal/algorithms/box_hypothesis.hpp"
+
+namespace depal::algo {
+
+enum class BoxKind { kBox, kSurface };
+
+enum class Rejection {
+  kNoCompatibleVertex,  ///< paper: no compatible adjacent vertex
+  kNoSeed,              ///< no pixel of the image meets the hypothesised box near the vertex
+  kContradiction,       ///< rays pass through the box's volume
+  kCoverage,            ///< too little of the grasp face is seen
+  kPlaneFit,            ///< grasp face points are not planar / not parallel to the face
+  kSideSupport,         ///< a side of the grasp face has no height step outside it
+  kRefinement,          ///< the refinement moved the pose too far
+  kOverlap,             ///< the box overlaps a box verified before
+  kCount
+};
+const char* to_string(Rejection r);
+
+struct RecognitionConfig {
+  double sphere_angle_deg = 10.0;       ///< feature-sphere compatibility (paper)
+  double vertex_distance_mm = 40.0;     ///< back-transformed vertex to the model vertex (added)
+  double vertex_edge_angle_deg = 20.0;  ///< adjacent vertex edges vs the model's edges (added)
+  bool paper_vertex_gate = true;        ///< false: also test hypotheses without compatible vertex
+  EvidenceConfig evidence;
+  double max_contradiction_fraction = 0.02;
+  double min_coverage = 0.6;  ///< of the grasp face's grid cells
+  double max_plane_rms_mm = 8.0;
+  double max_plane_angle_deg = 3.0;        ///< fitted plane vs the refined grasp face normal
+  double max_hypothesis_angle_deg = 12.0;  ///< ... vs the unrefined hypothesis (vertex edges)
+  double min_side_support = 0.5;           ///< of every side's bins
+  int on_top_min_pixels = 8;               ///< occluders over the grasp face that make it "covered"
+  int refine_iterations = 3;
+  /// Extra side search distance for the unrefined hypothesis (its pose error), mm.
+  double hypothesis_slack_mm = 25.0;
+  double side_bias_mm = 2.5;  ///< side points lie this far inside the true side (mean)
+  double max_refine_shift_mm = 25.0;
+  double max_refine_rotation_deg = 6.0;
+  double overlap_margin_mm = 10.0;  ///< verified boxes shrunk by this may not overlap
+  int max_evidence_tests = 400;     ///< time bound: image tests per cloud
+};
+
+/// A verified box, in the frame of the cloud given to recognise_boxes (z up), mm.
+struct DetectedBox {
+  int model = 0;
+  BoxKind kind = BoxKind::kSurface;
+  OrientedBox box;                     ///< pose of the model frame (centre, model axes) and size
+  int grasp_face = 0;                  ///< 0..5 = -x, +x, -y, +y, -z, +z of the model frame
+  Vec3 grasp_position = Vec3::Zero();  ///< centre of the grasp face
+  Vec3 grasp_normal = Vec3::UnitZ();   ///< outward unit normal of the grasp face
+  bool free = false;                   ///< nothing detected on top of the grasp face
+  bool graspable = false;              ///< the chosen pick (grasp.hpp)
+  std::string reason;                  ///< why (not) graspable
+  int vertex = -1;                     ///< generating scene vertex
+  int lfs = -1;
+  int compatible_vertices = 0;
+  int on_top = 0;  ///< occluder pixels over the grasp face
+  double coverage = 0.0;
+  double contradiction_fraction = 0.0;
+  double plane_rms_mm = 0.0;
+  double min_side_support = 0.0;
+};
+
+struct RecognitionResult {
+  std::vector<DetectedBox> boxes;
+  int hypotheses = 0;      ///< vertex x LFS matches formed
+  int evidence_tests = 0;  ///< hypotheses that reached the image tests
+  std::array<int, static_cast<size_t>(Rejection::kCount)> rejections{};
+  int refused = 0;  ///< hypotheses refused by the image tests (after the paper's gate)
+  bool budget_exhausted = false;
+  double time_us = 0.0;
+};
+
+/// The pose refinement step: plane normal and height of the grasp face from its plane fit,
+/// in-plane rotation from the lines of the side points, in-plane position from opposite sides
+/// (or one side and the model size; side points lie side_bias_mm inside the true side on average).
+OrientedBox refine_box_pose(const OrientedBox& box, const BoxEvidence& evidence,
+                            double side_bias_mm);
+
+/// `cloud` in the detection frame (z up); viewpoint nullopt = parallel rays along -z.
+RecognitionResult recognise_boxes(const OrganizedCloud& cloud,
+                                  std::span<const SceneVertex> vertices, const ModelDatabase& db,
+                                  const std::optional<Vec3>& viewpoint,
+                                  const RecognitionConfig& config);
+
+}  // namespace depal::algo

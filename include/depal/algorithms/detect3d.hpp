@@ -1,0 +1,66 @@
+#pragma once
+// The 3D mode of paper 000 end to end: organized cloud -> mixed-pixel removal -> scan-line edges
+// on rows and columns -> connected components and robust 3D lines -> vertices -> hypotheses and
+// verification -> grasp choice. Pure computation; every stage's counts and times are reported.
+//
+// Frames: the input cloud's frame ("cloud", mm). Internally everything runs in the detection
+// frame: the cloud rotated so that `up` becomes +z (T_detect_cloud, a pure rotation). Boxes are
+// returned in the cloud frame; lines and vertices stay in the detection frame (for overlays).
+
+#include <optional>
+#include <vector>
+
+#include "depal/algorithms/edge_lines.hpp"
+#include "depal/algorithms/grasp_choice.hpp"
+#include "depal/algorithms/range_edges.hpp"
+#include "depal/algorithms/range_filter.hpp"
+#include "depal/algorithms/vertices.hpp"
+
+namespace depal::algo {
+
+struct Detect3dConfig {
+  Vec3 up_cloud = Vec3::UnitZ();  ///< up (away from the pallet), cloud frame; normalised on use
+  /// Sensor position in the cloud frame for central rays (a camera); nullopt = parallel rays
+  /// against `up` (a swept, downward-looking line scanner).
+  std::optional<Vec3> viewpoint_cloud;
+  RangeFilterConfig filter;
+  RangeEdgeConfig edges;  ///< its viewpoint is set from viewpoint_cloud
+  EdgeLineConfig lines;
+  VertexConfig vertices;
+  RecognitionConfig recognition;
+  GraspChoiceConfig grasp;
+
+  /// Settings for the swept LMS (1 mm resolution, 5 mm random error).
+  static Detect3dConfig sweep();
+  /// Settings for a depth camera (range-dependent noise, central rays from the origin).
+  static Detect3dConfig camera();
+};
+
+struct Detect3dTimings {  ///< milliseconds
+  double rotate = 0, filter = 0, edges_rows = 0, edges_cols = 0, components = 0, lines = 0,
+         vertices = 0, recognition = 0, total = 0;
+};
+
+struct Detect3dResult {
+  std::vector<DetectedBox> boxes;  ///< cloud frame
+  int chosen = -1;                 ///< index of the graspable box, -1 = none
+  Iso3 T_detect_cloud = Iso3::Identity();
+  OrganizedCloud cloud_detect;  ///< the filtered cloud in the detection frame
+  EdgeMap edges;
+  std::vector<EdgeLine> lines;        ///< detection frame
+  std::vector<SceneVertex> vertices;  ///< detection frame
+  // Stage diagnostics.
+  int valid_pixels = 0, mixed_removed = 0, spikes_removed = 0, isolated_removed = 0;
+  int lines_scanned = 0, jump_pixels = 0, crease_pixels = 0;
+  int components = 0, small_components = 0;
+  int vertex_candidates = 0;
+  RecognitionResult recognition;  ///< its boxes are moved into `boxes`
+  Detect3dTimings timing;
+};
+
+/// Throws std::invalid_argument for a cloud whose size does not match width x height or a zero
+/// up vector.
+Detect3dResult detect_boxes(const OrganizedCloud& cloud, const ModelDatabase& db,
+                            const Detect3dConfig& config);
+
+}  // namespace depal::algo

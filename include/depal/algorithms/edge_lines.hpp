@@ -1,0 +1,58 @@
+#pragma once
+// From edge pixels to 3D line segments (paper 000, section 2.3): connected components of the
+// edge map (8-connected) give a coarse grouping; within each component the robust two-stage 3D
+// fit (robust_line.hpp) extracts lines one after the other (an L-shaped component at a box corner
+// yields its two arms), each kept as the longest gap-free run of its inliers. Every line also
+// carries the least-squares 2D line of its pixels in the image (for overlays and pixel lookups).
+
+#include <vector>
+
+#include "depal/algorithms/range_edges.hpp"
+#include "depal/algorithms/robust_line.hpp"
+
+namespace depal::algo {
+
+struct EdgeLineConfig {
+  RobustLineConfig robust;
+  int min_component_pixels = 8;  ///< smaller components are noise
+  int min_line_pixels = 8;       ///< fewer supporting pixels: no line
+  double min_length_mm = 50.0;   ///< shorter segments are not kept
+  double max_gap_mm = 40.0;      ///< a run of inliers along the line breaks at larger gaps
+  int max_lines_per_component = 12;
+  /// Collinear pieces (of one edge broken by missed pixels) are merged when their directions
+  /// differ by less than merge_angle_deg, each one's ends lie within merge_distance_mm of the
+  /// other's line and the gap between them is below merge_gap_mm.
+  double merge_angle_deg = 4.0;
+  double merge_distance_mm = 12.0;
+  double merge_gap_mm = 15.0;
+};
+
+struct EdgeLine {
+  Line3 line;                 ///< 3D line (cloud frame, mm), unit direction start -> end
+  Vec3 start = Vec3::Zero();  ///< extreme supporting points projected onto the line
+  Vec3 end = Vec3::Zero();
+  Line2 image_line;  ///< least-squares line of the pixels, image coords (x = col, y = row)
+  Vec2 image_start = Vec2::Zero();  ///< pixel coords of start / end (projected onto image_line)
+  Vec2 image_end = Vec2::Zero();
+  int support = 0;          ///< supporting edge pixels
+  int component = 0;        ///< index of the connected component it came from (first piece)
+  std::vector<int> pixels;  ///< the supporting pixels (row-major indices)
+  double length_mm() const { return (end - start).norm(); }
+};
+
+struct EdgeLineResult {
+  std::vector<EdgeLine> lines;
+  std::vector<int> component;  ///< per pixel: component index, -1 = no edge pixel
+  int components = 0;          ///< connected components
+  int small_components = 0;    ///< components below min_component_pixels
+  int unused_pixels = 0;       ///< edge pixels of large components that joined no line
+  int merged = 0;              ///< collinear pieces merged into others
+  double components_us = 0.0;
+  double fit_us = 0.0;
+};
+
+/// `cloud` and `edges` must have the same size. Throws std::invalid_argument otherwise.
+EdgeLineResult extract_edge_lines(const OrganizedCloud& cloud, const EdgeMap& edges,
+                                  const EdgeLineConfig& config);
+
+}  // namespace depal::algo

@@ -1,0 +1,59 @@
+#pragma once
+// Scan-line approximation edge detection on a 2.5D range image (paper 000, section 2.2): every
+// row and every column of the organized cloud becomes a 2D profile (position along the line,
+// depth along the viewing direction) that algo::segment_scan_line splits into straight segments;
+// the points at strong jump and crease edges between consecutive segments are edge pixels.
+
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "depal/algorithms/scan_line.hpp"
+#include "depal/geometry/scan.hpp"
+
+namespace depal::algo {
+
+/// Per-pixel edge flags (bits).
+enum EdgeFlag : std::uint8_t {
+  kRowJump = 1,    ///< jump edge found scanning the pixel's row (near side of the jump)
+  kRowCrease = 2,  ///< crease edge found scanning the row
+  kColJump = 4,    ///< jump edge found scanning the column
+  kColCrease = 8,  ///< crease edge found scanning the column
+};
+
+struct EdgeMap {
+  int width = 0;
+  int height = 0;
+  std::vector<std::uint8_t> flags;  ///< width * height, row-major, EdgeFlag bits (0 = no edge)
+  bool edge(int row, int col) const { return flags[static_cast<size_t>(row * width + col)] != 0; }
+};
+
+struct RangeEdgeConfig {
+  ScanLineConfig scan;        ///< segmentation settings (the sensor's resolution and random error)
+  double min_jump_mm = 25.0;  ///< jump strength (along the depth axis) that makes an edge, mm
+  double min_crease_deg = 30.0;  ///< crease strength that makes an edge, degrees
+  int min_line_points = 8;       ///< rows/columns with fewer valid pixels are skipped
+  /// Runs of up to this many points deeper than both neighbours by min_jump_mm are narrow gaps
+  /// (joints between touching boxes): both flanks become jump edge pixels.
+  int max_gap_pixels = 3;
+  /// Sensor position in the cloud's frame (mm) when the rays are central (a camera); nullopt =
+  /// parallel rays looking down (-z), as for a downward-looking swept line scanner.
+  std::optional<Vec3> viewpoint;
+};
+
+struct RangeEdgeResult {
+  EdgeMap map;
+  int lines_scanned = 0;    ///< rows + columns that were segmented
+  int segments = 0;         ///< segments over all lines
+  int jump_pixels = 0;      ///< pixels with a jump flag
+  int crease_pixels = 0;    ///< pixels with a crease flag and no jump flag
+  int rejected_points = 0;  ///< points the segmentation dropped as mixed pixels / outliers
+  double rows_us = 0.0;
+  double cols_us = 0.0;
+};
+
+/// `cloud` must be expressed with z pointing up (away from the pallet / table), mm.
+/// Throws std::invalid_argument when the cloud's size does not match width * height.
+RangeEdgeResult detect_range_edges(const OrganizedCloud& cloud, const RangeEdgeConfig& config);
+
+}  // namespace depal::algo

@@ -1,0 +1,38 @@
+#pragma once
+// The robust two-stage 3D line fit of paper 000 (section 2.3), after the one-dimensional
+// accumulation of the dynamic generalized Hough transform: (1) the direction d from three 1D
+// accumulators of the components of normalised difference vectors of point pairs, (2) a point p
+// on the line from three 1D accumulators of the components of the points' offsets from the line
+// through the origin along d. Each accumulator is searched among the samples that fell into the
+// peak of the previous one, so that the peaks of two different lines never mix component-wise.
+// The inliers of the accumulated line are finally refitted by least squares.
+
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "depal/geometry/fit.hpp"
+
+namespace depal::algo {
+
+struct RobustLineConfig {
+  int max_pairs = 400;                 ///< point pairs sampled for the direction accumulators
+  double min_pair_distance_mm = 40.0;  ///< shorter pairs give too noisy directions
+  int direction_bins = 100;            ///< bins per direction component over [-1, 1]
+  double position_bin_mm = 3.0;        ///< bin width of the position accumulators
+  double inlier_mm = 15.0;             ///< inlier distance for the final least-squares refit
+};
+
+struct RobustLineFit {
+  Line3 line;                ///< least-squares refit of the inliers (unit direction)
+  Line3 accumulated;         ///< the accumulators' line before the refit
+  std::vector<int> inliers;  ///< indices of points within inlier_mm of `line`, ascending
+  int pairs = 0;             ///< pairs that entered the direction accumulators
+};
+
+/// Fits one line; nullopt when fewer than 2 inliers remain or no pair is long enough.
+/// Deterministic (the pair sampling is seeded by the point count).
+std::optional<RobustLineFit> robust_fit_line3(std::span<const Vec3> points,
+                                              const RobustLineConfig& config);
+
+}  // namespace depal::algo

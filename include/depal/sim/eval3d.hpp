@@ -1,0 +1,74 @@
+#pragma once
+// Scoring 3D detections against simulated ground truth (`depal eval3d`): per scene kind and
+// sensor, recall over the free boxes whose grasp face is mostly visible, precision over every
+// reported box, and the grasp errors of the correct detections.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "depal/algorithms/detect3d.hpp"
+#include "depal/sim/scenario3d.hpp"
+
+namespace depal::sim {
+
+struct MatchConfig {
+  double max_centre_error_mm = 20.0;    ///< a detection is correct within this of a true box ...
+  double max_rotation_error_deg = 4.0;  ///< ... and this rotation error (box symmetries allowed)
+  double min_grasp_visible = 0.7;       ///< recall counts free boxes with this much grasp face seen
+};
+
+/// Errors of one detection against one true box (world frame).
+struct DetectionError {
+  double centre_mm = 0.0;
+  double rotation_deg = 0.0;       ///< smallest over the box's symmetries
+  double grasp_position_mm = 0.0;  ///< grasp face centres
+  double grasp_normal_deg = 0.0;
+  double yaw_deg = 0.0;  ///< in-plane rotation of the grasp face (mod its symmetry)
+};
+
+DetectionError detection_error(const algo::DetectedBox& detected, const BoxTruth& truth);
+
+struct ScenarioScore {
+  int truth_boxes = 0;
+  int eligible = 0;  ///< free, grasp face visible >= min_grasp_visible
+  int eligible_detected = 0;
+  int reported = 0;                    ///< boxes the detector reported
+  int correct = 0;                     ///< reported boxes matching a true box
+  int false_boxes = 0;                 ///< reported boxes matching none (precision failures)
+  int graspable_wrong = 0;             ///< the chosen box is not a free true box
+  std::vector<DetectionError> errors;  ///< of the correct detections
+  std::vector<std::string> false_descriptions;  ///< what the false boxes were
+};
+
+/// Matches detections (world frame) to the scenario's truth.
+ScenarioScore score_detections(const Scenario3d& scenario, const algo::Detect3dResult& result,
+                               const algo::ModelDatabase& db, const MatchConfig& config = {});
+
+/// The detection settings for a simulated sensor (rays and noise of that sensor).
+algo::Detect3dConfig detection_config_for(const Scenario3d& scenario);
+
+struct Eval3dConfig {
+  std::uint64_t seed = 1;
+  int count = 20;  ///< scenarios per (scene kind, sensor)
+  std::vector<SceneKind> scenes{SceneKind::jumbled, SceneKind::neat, SceneKind::tight};
+  std::vector<SensorKind> sensors{SensorKind::sweep, SensorKind::camera};
+  Scenario3dConfig scenario;
+  MatchConfig match;
+};
+
+struct Eval3dRow {
+  SceneKind scene = SceneKind::jumbled;
+  SensorKind sensor = SensorKind::sweep;
+  int scenarios = 0;
+  ScenarioScore total;  ///< summed over the scenarios (errors concatenated)
+  std::vector<double> detect_ms;
+  double recall() const {
+    return total.eligible ? double(total.eligible_detected) / total.eligible : 1.0;
+  }
+  double precision() const { return total.reported ? double(total.correct) / total.reported : 1.0; }
+};
+
+std::vector<Eval3dRow> run_eval3d(const Eval3dConfig& config);
+
+}  // namespace depal::sim

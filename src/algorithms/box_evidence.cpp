@@ -1,0 +1,249 @@
+#include "depal/algorithms/box_evidence.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace depal::algo {
+
+namespace {
+
+struct Slab {
+  double t_in, t_out;
+  int face;  // entry face 0..5
+};
+
+// Entry / exit of the infinite ray o + t d (box frame) through the box |x_i| <= h_i.
+std::optional<Slab> slab(const Vec3& o, const Vec3& d, const Vec3& h) {
+  double t_in = -1e300, t_out = 1e300;
+  int face = 0;
+  for (int i = 0; i < 3; ++i) {
+    if (std::abs(d[i]) < 1e-12) {
+      if (std::abs(o[i]) > h[i]) return std::nullopt;
+      continue;
+    }
+    double t0 = (-h[i] - o[i]) / d[i], t1 = (h[i] - o[i]) / d[i];
+    if (t0 > t1) std::swap(t0, t1);
+    if (t0 > t_in) t_in = t0, face = 2 * i + (d[i] < 0.0 ? 1 : 0);
+    t_out = std::min(t_out, t1);
+  }
+  if (t_in > t_out || t_out < 0.0) return std::nullopt;
+  return Slab{t_in, t_out, face};
+}
+
+constexpr double kParallelRayLength = 1e5;  // mm above the point for the parallel-ray model
+
+}  // namespace
+
+double BoxEvidence::min_side_support() const {
+  return *std::min_element(side_support.begin(), side_support.end());
+}
+
+int grasp_face_of(const OrientedBox& box) {
+  const Mat3& R = box.T_world_box.linear();
+  int best = 0;
+  double best_z = -2.0;
+  for (int f = 0; f < 6; ++f) {
+    const double z = R(2, f / 2) * ((f & 1) ? 1.0 : -1.0);
+    if (z > best_z) best_z = z, best = f;
+  }
+  return best;
+}
+
+FaceFrame face_frame(const OrientedBox& box, int face) {
+  FaceFrame f;
+  f.axis = face / 2;
+  f.sign = (face & 1) ? 1.0 : -1.0;
+  f.a = (f.axis + 1) % 3;
+  f.b = (f.axis + 2) % 3;
+  if (f.a > f.b) std::swap(f.a, f.b);
+  const Mat3& R = box.T_world_box.linear();
+  const Vec3 h = box.half();
+  f.normal = f.sign * R.col(f.axis);
+  f.centre = box.centre() + h[f.axis] * f.normal;
+  f.u = R.col(f.a);
+  f.v = R.col(f.b);
+  f.half = Vec2(h[f.a], h[f.b]);
+  return f;
+}
+
+BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, const Vec2& seed_pixel,
+                        const std::optional<Vec3>& viewpoint, const EvidenceConfig& config,
+                        EvidenceWorkspace& ws) {
+  BoxEvidence ev;
+  const int w = cloud.width, h = cloud.height;
+  const size_t n = cloud.points_mm.size();
+  if (ws.stamp.size() != n) {
+    ws.stamp.assign(n, 0);
+    ws.face.assign(n, 0);
+    ws.id = 0;
+  }
+  const int id = ++ws.id;
+  ev.grasp_face = grasp_face_of(box);
+  const FaceFrame ff = face_frame(box, ev.grasp_face);
+  const Mat3 Rt = box.T_world_box.linear().transpose();
+  const Vec3 c = box.centre();
+  const Vec3 half = box.half();
+  const Vec3 grown = half + Vec3::Constant(config.margin_mm);
+  const Vec3 shrunk = (half - Vec3::Constant(config.margin_mm)).cwiseMax(1.0);
+  const double tol = config.surface_tolerance_mm;
+
+  // Ray of pixel p in the box frame; s = the point's distance along it.
+  auto ray = [&](const Vec3& p, Vec3& o_b, Vec3& d_b, double& s) {
+    Vec3 o, d;
+    if (viewpoint) {
+      d = p - *viewpoint;
+      s = d.norm();
+      if (s < 1e-9) return false;
+      d /= s;
+      o = *viewpoint;
+    } else {
+      d = -Vec3::UnitZ();
+      o = p + kParallelRayLength * Vec3::UnitZ();
+      s = kParallelRayLength;
+    }
+    o_b = Rt * (o - c);
+    d_b = Rt * d;
+    return true;
+  };
+  auto in_region = [&](int idx) {
+    const Vec3& p = cloud.points_mm[static_cast<size_t>(idx)];
+    if (!OrganizedCloud::valid(p)) return false;
+    Vec3 o_b, d_b;
+    double s;
+    return ray(p, o_b, d_b, s) && slab(o_b, d_b, grown).has_value();
+  };
+
+  // Seeds: region pixels near the seed position.
+  ws.queue.clear();
+  ws.face_pixels.clear();
+  const int sc = static_cast<int>(std::lround(seed_pixel.x())),
+            sr = static_cast<int>(std::lround(seed_pixel.y()));
+  for (int r = std::max(0, sr - config.seed_window_px);
+       r <= std::min(h - 1, sr + config.seed_window_px); ++r)
+    for (int col = std::max(0, sc - config.seed_window_px);
+         col <= std::min(w - 1, sc + config.seed_window_px); ++col) {
+      const int idx = r * w + col;
+      if (ws.stamp[static_cast<size_t>(idx)] != id && in_region(idx)) {
+        ws.stamp[static_cast<size_t>(idx)] = id;
+        ws.queue.push_back(idx);
+      }
+    }
+  ev.seeded = !ws.queue.empty();
+  // Flood fill over the region, classifying every pixel along its ray.
+  for (size_t head = 0; head < ws.queue.size(); ++head) {
+    const int idx = ws.queue[head];
+    const Vec3& p = cloud.points_mm[static_cast<size_t>(idx)];
+    ws.face[static_cast<size_t>(idx)] = 0;
+    Vec3 o_b, d_b;
+    double s;
+    ray(p, o_b, d_b, s);
+    if (const auto ex = slab(o_b, d_b, half)) {
+      if (s < ex->t_in - tol) {
+        if (ex->face == ev.grasp_face) ++ev.on_top;
+      } else if (s <= ex->t_in + tol) {
+        ++ev.support;
+        if (ex->face == ev.grasp_face) {
+          ws.face[static_cast<size_t>(idx)] = 1;
+          ws.face_pixels.push_back(idx);
+        }
+      } else if (const auto sh = slab(o_b, d_b, shrunk); sh && s > sh->t_in + tol) {
+        ++ev.contradictions;
+      }
+    }
+    if (static_cast<int>(ws.queue.size()) >= config.max_region_pixels) continue;
+    const int r = idx / w, col = idx % w;
+    const int nbr[4][2] = {{r, col - 1}, {r, col + 1}, {r - 1, col}, {r + 1, col}};
+    for (const auto& q : nbr) {
+      if (q[0] < 0 || q[1] < 0 || q[0] >= h || q[1] >= w) continue;
+      const int qi = q[0] * w + q[1];
+      if (ws.stamp[static_cast<size_t>(qi)] == id) continue;
+      ws.stamp[static_cast<size_t>(qi)] = id;
+      if (in_region(qi)) ws.queue.push_back(qi);
+    }
+  }
+  ev.region_pixels = static_cast<int>(ws.queue.size());
+  ev.face_points = static_cast<int>(ws.face_pixels.size());
+
+  // Grasp face: coverage grid, plane fit, sides backed by a height step just outside.
+  const double cell = config.coverage_cell_mm;
+  const int nu = std::max(1, static_cast<int>(std::ceil(2.0 * ff.half.x() / cell)));
+  const int nv = std::max(1, static_cast<int>(std::ceil(2.0 * ff.half.y() / cell)));
+  ws.cells.assign(static_cast<size_t>(nu * nv), 0);
+  const double bin = config.side_bin_mm;
+  const int bins_u = std::max(1, static_cast<int>(std::ceil(2.0 * ff.half.x() / bin)));
+  const int bins_v = std::max(1, static_cast<int>(std::ceil(2.0 * ff.half.y() / bin)));
+  std::array<std::vector<char>, 4> side_bins;
+  for (int sd = 0; sd < 4; ++sd)
+    side_bins[static_cast<size_t>(sd)].assign(static_cast<size_t>(sd < 2 ? bins_v : bins_u), 0);
+  ws.points.clear();
+  for (int idx : ws.face_pixels) {
+    const Vec3& p = cloud.points_mm[static_cast<size_t>(idx)];
+    ws.points.push_back(p);
+    const Vec3 d = p - ff.centre;
+    const Vec2 uv(d.dot(ff.u), d.dot(ff.v));
+    const int cu = std::clamp(static_cast<int>((uv.x() + ff.half.x()) / cell), 0, nu - 1);
+    const int cv = std::clamp(static_cast<int>((uv.y() + ff.half.y()) / cell), 0, nv - 1);
+    ws.cells[static_cast<size_t>(cv * nu + cu)] = 1;
+    for (int sd = 0; sd < 4; ++sd) {
+      const double sign = (sd & 1) ? 1.0 : -1.0;
+      const double coord = sd < 2 ? uv.x() : uv.y();
+      const double lim = sd < 2 ? ff.half.x() : ff.half.y();
+      const double out = sign * coord - lim;  // > 0 outside the side
+      if (out < -config.side_band_mm || out > config.side_outward_mm) continue;
+      const Vec3 outward = sign * (sd < 2 ? ff.u : ff.v);
+      // The first valid pixel outward (in any image direction) that is not on the face must
+      // step in height; one non-face pixel with a small step (a mixed pixel at the edge) may
+      // come first. A riser must lie just beyond the side: over the face it is an occluder on
+      // it, farther out it may be the edge of an occlusion shadow hiding the rest of the face.
+      // The position of a lower surface's pixel is not used: oblique rays land far beyond the
+      // edge.
+      bool step = false;
+      const int r = idx / w, col = idx % w;
+      const int dirs[4][2] = {{0, -1}, {0, 1}, {-1, 0}, {1, 0}};
+      for (const auto& dd : dirs) {
+        bool skipped = false;
+        for (int k = 1; k <= config.side_search_px; ++k) {
+          const int rr = r + k * dd[0], cc = col + k * dd[1];
+          if (rr < 0 || cc < 0 || rr >= h || cc >= w) break;
+          const int qi = rr * w + cc;
+          const Vec3& q = cloud.points_mm[static_cast<size_t>(qi)];
+          if (!OrganizedCloud::valid(q)) continue;
+          const Vec3 dq = q - p;
+          if (dq.dot(outward) <= 0.0) break;
+          if (ws.stamp[static_cast<size_t>(qi)] == id && ws.face[static_cast<size_t>(qi)]) break;
+          const double dz = dq.dot(ff.normal);
+          if (std::abs(dz) <= config.side_step_mm) {
+            if (skipped) break;  // the face (or its plane) continues beyond the side
+            skipped = true;
+            continue;
+          }
+          const Vec3 dqc = q - ff.centre;
+          const double q_out = sign * (sd < 2 ? dqc.dot(ff.u) : dqc.dot(ff.v)) - lim;
+          step = dz < 0.0 || (q_out > -config.side_outward_mm && q_out <= config.riser_beyond_mm);
+          break;
+        }
+        if (step) break;
+      }
+      if (!step) continue;
+      ev.side_points[static_cast<size_t>(sd)].push_back(uv);
+      const double along = sd < 2 ? uv.y() + ff.half.y() : uv.x() + ff.half.x();
+      auto& sb = side_bins[static_cast<size_t>(sd)];
+      sb[static_cast<size_t>(
+          std::clamp(static_cast<int>(along / bin), 0, static_cast<int>(sb.size()) - 1))] = 1;
+    }
+  }
+  int covered = 0;
+  for (char x : ws.cells) covered += x;
+  ev.coverage = static_cast<double>(covered) / (nu * nv);
+  ev.face_plane = fit_plane(ws.points);
+  for (int sd = 0; sd < 4; ++sd) {
+    const auto& sb = side_bins[static_cast<size_t>(sd)];
+    int hit = 0;
+    for (char x : sb) hit += x;
+    ev.side_support[static_cast<size_t>(sd)] =
+        static_cast<double>(hit) / static_cast<double>(sb.size());
+  }
+  return ev;
+}
+
+}  // namespace depal::algo

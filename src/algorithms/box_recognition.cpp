@@ -1,0 +1,351 @@
+#include "depal/algorithms/box_recognition.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+
+#include "depal/geometry/pose.hpp"
+
+namespace depal::algo {
+
+namespace {
+
+struct Compatible {
+  int vertex;
+  int corner;
+};
+
+// Unit edge directions leaving `corner` toward its three neighbours, model frame.
+Vec3 edge_dir(int corner, int axis) {
+  return Vec3::Unit(axis) * ((corner >> axis) & 1 ? -1.0 : 1.0);
+}
+
+bool edges_match(const Vec3& d1, const Vec3& d2, int corner, double cos_min) {
+  int axis1 = -1, axis2 = -1;
+  for (int k = 0; k < 3; ++k) {
+    if (edge_dir(corner, k).dot(d1) >= cos_min) axis1 = k;
+    if (edge_dir(corner, k).dot(d2) >= cos_min) axis2 = k;
+  }
+  return axis1 >= 0 && axis2 >= 0 && axis1 != axis2;
+}
+
+double median(std::vector<double>& x) {
+  std::nth_element(x.begin(), x.begin() + static_cast<long>(x.size() / 2), x.end());
+  return x[x.size() / 2];
+}
+
+// True when some sample point of a (shrunk) lies inside b (shrunk), or vice versa.
+bool overlaps(const OrientedBox& a, const OrientedBox& b, double margin) {
+  auto probe = [margin](const OrientedBox& x, const OrientedBox& y) {
+    OrientedBox xs = x;
+    xs.size_mm = (x.size_mm - Vec3::Constant(2.0 * margin)).cwiseMax(1.0);
+    const Vec3 h = xs.half();
+    for (int i = -1; i <= 1; ++i)
+      for (int j = -1; j <= 1; ++j)
+        for (int k = -1; k <= 1; ++k)
+          if (y.contains(xs.T_world_box * Vec3(i * h.x(), j * h.y(), k * h.z()), margin))
+            return true;
+    return false;
+  };
+  return probe(a, b) || probe(b, a);
+}
+
+class Recogniser {
+ public:
+  Recogniser(const OrganizedCloud& cloud, std::span<const SceneVertex> vertices,
+             const ModelDatabase& db, const std::optional<Vec3>& viewpoint,
+             const RecognitionConfig& config, RecognitionResult& out)
+      : cloud_(cloud),
+        vertices_(vertices),
+        db_(db),
+        viewpoint_(viewpoint),
+        config_(config),
+        out_(out) {}
+
+  void run() {
+    std::vector<int> order(vertices_.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(),
+                     [&](int a, int b) { return vertex(a).position.z() > vertex(b).position.z(); });
+    used_.assign(vertices_.size(), 0);
+    for (int vi : order) {
+      if (used_[static_cast<size_t>(vi)]) continue;
+      adjacent(vi);
+      for (size_t l = 0; l < db_.lfs.size() && !used_[static_cast<size_t>(vi)]; ++l) {
+        SceneVertex v = vertex(vi);
+        // A steep face leaves the order of the edges (which side the box is on) open.
+        const bool steep = std::abs(v.dir1.cross(v.dir2).normalized().z()) < 0.5;
+        for (int order_variant = 0; order_variant < (steep ? 2 : 1); ++order_variant) {
+          if (order_variant == 1) {
+            std::swap(v.dir1, v.dir2);
+            std::swap(v.length1_mm, v.length2_mm);
+          }
+          if (try_hypothesis(vi, v, static_cast<int>(l))) break;
+          if (out_.budget_exhausted) return;
+        }
+      }
+    }
+  }
+
+ private:
+  const SceneVertex& vertex(int i) const { return vertices_[static_cast<size_t>(i)]; }
+
+  void adjacent(int vi) {
+    adjacent_.clear();
+    for (size_t j = 0; j < vertices_.size(); ++j) {
+      if (static_cast<int>(j) == vi) continue;
+      if ((vertices_[j].position - vertex(vi).position).norm() < db_.largest_diagonal_mm)
+        adjacent_.push_back(static_cast<int>(j));
+    }
+  }
+
+  void reject(Rejection r) { ++out_.rejections[static_cast<size_t>(r)]; }
+
+  bool try_hypothesis(int vi, const SceneVertex& v, int l) {
+    const LocalFeatureSet& lfs = db_.lfs[static_cast<size_t>(l)];
+    const auto hyp = make_hypothesis(v, db_, l);
+    if (!hyp) return false;
+    ++out_.hypotheses;
+    const Mat3 R = hyp->T_scene_model.linear();
+    const Vec3 t = hyp->T_scene_model.translation();
+    const ModelEntry& model = db_.models[static_cast<size_t>(lfs.model)];
+    // Paper: back-transform the adjacent vertices, look their directions up on the feature
+    // sphere; added: position and edge directions must match the model vertex too.
+    compatible_.clear();
+    const double sphere_cos = std::cos(deg2rad(config_.sphere_angle_deg));
+    const double edge_cos = std::cos(deg2rad(config_.vertex_edge_angle_deg));
+    for (int a : adjacent_) {
+      const SceneVertex& va = vertex(a);
+      const Vec3 vm = R.transpose() * (va.position - t);
+      if (vm.norm() < 1e-6) continue;
+      const int corner = db_.sphere_match(lfs.model, vm.normalized(), sphere_cos);
+      if (corner < 0 || corner == lfs.corner) continue;
+      if ((vm - model.corners[static_cast<size_t>(corner)]).norm() > config_.vertex_distance_mm)
+        continue;
+      if (!edges_match(R.transpose() * va.dir1, R.transpose() * va.dir2, corner, edge_cos))
+        continue;
+      if (std::any_of(compatible_.begin(), compatible_.end(),
+                      [&](const Compatible& c) { return c.corner == corner; }))
+        continue;
+      compatible_.push_back({a, corner});
+    }
+    if (compatible_.empty() && config_.paper_vertex_gate) {
+      reject(Rejection::kNoCompatibleVertex);
+      return false;
+    }
+    BoxKind kind = BoxKind::kSurface;
+    for (size_t i = 0; i < compatible_.size(); ++i)
+      for (size_t j = i + 1; j < compatible_.size(); ++j) {
+        const int ci = compatible_[i].corner, cj = compatible_[j].corner;
+        if (!share_edge(lfs.corner, ci) && !share_edge(lfs.corner, cj) && !share_edge(ci, cj))
+          kind = BoxKind::kBox;
+      }
+    if (out_.evidence_tests >= config_.max_evidence_tests) {
+      out_.budget_exhausted = true;
+      return false;
+    }
+    ++out_.evidence_tests;
+    OrientedBox box;
+    box.T_world_box = hyp->T_scene_model;
+    box.size_mm = model.model.size_mm;
+    // The unrefined pose is only as good as one vertex: its sides are searched more widely.
+    EvidenceConfig loose = config_.evidence;
+    loose.side_outward_mm += config_.hypothesis_slack_mm;
+    loose.side_band_mm += config_.hypothesis_slack_mm;
+    loose.riser_beyond_mm += config_.hypothesis_slack_mm;
+    BoxEvidence ev = measure_box(cloud_, box, v.pixel, viewpoint_, loose, ws_);
+    if (const auto why = check(ev, box, false)) {
+      reject(*why);
+      ++out_.refused;
+      return false;
+    }
+    const OrientedBox first = box;
+    for (int it = 0; it < config_.refine_iterations; ++it) {
+      box = refine_box_pose(box, ev, config_.side_bias_mm);
+      ev = measure_box(cloud_, box, v.pixel, viewpoint_, config_.evidence, ws_);
+      if (const auto why = check(ev, box, true)) {
+        reject(*why);
+        ++out_.refused;
+        return false;
+      }
+    }
+    if ((box.centre() - first.centre()).norm() > config_.max_refine_shift_mm ||
+        rotation_angle_between(box.T_world_box.linear(), first.T_world_box.linear()) >
+            deg2rad(config_.max_refine_rotation_deg)) {
+      reject(Rejection::kRefinement);
+      ++out_.refused;
+      return false;
+    }
+    for (const DetectedBox& d : out_.boxes) {
+      if (overlaps(d.box, box, config_.overlap_margin_mm)) {
+        reject(Rejection::kOverlap);
+        ++out_.refused;
+        return false;
+      }
+    }
+    accept(vi, l, kind, box, ev);
+    return true;
+  }
+
+  std::optional<Rejection> check(const BoxEvidence& ev, const OrientedBox& box,
+                                 bool refined) const {
+    if (!ev.seeded) return Rejection::kNoSeed;
+    if (ev.contradiction_fraction() > config_.max_contradiction_fraction)
+      return Rejection::kContradiction;
+    if (ev.coverage < config_.min_coverage) return Rejection::kCoverage;
+    const FaceFrame ff = face_frame(box, ev.grasp_face);
+    if (!ev.face_plane || ev.face_plane->rms > config_.max_plane_rms_mm ||
+        std::abs(ev.face_plane->normal.dot(ff.normal)) <
+            std::cos(
+                deg2rad(refined ? config_.max_plane_angle_deg : config_.max_hypothesis_angle_deg)))
+      return Rejection::kPlaneFit;
+    if (ev.min_side_support() < config_.min_side_support) return Rejection::kSideSupport;
+    return std::nullopt;
+  }
+
+  void accept(int vi, int l, BoxKind kind, const OrientedBox& box, const BoxEvidence& ev) {
+    DetectedBox d;
+    d.model = db_.lfs[static_cast<size_t>(l)].model;
+    d.kind = kind;
+    d.box = box;
+    d.grasp_face = ev.grasp_face;
+    const FaceFrame ff = face_frame(box, ev.grasp_face);
+    d.grasp_position = ff.centre;
+    d.grasp_normal = ff.normal;
+    d.on_top = ev.on_top;
+    d.free = ev.on_top < config_.on_top_min_pixels;
+    d.vertex = vi;
+    d.lfs = l;
+    d.compatible_vertices = static_cast<int>(compatible_.size());
+    d.coverage = ev.coverage;
+    d.contradiction_fraction = ev.contradiction_fraction();
+    d.plane_rms_mm = ev.face_plane ? ev.face_plane->rms : 0.0;
+    d.min_side_support = ev.min_side_support();
+    out_.boxes.push_back(d);
+    used_[static_cast<size_t>(vi)] = 1;
+    for (const Compatible& c : compatible_) used_[static_cast<size_t>(c.vertex)] = 1;
+    // Vertices at the verified box's corners belong to it.
+    const auto corners = box.corners_world();
+    for (size_t j = 0; j < vertices_.size(); ++j)
+      for (const Vec3& c : corners)
+        if ((vertices_[j].position - c).norm() < config_.vertex_distance_mm) used_[j] = 1;
+  }
+
+  const OrganizedCloud& cloud_;
+  std::span<const SceneVertex> vertices_;
+  const ModelDatabase& db_;
+  const std::optional<Vec3>& viewpoint_;
+  const RecognitionConfig& config_;
+  RecognitionResult& out_;
+  std::vector<char> used_;
+  std::vector<int> adjacent_;
+  std::vector<Compatible> compatible_;
+  EvidenceWorkspace ws_;
+};
+
+}  // namespace
+
+// Pose from the grasp face: plane normal and height from the plane fit, in-plane rotation from
+// the side points' lines, in-plane position from opposite sides (or one side and the size).
+OrientedBox refine_box_pose(const OrientedBox& box, const BoxEvidence& ev, double side_bias_mm) {
+  FaceFrame ff = face_frame(box, ev.grasp_face);
+  OrientedBox out = box;
+  Mat3 R = box.T_world_box.linear();
+  Vec3 face_centre = ff.centre;
+  if (ev.face_plane) {
+    Vec3 n = ev.face_plane->normal;
+    if (n.dot(ff.normal) < 0.0) n = -n;
+    R = Quat::FromTwoVectors(ff.normal, n).toRotationMatrix() * R;
+    face_centre -= n.dot(face_centre - ev.face_plane->centroid) * n;
+  }
+  // In-plane rotation: sides 0/1 run along v, sides 2/3 along u.
+  double sum = 0.0, weight = 0.0;
+  for (int sd = 0; sd < 4; ++sd) {
+    const auto& pts = ev.side_points[static_cast<size_t>(sd)];
+    if (pts.size() < 8) continue;
+    const auto line = fit_line2(pts);
+    if (!line) continue;
+    Vec2 d = line->direction;
+    double theta;
+    if (sd < 2) {
+      if (d.y() < 0.0) d = -d;
+      theta = std::atan2(-d.x(), d.y());
+    } else {
+      if (d.x() < 0.0) d = -d;
+      theta = std::atan2(d.y(), d.x());
+    }
+    sum += theta * static_cast<double>(pts.size());
+    weight += static_cast<double>(pts.size());
+  }
+  const double theta = weight > 0.0 ? sum / weight : 0.0;
+  // theta turns u toward v: a rotation about u x v (after the plane correction).
+  const Vec3 axis = R.col(ff.a).cross(R.col(ff.b));
+  out.T_world_box.linear() = Eigen::AngleAxisd(theta, axis).toRotationMatrix() * R;
+  // In-plane position from the side points rotated into the refined face axes.
+  const double c = std::cos(-theta), s = std::sin(-theta);
+  std::array<std::optional<double>, 4> side_at;
+  std::vector<double> vals;
+  for (int sd = 0; sd < 4; ++sd) {
+    const auto& pts = ev.side_points[static_cast<size_t>(sd)];
+    if (pts.size() < 5) continue;
+    vals.clear();
+    for (const Vec2& p : pts)
+      vals.push_back(sd < 2 ? c * p.x() - s * p.y() : s * p.x() + c * p.y());
+    side_at[static_cast<size_t>(sd)] = median(vals) + ((sd & 1) ? 1.0 : -1.0) * side_bias_mm;
+  }
+  Vec2 shift = Vec2::Zero();
+  for (int k = 0; k < 2; ++k) {
+    const auto& lo = side_at[static_cast<size_t>(2 * k)];
+    const auto& hi = side_at[static_cast<size_t>(2 * k + 1)];
+    const double half = ff.half[k];
+    if (lo && hi)
+      shift[k] = 0.5 * (*lo + *hi);
+    else if (hi)
+      shift[k] = *hi - half;
+    else if (lo)
+      shift[k] = *lo + half;
+  }
+  const FaceFrame nf = face_frame(out, ev.grasp_face);
+  face_centre += shift.x() * nf.u + shift.y() * nf.v;
+  out.T_world_box.translation() = face_centre - nf.normal * box.half()[ff.axis];
+  return out;
+}
+
+const char* to_string(Rejection r) {
+  switch (r) {
+    case Rejection::kNoCompatibleVertex:
+      return "no_compatible_vertex";
+    case Rejection::kNoSeed:
+      return "no_image_support";
+    case Rejection::kContradiction:
+      return "seen_through_box";
+    case Rejection::kCoverage:
+      return "grasp_face_not_seen";
+    case Rejection::kPlaneFit:
+      return "grasp_face_not_planar";
+    case Rejection::kSideSupport:
+      return "side_without_edge";
+    case Rejection::kRefinement:
+      return "refinement_diverged";
+    case Rejection::kOverlap:
+      return "overlaps_verified_box";
+    case Rejection::kCount:
+      break;
+  }
+  return "unknown";
+}
+
+RecognitionResult recognise_boxes(const OrganizedCloud& cloud,
+                                  std::span<const SceneVertex> vertices, const ModelDatabase& db,
+                                  const std::optional<Vec3>& viewpoint,
+                                  const RecognitionConfig& config) {
+  const auto t0 = std::chrono::steady_clock::now();
+  RecognitionResult out;
+  Recogniser(cloud, vertices, db, viewpoint, config, out).run();
+  out.time_us =
+      std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+}  // namespace depal::algo

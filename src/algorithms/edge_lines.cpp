@@ -1,0 +1,216 @@
+#include "depal/algorithms/edge_lines.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+namespace depal::algo {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double micros_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
+}
+
+// 8-connected components of the valid edge pixels; returns the pixels of each component.
+std::vector<std::vector<int>> label_components(const OrganizedCloud& cloud, const EdgeMap& edges,
+                                               std::vector<int>& label) {
+  const int w = edges.width, h = edges.height;
+  label.assign(edges.flags.size(), -1);
+  std::vector<std::vector<int>> comps;
+  std::vector<int> stack;
+  for (int start = 0; start < w * h; ++start) {
+    if (!edges.flags[static_cast<size_t>(start)] || label[static_cast<size_t>(start)] >= 0)
+      continue;
+    if (!OrganizedCloud::valid(cloud.points_mm[static_cast<size_t>(start)])) continue;
+    const int id = static_cast<int>(comps.size());
+    comps.emplace_back();
+    stack.assign(1, start);
+    label[static_cast<size_t>(start)] = id;
+    while (!stack.empty()) {
+      const int p = stack.back();
+      stack.pop_back();
+      comps.back().push_back(p);
+      const int r = p / w, c = p % w;
+      for (int dr = -1; dr <= 1; ++dr) {
+        for (int dc = -1; dc <= 1; ++dc) {
+          const int rr = r + dr, cc = c + dc;
+          if (rr < 0 || cc < 0 || rr >= h || cc >= w) continue;
+          const int q = rr * w + cc;
+          if (!edges.flags[static_cast<size_t>(q)] || label[static_cast<size_t>(q)] >= 0) continue;
+          if (!OrganizedCloud::valid(cloud.points_mm[static_cast<size_t>(q)])) continue;
+          label[static_cast<size_t>(q)] = id;
+          stack.push_back(q);
+        }
+      }
+    }
+  }
+  return comps;
+}
+
+// The least-squares 3D and image lines of a set of edge pixels.
+std::optional<EdgeLine> make_line(const OrganizedCloud& cloud, std::vector<int> pixels, int id) {
+  std::vector<Vec3> pts;
+  std::vector<Vec2> pix;
+  pts.reserve(pixels.size());
+  pix.reserve(pixels.size());
+  for (int p : pixels) {
+    pts.push_back(cloud.points_mm[static_cast<size_t>(p)]);
+    pix.emplace_back(p % cloud.width, p / cloud.width);
+  }
+  const auto l3 = fit_line3(pts);
+  const auto l2 = fit_line2(pix);
+  if (!l3 || !l2) return std::nullopt;
+  EdgeLine line;
+  line.line = *l3;
+  double lo = 0.0, hi = 0.0;
+  size_t ilo = 0, ihi = 0;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    const double s = line.line.direction.dot(pts[i] - line.line.point);
+    if (i == 0 || s < lo) lo = s, ilo = i;
+    if (i == 0 || s > hi) hi = s, ihi = i;
+  }
+  line.start = line.line.point + lo * line.line.direction;
+  line.end = line.line.point + hi * line.line.direction;
+  line.image_line = *l2;
+  // Orient the image line like the 3D one (from the start pixel toward the end pixel).
+  if (l2->direction.dot(pix[ihi] - pix[ilo]) < 0.0) {
+    line.image_line.direction = -line.image_line.direction;
+    line.image_line.normal = -line.image_line.normal;
+    line.image_line.offset = -line.image_line.offset;
+  }
+  const auto project = [&](const Vec2& q) {
+    return Vec2(l2->point + l2->direction.dot(q - l2->point) * l2->direction);
+  };
+  line.image_start = project(pix[ilo]);
+  line.image_end = project(pix[ihi]);
+  line.support = static_cast<int>(pts.size());
+  line.component = id;
+  line.pixels = std::move(pixels);
+  return line;
+}
+
+// Merges collinear pieces until no pair qualifies.
+int merge_collinear(const OrganizedCloud& cloud, std::vector<EdgeLine>& lines,
+                    const EdgeLineConfig& config) {
+  const double cos_min = std::cos(deg2rad(config.merge_angle_deg));
+  int merged = 0;
+  for (bool again = true; again;) {
+    again = false;
+    for (size_t i = 0; i < lines.size() && !again; ++i) {
+      for (size_t j = i + 1; j < lines.size() && !again; ++j) {
+        const EdgeLine& a = lines[i];
+        const EdgeLine& b = lines[j];
+        if (std::abs(a.line.direction.dot(b.line.direction)) < cos_min) continue;
+        if (a.line.distance(b.start) > config.merge_distance_mm ||
+            a.line.distance(b.end) > config.merge_distance_mm ||
+            b.line.distance(a.start) > config.merge_distance_mm ||
+            b.line.distance(a.end) > config.merge_distance_mm)
+          continue;
+        // Gap between the two extents along a's direction (negative = overlap).
+        const Vec3& d = a.line.direction;
+        const double a0 = d.dot(a.start - a.line.point), a1 = d.dot(a.end - a.line.point);
+        double b0 = d.dot(b.start - a.line.point), b1 = d.dot(b.end - a.line.point);
+        if (b0 > b1) std::swap(b0, b1);
+        const double gap = std::max(b0 - a1, a0 - b1);
+        if (gap > config.merge_gap_mm) continue;
+        std::vector<int> pixels = a.pixels;
+        pixels.insert(pixels.end(), b.pixels.begin(), b.pixels.end());
+        auto m = make_line(cloud, std::move(pixels), a.component);
+        if (!m) continue;
+        lines[i] = std::move(*m);
+        lines.erase(lines.begin() + static_cast<long>(j));
+        ++merged;
+        again = true;
+      }
+    }
+  }
+  return merged;
+}
+
+struct Extractor {
+  const OrganizedCloud& cloud;
+  const EdgeLineConfig& config;
+  EdgeLineResult& out;
+  std::vector<int> remaining;
+  std::vector<Vec3> pts;
+  std::vector<std::pair<double, int>> along;  // (position along the line, index into remaining)
+  std::vector<char> taken;
+
+  // Extracts lines from one component, longest support first, until nothing long remains.
+  void component(const std::vector<int>& pixels, int id) {
+    remaining = pixels;
+    for (int iter = 0; iter < config.max_lines_per_component; ++iter) {
+      if (static_cast<int>(remaining.size()) < config.min_line_pixels) break;
+      pts.clear();
+      for (int p : remaining) pts.push_back(cloud.points_mm[static_cast<size_t>(p)]);
+      const auto fit = robust_fit_line3(pts, config.robust);
+      if (!fit || static_cast<int>(fit->inliers.size()) < config.min_line_pixels) break;
+      // Longest gap-free run of inliers along the line.
+      along.clear();
+      for (int i : fit->inliers)
+        along.emplace_back(fit->line.direction.dot(pts[static_cast<size_t>(i)] - fit->line.point),
+                           i);
+      std::sort(along.begin(), along.end());
+      size_t best_first = 0, best_len = 0, first = 0;
+      for (size_t k = 1; k <= along.size(); ++k) {
+        if (k == along.size() || along[k].first - along[k - 1].first > config.max_gap_mm) {
+          if (k - first > best_len) best_len = k - first, best_first = first;
+          first = k;
+        }
+      }
+      const size_t best_last = best_first + best_len - 1;
+      const int run = static_cast<int>(best_last - best_first + 1);
+      const double length = along[best_last].first - along[best_first].first;
+      if (run < config.min_line_pixels) break;
+      taken.assign(remaining.size(), 0);
+      for (size_t k = best_first; k <= best_last; ++k)
+        taken[static_cast<size_t>(along[k].second)] = 1;
+      if (length >= config.min_length_mm) emit(best_first, best_last, id);
+      // Remove the run's pixels whether kept or not, so the loop always makes progress.
+      size_t keep = 0;
+      for (size_t i = 0; i < remaining.size(); ++i)
+        if (!taken[i]) remaining[keep++] = remaining[i];
+      remaining.resize(keep);
+    }
+    out.unused_pixels += static_cast<int>(remaining.size());
+  }
+
+  void emit(size_t first, size_t last, int id) {
+    std::vector<int> pixels;
+    for (size_t k = first; k <= last; ++k)
+      pixels.push_back(remaining[static_cast<size_t>(along[k].second)]);
+    if (auto line = make_line(cloud, std::move(pixels), id)) out.lines.push_back(std::move(*line));
+  }
+};
+
+}  // namespace
+
+EdgeLineResult extract_edge_lines(const OrganizedCloud& cloud, const EdgeMap& edges,
+                                  const EdgeLineConfig& config) {
+  if (edges.width != cloud.width || edges.height != cloud.height ||
+      edges.flags.size() != cloud.points_mm.size())
+    throw std::invalid_argument("edge lines: edge map and cloud differ in size");
+  EdgeLineResult out;
+  auto t0 = Clock::now();
+  const auto comps = label_components(cloud, edges, out.component);
+  out.components = static_cast<int>(comps.size());
+  out.components_us = micros_since(t0);
+  t0 = Clock::now();
+  Extractor ex{cloud, config, out, {}, {}, {}, {}};
+  for (size_t i = 0; i < comps.size(); ++i) {
+    if (static_cast<int>(comps[i].size()) < config.min_component_pixels) {
+      ++out.small_components;
+      continue;
+    }
+    ex.component(comps[i], static_cast<int>(i));
+  }
+  out.merged = merge_collinear(cloud, out.lines, config);
+  out.fit_us = micros_since(t0);
+  return out;
+}
+
+}  // namespace depal::algo

@@ -1,0 +1,152 @@
+#include "depal/algorithms/range_edges.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <chrono>
+#include <stdexcept>
+
+namespace depal::algo {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double micros_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
+}
+
+// Scratch buffers reused across lines so the scan does not allocate per line.
+struct LineScratch {
+  std::vector<int> pixel;    // profile point -> pixel index
+  std::vector<Vec3> points;  // 3D points of the line's valid pixels
+  std::vector<Vec2> profile;
+  ScanLineWorkspace workspace;
+  ScanLineResult result;
+};
+
+struct LineScanner {
+  const OrganizedCloud& cloud;
+  const RangeEdgeConfig& config;
+  ScanLineConfig scan_config;  // config.scan with the depth axis of (position, depth) profiles
+  RangeEdgeResult& out;
+  LineScratch s;
+
+  // Scans the line of pixels start, start + stride, ... (count pixels); flags jump / crease.
+  void scan(int start, int stride, int count, std::uint8_t jump_flag, std::uint8_t crease_flag) {
+    s.pixel.clear();
+    s.points.clear();
+    Vec3 centroid = Vec3::Zero();
+    for (int i = 0; i < count; ++i) {
+      const int idx = start + i * stride;
+      const Vec3& p = cloud.points_mm[static_cast<size_t>(idx)];
+      if (!OrganizedCloud::valid(p)) continue;
+      s.pixel.push_back(idx);
+      s.points.push_back(p);
+      centroid += p;
+    }
+    const int n = static_cast<int>(s.points.size());
+    if (n < config.min_line_points) return;
+    centroid /= n;
+    // Profile axes: depth = viewing direction, position = the line's principal direction made
+    // orthogonal to it. The line's pixels (nearly) share a plane with their rays, so this 2D
+    // projection keeps the segments straight and the jumps along the depth axis.
+    Vec3 depth = config.viewpoint ? Vec3(centroid - *config.viewpoint) : Vec3(-Vec3::UnitZ());
+    if (depth.norm() < 1e-9) return;
+    depth.normalize();
+    Mat3 scatter = Mat3::Zero();
+    for (const Vec3& p : s.points) scatter.noalias() += (p - centroid) * (p - centroid).transpose();
+    Eigen::SelfAdjointEigenSolver<Mat3> es;
+    es.computeDirect(scatter);
+    Vec3 along = es.eigenvectors().col(2);
+    along -= along.dot(depth) * depth;
+    if (along.norm() < 1e-6) return;
+    along.normalize();
+    if (along.dot(s.points.back() - s.points.front()) < 0.0) along = -along;
+    s.profile.resize(static_cast<size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      const Vec3 d = s.points[static_cast<size_t>(i)] - centroid;
+      s.profile[static_cast<size_t>(i)] = Vec2(along.dot(d), depth.dot(d));
+    }
+    segment_scan_line(s.profile, scan_config, s.workspace, s.result);
+    ++out.lines_scanned;
+    out.segments += static_cast<int>(s.result.segments.size());
+    out.rejected_points += s.result.rejected_points;
+    for (const ScanLineEdge& e : s.result.edges) {
+      const ScanLineSegment& a = s.result.segments[static_cast<size_t>(e.left)];
+      const ScanLineSegment& b = s.result.segments[static_cast<size_t>(e.right)];
+      const Vec2& pa = s.profile[static_cast<size_t>(a.last)];
+      const Vec2& pb = s.profile[static_cast<size_t>(b.first)];
+      int mark = -1;
+      std::uint8_t flag = 0;
+      if (std::abs(pa.y() - pb.y()) >= config.min_jump_mm && e.jump_mm >= config.min_jump_mm) {
+        // Only the near side of a jump is an object boundary; the far side is a shadow edge.
+        mark = pa.y() < pb.y() ? a.last : b.first;
+        flag = jump_flag;
+      } else if (e.crease_deg >= config.min_crease_deg) {
+        // The crease pixel is the end point nearer to the intersection of the two segments.
+        const auto x = intersect(a.line, b.line);
+        mark = (!x || (*x - pa).squaredNorm() <= (*x - pb).squaredNorm()) ? a.last : b.first;
+        flag = crease_flag;
+      }
+      if (mark >= 0) out.map.flags[static_cast<size_t>(s.pixel[static_cast<size_t>(mark)])] |= flag;
+    }
+    mark_narrow_gaps(n, jump_flag);
+  }
+
+  // A gap narrower than a few pixels between two surfaces at about the same depth (touching
+  // boxes, a neat layer's joints) is a run of deep points too short for a segment: the
+  // segmentation drops it and merges both sides. Both flanks are near sides of a jump.
+  void mark_narrow_gaps(int n, std::uint8_t jump_flag) {
+    const double jump = config.min_jump_mm;
+    for (int i = 1; i + 1 < n; ++i) {
+      const double left = s.profile[static_cast<size_t>(i - 1)].y();
+      if (s.profile[static_cast<size_t>(i)].y() - left < jump) continue;
+      int j = i;
+      while (j + 1 < n && j - i + 1 < config.max_gap_pixels &&
+             s.profile[static_cast<size_t>(j + 1)].y() - left >= jump)
+        ++j;
+      if (j + 1 >= n) break;
+      const double right = s.profile[static_cast<size_t>(j + 1)].y();
+      bool dip = true;
+      for (int k = i; k <= j && dip; ++k)
+        dip = s.profile[static_cast<size_t>(k)].y() - right >= jump;
+      if (dip) {
+        out.map.flags[static_cast<size_t>(s.pixel[static_cast<size_t>(i - 1)])] |= jump_flag;
+        out.map.flags[static_cast<size_t>(s.pixel[static_cast<size_t>(j + 1)])] |= jump_flag;
+      }
+      i = j;
+    }
+  }
+};
+
+}  // namespace
+
+RangeEdgeResult detect_range_edges(const OrganizedCloud& cloud, const RangeEdgeConfig& config) {
+  if (cloud.width < 0 || cloud.height < 0 ||
+      cloud.points_mm.size() !=
+          static_cast<size_t>(cloud.width) * static_cast<size_t>(cloud.height))
+    throw std::invalid_argument("edge detection: cloud size does not match width x height");
+  RangeEdgeResult out;
+  out.map.width = cloud.width;
+  out.map.height = cloud.height;
+  out.map.flags.assign(cloud.points_mm.size(), 0);
+  ScanLineConfig scan_config = config.scan;
+  scan_config.depth = DepthAxis::kY;
+  LineScanner scanner{cloud, config, scan_config, out, {}};
+  auto t0 = Clock::now();
+  for (int r = 0; r < cloud.height; ++r)
+    scanner.scan(r * cloud.width, 1, cloud.width, kRowJump, kRowCrease);
+  out.rows_us = micros_since(t0);
+  t0 = Clock::now();
+  for (int c = 0; c < cloud.width; ++c)
+    scanner.scan(c, cloud.width, cloud.height, kColJump, kColCrease);
+  out.cols_us = micros_since(t0);
+  for (std::uint8_t f : out.map.flags) {
+    if (f & (kRowJump | kColJump))
+      ++out.jump_pixels;
+    else if (f != 0)
+      ++out.crease_pixels;
+  }
+  return out;
+}
+
+}  // namespace depal::algo

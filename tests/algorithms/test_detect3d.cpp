@@ -1,0 +1,125 @@
+#include <gtest/gtest.h>
+
+#include <stdexcept>
+
+#include "depal/algorithms/detect3d.hpp"
+#include "depal/geometry/pose.hpp"
+#include "depal/sim/sweep.hpp"
+
+namespace depal::algo {
+namespace {
+
+const std::vector<BoxModel>& models() {
+  static const std::vector<BoxModel> m{{"carton", Vec3(400, 300, 180)},
+                                       {"tray", Vec3(300, 200, 120)}};
+  return m;
+}
+
+sim::Scene two_boxes() {
+  sim::Scene s;
+  s.pallet.size_mm = Vec2(1500, 700);
+  sim::SceneBox a;
+  a.model = "carton";
+  a.box.size_mm = models()[0].size_mm;
+  a.box.T_world_box =
+      make_pose(Vec3(-300, 40, 90), Quat(Eigen::AngleAxisd(deg2rad(20), Vec3::UnitZ())));
+  sim::SceneBox b;
+  b.model = "tray";
+  b.box.size_mm = models()[1].size_mm;
+  b.box.T_world_box =
+      make_pose(Vec3(320, -60, 60), Quat(Eigen::AngleAxisd(deg2rad(-35), Vec3::UnitZ())));
+  s.boxes = {a, b};
+  return s;
+}
+
+OrganizedCloud sweep(const sim::Scene& scene) {
+  sim::SweepConfig sc;
+  sc.lms.seed = 11;
+  return sim::SweepSensor(sc).scan(scene).cloud;
+}
+
+// The detected box matching `truth` (same model, centre within 20 mm), or nullptr.
+const DetectedBox* find(const Detect3dResult& r, const ModelDatabase& db,
+                        const sim::SceneBox& truth) {
+  for (const DetectedBox& d : r.boxes)
+    if (db.models[static_cast<size_t>(d.model)].model.name == truth.model &&
+        (d.box.centre() - truth.box.centre()).norm() < 20.0)
+      return &d;
+  return nullptr;
+}
+
+double yaw_error_deg(const OrientedBox& a, const OrientedBox& b) {
+  // Top faces of upright boxes: compare the x axes modulo half turns.
+  const Vec3 xa = a.T_world_box.linear().col(0), xb = b.T_world_box.linear().col(0);
+  return rad2deg(std::acos(std::min(1.0, std::abs(xa.dot(xb)))));
+}
+
+TEST(Detect3d, FindsTwoFreeBoxesOnASweepWithGraspAccuracy) {
+  const auto scene = two_boxes();
+  const auto db = build_model_database(models());
+  const auto r = detect_boxes(sweep(scene), db, Detect3dConfig::sweep());
+  ASSERT_EQ(r.boxes.size(), 2u);
+  for (const auto& truth : scene.boxes) {
+    const DetectedBox* d = find(r, db, truth);
+    ASSERT_NE(d, nullptr) << truth.model;
+    const Vec3 grasp_truth = truth.box.centre() + Vec3(0, 0, 0.5 * truth.box.size_mm.z());
+    EXPECT_LT((d->grasp_position - grasp_truth).norm(), 5.0) << truth.model;
+    EXPECT_LT(rad2deg(std::acos(std::min(1.0, d->grasp_normal.dot(Vec3::UnitZ())))), 1.0);
+    EXPECT_LT(yaw_error_deg(d->box, truth.box), 1.0);
+    EXPECT_TRUE(d->free);
+  }
+  // The carton's top is higher: it is the one pick.
+  EXPECT_GE(r.chosen, 0);
+  EXPECT_EQ(db.models[static_cast<size_t>(r.boxes[static_cast<size_t>(r.chosen)].model)].model.name,
+            "carton");
+  EXPECT_GT(r.jump_pixels, 0);
+  EXPECT_GE(r.vertices.size(), 4u);
+}
+
+TEST(Detect3d, DetectionIsInvariantToRigidMotionsOfTheCloud) {
+  const auto scene = two_boxes();
+  const auto db = build_model_database(models());
+  const OrganizedCloud cloud = sweep(scene);
+  const auto ref = detect_boxes(cloud, db, Detect3dConfig::sweep());
+  Iso3 T = Iso3::Identity();
+  T.linear() = Quat(Eigen::AngleAxisd(0.7, Vec3(0.3, -1.0, 0.4).normalized())).toRotationMatrix();
+  T.translation() = Vec3(2500, -800, 300);
+  OrganizedCloud moved = cloud;
+  for (Vec3& p : moved.points_mm)
+    if (OrganizedCloud::valid(p)) p = T * p;
+  Detect3dConfig config = Detect3dConfig::sweep();
+  config.up_cloud = T.linear() * Vec3::UnitZ();
+  const auto got = detect_boxes(moved, db, config);
+  ASSERT_EQ(got.boxes.size(), ref.boxes.size());
+  for (size_t i = 0; i < ref.boxes.size(); ++i) {
+    EXPECT_LT((got.boxes[i].box.centre() - T * ref.boxes[i].box.centre()).norm(), 0.5);
+    EXPECT_LT((got.boxes[i].grasp_normal - T.linear() * ref.boxes[i].grasp_normal).norm(), 1e-4);
+  }
+}
+
+TEST(Detect3d, AnEmptyPalletGivesNoBox) {
+  sim::Scene s;
+  s.pallet.size_mm = Vec2(1500, 700);
+  const auto db = build_model_database(models());
+  const auto r = detect_boxes(sweep(s), db, Detect3dConfig::sweep());
+  EXPECT_TRUE(r.boxes.empty());
+  EXPECT_EQ(r.chosen, -1);
+}
+
+TEST(Detect3d, BadInput) {
+  const auto db = build_model_database(models());
+  OrganizedCloud c;
+  c.width = 3;
+  c.height = 2;
+  c.points_mm.resize(5);
+  EXPECT_THROW(detect_boxes(c, db, Detect3dConfig::sweep()), std::invalid_argument);
+  c.points_mm.resize(6, Vec3::Constant(NAN));
+  Detect3dConfig bad = Detect3dConfig::sweep();
+  bad.up_cloud = Vec3::Zero();
+  EXPECT_THROW(detect_boxes(c, db, bad), std::invalid_argument);
+  // An all-invalid cloud is not an error: nothing is seen, nothing reported.
+  EXPECT_TRUE(detect_boxes(c, db, Detect3dConfig::sweep()).boxes.empty());
+}
+
+}  // namespace
+}  // namespace depal::algo
