@@ -9,24 +9,37 @@ namespace depal::algo {
 
 namespace {
 
-/// Valid points within `threshold` of the plane.
-std::vector<Vec3> inliers_of(const std::vector<Vec3>& points, const Vec3& normal, double offset,
-                             double threshold) {
+/// A valid point and its inlier threshold (which grows with its range).
+struct Sample {
+  Vec3 p;
+  double threshold_mm;
+};
+
+bool is_inlier(const Sample& s, const Vec3& normal, double offset) {
+  return std::abs(normal.dot(s.p) - offset) <= s.threshold_mm;
+}
+
+std::vector<Vec3> inliers_of(const std::vector<Sample>& samples, const Vec3& normal,
+                             double offset) {
   std::vector<Vec3> out;
-  for (const Vec3& p : points)
-    if (std::abs(normal.dot(p) - offset) <= threshold) out.push_back(p);
+  for (const Sample& s : samples)
+    if (is_inlier(s, normal, offset)) out.push_back(s.p);
   return out;
 }
 
 }  // namespace
 
+double SupportPlaneConfig::threshold_mm(const Vec3& p) const {
+  return inlier_mm + inlier_mm_per_m2 * (p - sensor_mm).squaredNorm() * 1e-6;
+}
+
 SupportPlaneResult estimate_support_plane(const OrganizedCloud& cloud,
                                           const SupportPlaneConfig& config) {
   SupportPlaneResult r;
-  std::vector<Vec3> valid;
+  std::vector<Sample> valid;
   valid.reserve(cloud.points_mm.size());
   for (const Vec3& p : cloud.points_mm)
-    if (p.allFinite()) valid.push_back(p);
+    if (p.allFinite()) valid.push_back({p, config.threshold_mm(p)});
   r.valid_points = static_cast<int>(valid.size());
   if (valid.size() < 3) {
     r.reason = "fewer than 3 valid points";
@@ -34,7 +47,7 @@ SupportPlaneResult estimate_support_plane(const OrganizedCloud& cloud,
   }
   std::mt19937_64 rng(config.seed);
   const auto pick = [&](size_t n) { return static_cast<size_t>(rng() % n); };
-  std::vector<Vec3> samples;
+  std::vector<Sample> samples;
   if (valid.size() <= static_cast<size_t>(config.max_samples)) {
     samples = valid;
   } else {
@@ -46,9 +59,9 @@ SupportPlaneResult estimate_support_plane(const OrganizedCloud& cloud,
   Vec3 best_normal = Vec3::UnitZ();
   double best_offset = 0.0;
   for (int it = 0; it < config.iterations; ++it) {
-    const Vec3& a = samples[pick(samples.size())];
-    const Vec3& b = samples[pick(samples.size())];
-    const Vec3& c = samples[pick(samples.size())];
+    const Vec3& a = samples[pick(samples.size())].p;
+    const Vec3& b = samples[pick(samples.size())].p;
+    const Vec3& c = samples[pick(samples.size())].p;
     if ((a - b).squaredNorm() < spread2 || (a - c).squaredNorm() < spread2 ||
         (b - c).squaredNorm() < spread2)
       continue;
@@ -58,7 +71,7 @@ SupportPlaneResult estimate_support_plane(const OrganizedCloud& cloud,
     n.normalize();
     const double d = n.dot(a);
     int count = 0;
-    for (const Vec3& p : samples) count += std::abs(n.dot(p) - d) <= config.inlier_mm;
+    for (const Sample& s : samples) count += is_inlier(s, n, d);
     if (count > best_count) {
       best_count = count;
       best_normal = n;
@@ -74,8 +87,8 @@ SupportPlaneResult estimate_support_plane(const OrganizedCloud& cloud,
   plane.normal = best_normal;
   plane.offset = best_offset;
   for (int k = 0; k <= config.refinements; ++k) {
-    const auto fit = fit_plane(inliers_of(k < config.refinements ? samples : valid, plane.normal,
-                                          plane.offset, config.inlier_mm));
+    const auto fit =
+        fit_plane(inliers_of(k < config.refinements ? samples : valid, plane.normal, plane.offset));
     if (!fit) {
       r.reason = "inliers are degenerate (collinear)";
       return r;
@@ -87,11 +100,10 @@ SupportPlaneResult estimate_support_plane(const OrganizedCloud& cloud,
     plane.offset = -plane.offset;
   }
   double ss = 0.0;
-  for (const Vec3& p : valid) {
-    const double d = plane.signed_distance(p);
-    if (std::abs(d) > config.inlier_mm) continue;
+  for (const Sample& s : valid) {
+    if (!is_inlier(s, plane.normal, plane.offset)) continue;
     ++r.inliers;
-    ss += d * d;
+    ss += std::pow(plane.signed_distance(s.p), 2);
   }
   r.rms_mm = r.inliers == 0 ? 0.0 : std::sqrt(ss / r.inliers);
   r.plane = plane;
@@ -99,6 +111,13 @@ SupportPlaneResult estimate_support_plane(const OrganizedCloud& cloud,
   if (r.inliers < config.min_inlier_fraction * r.valid_points) {
     r.reason = "largest plane holds only " + std::to_string(r.inliers) + " of " +
                std::to_string(r.valid_points) + " valid points";
+    return r;
+  }
+  const double sensor_distance = plane.signed_distance(config.sensor_mm);
+  if (sensor_distance < config.min_sensor_distance_mm) {
+    r.reason = "the sensor position lies " + std::to_string(static_cast<int>(sensor_distance)) +
+               " mm from the plane: up and down are ambiguous (give the sensor position or the "
+               "up direction)";
     return r;
   }
   r.ok = true;

@@ -24,6 +24,9 @@ nlohmann::json parse_json(const std::string& text, const std::string& file) {
     int line = 1;
     for (size_t i = 0; i + 1 < upto; ++i) line += text[i] == '\n';
     throw InputError(file, line, std::string("invalid JSON: ") + e.what());
+  } catch (const nlohmann::json::exception& e) {
+    // e.g. out_of_range.406 (a number too large for a double): nlohmann gives no position.
+    throw InputError(file, 0, std::string("invalid JSON: ") + e.what());
   }
 }
 

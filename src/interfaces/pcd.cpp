@@ -26,13 +26,18 @@ constexpr long long kMaxDimension = 1LL << 31;
 // LZF's densest code is 3 bytes for a 264-byte back reference, so no valid block expands more.
 constexpr std::uint64_t kLzfMaxRatio = 88;
 
+/// Blank-separated tokens; like PCL, '\r' separates too (stray CRs in CRLF files).
+bool is_blank(char c) {
+  return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f';
+}
+
 std::vector<std::string_view> tokens(std::string_view line) {
   std::vector<std::string_view> out;
   size_t i = 0;
   while (i < line.size()) {
-    while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
+    while (i < line.size() && is_blank(line[i])) ++i;
     const size_t b = i;
-    while (i < line.size() && line[i] != ' ' && line[i] != '\t') ++i;
+    while (i < line.size() && !is_blank(line[i])) ++i;
     if (i > b) out.push_back(line.substr(b, i - b));
   }
   return out;
@@ -240,11 +245,33 @@ bool is_packed_colour(const PcdField& f) {
   return f.type == 'F' && f.size == 4 && (f.name == "rgb" || f.name == "rgba");
 }
 
+/// A float/double token; values too small for T round to a denormal or zero (as printf'ed
+/// denormals from other writers can be), values too large are refused.
+template <typename T>
+bool parse_float(const char* b, const char* e, std::uint8_t* out) {
+  T v = 0;
+  auto r = std::from_chars(b, e, v);
+  if (r.ec == std::errc::result_out_of_range) {
+    long double wide = 0;
+    r = std::from_chars(b, e, wide);
+    if (r.ec != std::errc() || std::abs(wide) > std::numeric_limits<T>::max()) return false;
+    v = static_cast<T>(wide);
+  } else if (r.ec != std::errc()) {
+    return false;
+  }
+  if (r.ptr != e) return false;
+  store(out, v);
+  return true;
+}
+
 /// Parses one ASCII token into the field's binary representation at `out`.
 bool parse_token(std::string_view tok, const PcdField& f, std::uint8_t* out) {
   const char* b = tok.data();
   const char* e = tok.data() + tok.size();
-  if (b != e && *b == '+') ++b;
+  if (b != e && *b == '+') {
+    ++b;
+    if (b != e && *b == '-') return false;  // "+-5"
+  }
   if (f.type == 'F') {
     if (is_packed_colour(f) && tok.find_first_of(".eEnN") == std::string_view::npos &&
         tok.front() != '-') {
@@ -254,18 +281,7 @@ bool parse_token(std::string_view tok, const PcdField& f, std::uint8_t* out) {
       store(out, bits);
       return true;
     }
-    if (f.size == 4) {
-      float v = 0;
-      const auto r = std::from_chars(b, e, v);
-      if (r.ec != std::errc() || r.ptr != e) return false;
-      store(out, v);
-    } else {
-      double v = 0;
-      const auto r = std::from_chars(b, e, v);
-      if (r.ec != std::errc() || r.ptr != e) return false;
-      store(out, v);
-    }
-    return true;
+    return f.size == 4 ? parse_float<float>(b, e, out) : parse_float<double>(b, e, out);
   }
   if (f.type == 'U') {
     std::uint64_t v = 0;
@@ -409,26 +425,8 @@ std::string header_text(const PcdHeader& h, PcdEncoding encoding) {
   return s;
 }
 
-}  // namespace
-
-std::size_t PcdHeader::point_step() const {
-  std::size_t s = 0;
-  for (const PcdField& f : fields) s += f.bytes();
-  return s;
-}
-
-int PcdHeader::find(std::string_view name) const {
-  for (size_t i = 0; i < fields.size(); ++i)
-    if (fields[i].name == name) return static_cast<int>(i);
-  return -1;
-}
-
-double PcdCloud::value(std::size_t point, int field, int element) const {
-  const PcdField& f = header.fields.at(static_cast<size_t>(field));
-  if (point >= header.points || element < 0 || element >= f.count)
-    throw std::out_of_range("PcdCloud::value");
-  const std::uint8_t* p =
-      data.data() + point * header.point_step() + f.offset + static_cast<size_t>(element * f.size);
+/// One element of field f at p, as double.
+double decode(const PcdField& f, const std::uint8_t* p) {
   switch (f.type) {
     case 'F':
       return f.size == 4 ? static_cast<double>(load<float>(p)) : load<double>(p);
@@ -455,6 +453,28 @@ double PcdCloud::value(std::size_t point, int field, int element) const {
           return static_cast<double>(load<std::int64_t>(p));
       }
   }
+}
+
+}  // namespace
+
+std::size_t PcdHeader::point_step() const {
+  std::size_t s = 0;
+  for (const PcdField& f : fields) s += f.bytes();
+  return s;
+}
+
+int PcdHeader::find(std::string_view name) const {
+  for (size_t i = 0; i < fields.size(); ++i)
+    if (fields[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+double PcdCloud::value(std::size_t point, int field, int element) const {
+  const PcdField& f = header.fields.at(static_cast<size_t>(field));
+  if (point >= header.points || element < 0 || element >= f.count)
+    throw std::out_of_range("PcdCloud::value");
+  return decode(f, data.data() + point * header.point_step() + f.offset +
+                       static_cast<size_t>(element * f.size));
 }
 
 PcdCloud parse_pcd_raw(std::string_view bytes, const std::string& name) {
@@ -510,11 +530,18 @@ OrganizedCloud parse_pcd(std::string_view bytes, const std::string& name) {
   cloud.points_mm.resize(h.points);
   if (label >= 0) cloud.label.resize(h.points);
   const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::size_t step = h.point_step();
+  const PcdField& fx = h.fields[static_cast<size_t>(xyz[0])];
+  const PcdField& fy = h.fields[static_cast<size_t>(xyz[1])];
+  const PcdField& fz = h.fields[static_cast<size_t>(xyz[2])];
+  const PcdField* fl = label >= 0 ? &h.fields[static_cast<size_t>(label)] : nullptr;
   for (std::size_t i = 0; i < h.points; ++i) {
-    Vec3 p(raw.value(i, xyz[0]), raw.value(i, xyz[1]), raw.value(i, xyz[2]));
+    const std::uint8_t* rec = raw.data.data() + i * step;
+    const Vec3 p(decode(fx, rec + fx.offset), decode(fy, rec + fy.offset),
+                 decode(fz, rec + fz.offset));
     cloud.points_mm[i] = p.allFinite() ? Vec3(1000.0 * p) : Vec3(nan, nan, nan);
-    if (label >= 0) {
-      const double l = raw.value(i, label);
+    if (fl) {
+      const double l = decode(*fl, rec + fl->offset);
       if (l < 0)
         throw InputError(name, 0,
                          "negative label " + std::to_string(l) + " at point " + std::to_string(i));

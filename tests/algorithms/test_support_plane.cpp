@@ -5,6 +5,7 @@
 
 #include "depal/algorithms/support_plane.hpp"
 #include "depal/interfaces/pcd.hpp"
+#include "depal/sim/camera3d.hpp"
 #include "depal/sim/scenes3d.hpp"
 #include "depal/sim/sweep.hpp"
 #include "support/shared_data.hpp"
@@ -63,6 +64,28 @@ TEST(SupportPlane, RotatedCloudsGiveTheRotatedUp) {
   }
 }
 
+// A Kinect-like camera (depth noise growing with z^2, disparity steps, mixed pixels) looking
+// obliquely at a neat pile; the cloud in the camera frame, as a real camera's PCD would be.
+TEST(SupportPlane, ObliqueCameraCloudInCameraFrame) {
+  const sim::Scene scene = sim::generate_scene(sim::SceneKind::neat, sim::SceneGenConfig{}, 2);
+  for (const Vec3& eye : {Vec3(0, -1800, 1800), Vec3(1500, 600, 2200)}) {
+    sim::CameraConfig cam;
+    cam.intrinsics = {320, 240, 262.5, 262.5, 159.5, 119.5};  // half resolution keeps it fast
+    const Vec3 z = (Vec3::Zero() - eye).normalized();         // looking at the pallet centre
+    const Vec3 x = z.cross(Vec3::UnitZ()).normalized();
+    cam.T_world_camera.linear() << x, z.cross(x), z;
+    cam.T_world_camera.translation() = eye;
+    const sim::CameraFrame f = sim::CameraSensor(cam).capture(scene);
+    OrganizedCloud c = f.cloud;
+    const Iso3 T_camera_world = f.T_world_camera.inverse();
+    for (Vec3& p : c.points_mm)
+      if (OrganizedCloud::valid(p)) p = T_camera_world * p;
+    const SupportPlaneResult r = estimate_support_plane(c);
+    ASSERT_TRUE(r.ok) << r.reason;
+    EXPECT_LT(angle_deg(r.up, T_camera_world.linear() * Vec3::UnitZ()), 0.3) << eye.transpose();
+  }
+}
+
 TEST(SupportPlane, RobustToOutliersAndDeterministic) {
   OrganizedCloud c = jumbled_sweep().cloud;
   std::mt19937 rng(3);
@@ -85,6 +108,22 @@ TEST(SupportPlane, UpPointsToTheSensorSide) {
   ASSERT_TRUE(r.ok);
   EXPECT_LT(angle_deg(r.up, -Vec3::UnitZ()), 0.3);
   EXPECT_GT(r.up.dot(cfg.sensor_mm - r.plane.centroid), 0.0);
+}
+
+TEST(SupportPlane, RefusesWhenTheSensorIsOnThePlane) {
+  OrganizedCloud c;
+  c.width = 50;
+  c.height = 50;
+  for (int r = 0; r < 50; ++r)
+    for (int k = 0; k < 50; ++k) c.points_mm.emplace_back(20.0 * k - 500, 20.0 * r - 500, 40.0);
+  SupportPlaneResult r = estimate_support_plane(c);  // sensor at the origin, 40 mm below
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.reason.find("up and down are ambiguous"), std::string::npos) << r.reason;
+  SupportPlaneConfig cfg;
+  cfg.sensor_mm = Vec3(0, 0, 1500);
+  r = estimate_support_plane(c, cfg);
+  ASSERT_TRUE(r.ok) << r.reason;
+  EXPECT_LT(angle_deg(r.up, Vec3::UnitZ()), 1e-6);
 }
 
 TEST(SupportPlane, RefusesCloudsWithoutAPlane) {
@@ -140,8 +179,8 @@ TEST(SupportPlaneRealData, MosdTableIsTheSupport) {
     for (size_t i = 0; i < c.points_mm.size(); ++i)
       if (c.label[i] >= 1 && c.label[i] <= 9) {
         ++table;
-        table_in +=
-            std::abs(r.plane.signed_distance(c.points_mm[i])) <= SupportPlaneConfig{}.inlier_mm;
+        table_in += std::abs(r.plane.signed_distance(c.points_mm[i])) <=
+                    SupportPlaneConfig{}.threshold_mm(c.points_mm[i]);
       }
     EXPECT_GT(static_cast<double>(table_in), 0.9 * static_cast<double>(table));
     EXPECT_LT(r.up.y(), -0.5);

@@ -56,6 +56,10 @@ TEST(ModelsJson, SyntaxErrorsGiveTheLine) {
       error_of("{\"models\": [\n  {\"name\": \"a\",\n   \"size_mm\": [1, 2, 3]\n  ,\n]}");
   EXPECT_EQ(e.rfind("MODELS.json:5: invalid JSON", 0), 0u) << e;
   EXPECT_NE(e.find("syntax error while parsing object key"), std::string::npos) << e;
+  // A number beyond double range is nlohmann's out_of_range, not a parse_error: still bad input.
+  const std::string big = error_of(R"({"models": [{"name": "a", "size_mm": [1e400, 1, 1]}]})");
+  EXPECT_EQ(big.rfind("MODELS.json: invalid JSON: ", 0), 0u) << big;
+  EXPECT_NE(big.find("number overflow"), std::string::npos) << big;
   const std::string t = error_of("{\"models\": [\n{\"name\": \"a\"");
   EXPECT_EQ(t.rfind("MODELS.json:2: ", 0), 0u) << t;
 }

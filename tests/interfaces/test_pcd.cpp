@@ -157,7 +157,7 @@ TEST(Pcd, AsciiAnyFieldOrderAndExtraFields) {
   const std::string text =
       "# .PCD v0.7 - Point Cloud Data file format\r\n"
       "VERSION 0.7\r\n"
-      "FIELDS rgb normal_x z label x intensity y\n"
+      "FIELDS rgb normal_x z label x intensity y\r\r\n"
       "SIZE 4 4 8 2 4 1 4\n"
       "TYPE F F F U F U F\n"
       "COUNT 1 1 1 1 1 1 1\n"
@@ -296,6 +296,13 @@ TEST(Pcd, BadAsciiData) {
   EXPECT_EQ(error_of(h + "1 2 3\n4 5 6\n7 8 9\n"), "c.pcd:12: more data lines than POINTS 2");
   EXPECT_EQ(error_of(h + "1 2 3\n4 5 x\n"), "c.pcd:11: bad value 'x' for field 'z' (F4)");
   EXPECT_EQ(error_of(h + "1 2 3\n4 5 1e99\n"), "c.pcd:11: bad value '1e99' for field 'z' (F4)");
+  EXPECT_EQ(error_of(h + "1 2 3\n4 5 +-6\n"), "c.pcd:11: bad value '+-6' for field 'z' (F4)");
+  EXPECT_EQ(error_of(h + "1 2 3\n4 5 6x\n"), "c.pcd:11: bad value '6x' for field 'z' (F4)");
+  // Underflow rounds to zero (or a denormal) instead of failing.
+  const OrganizedCloud tiny = parse_pcd(h + "1e-60 +2 3\n4 5 1e-41\n", "c.pcd");
+  EXPECT_EQ(tiny.at(0, 0), Vec3(0, 2000, 3000));
+  EXPECT_GT(tiny.at(0, 1).z(), 0.0);
+  EXPECT_LT(tiny.at(0, 1).z(), 1e-37);
   const std::string u = "FIELDS x y z label\nSIZE 4 4 4 1\nTYPE F F F U\nWIDTH 1\nDATA ascii\n";
   EXPECT_EQ(error_of(u + "0 0 0 256\n"), "c.pcd:6: bad value '256' for field 'label' (U1)");
   EXPECT_EQ(error_of(u + "0 0 0 -1\n"), "c.pcd:6: bad value '-1' for field 'label' (U1)");
