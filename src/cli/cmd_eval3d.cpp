@@ -1,0 +1,111 @@
+// depal eval3d: detection quality on simulated 3D scenes (jumbled / neat / tight, LMS sweep and
+// depth camera): recall, precision and grasp errors per scene kind, as a table or JSON
+// (docs/detect3d.md).
+
+#include <algorithm>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "command.hpp"
+#include "depal/sim/eval3d.hpp"
+
+namespace depal::cli {
+
+namespace {
+
+struct Options {
+  std::uint64_t seed = 1;
+  int count = 20;
+  bool json = false;
+  std::vector<std::string> scenes;
+  std::vector<std::string> sensors;
+};
+
+struct Summary {
+  double median = 0.0, max = 0.0;
+};
+
+Summary summarise(std::vector<double> v) {
+  if (v.empty()) return {};
+  std::sort(v.begin(), v.end());
+  return {v[v.size() / 2], v.back()};
+}
+
+int run_eval3d(const Options& o) {
+  if (o.count < 1 || o.count > 1000) throw std::invalid_argument("--count must be in 1..1000");
+  sim::Eval3dConfig config;
+  config.seed = o.seed;
+  config.count = o.count;
+  if (!o.scenes.empty()) {
+    config.scenes.clear();
+    for (const auto& s : o.scenes) config.scenes.push_back(sim::parse_scene_kind(s));
+  }
+  if (!o.sensors.empty()) {
+    config.sensors.clear();
+    for (const auto& s : o.sensors) config.sensors.push_back(sim::parse_sensor_kind(s));
+  }
+  const auto rows = sim::run_eval3d(config);
+  nlohmann::json out = nlohmann::json::array();
+  if (!o.json)
+    std::printf("%-8s %-7s %5s %8s %8s %7s %8s %6s %9s %9s %9s %8s %8s\n", "scene", "sensor",
+                "runs", "eligible", "detected", "recall", "reported", "false", "precision",
+                "pos_max", "nrm_max", "yaw_max", "ms_med");
+  for (const auto& r : rows) {
+    std::vector<double> pos, nrm, yaw;
+    for (const auto& e : r.total.errors) {
+      pos.push_back(e.grasp_position_mm);
+      nrm.push_back(e.grasp_normal_deg);
+      yaw.push_back(e.yaw_deg);
+    }
+    const Summary p = summarise(pos), n = summarise(nrm), y = summarise(yaw),
+                  t = summarise(r.detect_ms);
+    const std::string scene(sim::to_string(r.scene)), sensor(sim::to_string(r.sensor));
+    if (!o.json)
+      std::printf("%-8s %-7s %5d %8d %8d %7.3f %8d %6d %9.3f %9.2f %9.2f %8.2f %8.1f\n",
+                  scene.c_str(), sensor.c_str(), r.scenarios, r.total.eligible,
+                  r.total.eligible_detected, r.recall(), r.total.reported, r.total.false_boxes,
+                  r.precision(), p.max, n.max, y.max, t.median);
+    out.push_back({{"scene", scene},
+                   {"sensor", sensor},
+                   {"scenarios", r.scenarios},
+                   {"eligible", r.total.eligible},
+                   {"eligible_detected", r.total.eligible_detected},
+                   {"recall", r.recall()},
+                   {"reported", r.total.reported},
+                   {"correct", r.total.correct},
+                   {"false_boxes", r.total.false_boxes},
+                   {"false_descriptions", r.total.false_descriptions},
+                   {"precision", r.precision()},
+                   {"wrong_picks", r.total.graspable_wrong},
+                   {"grasp_position_error_mm", {{"median", p.median}, {"max", p.max}}},
+                   {"grasp_normal_error_deg", {{"median", n.median}, {"max", n.max}}},
+                   {"yaw_error_deg", {{"median", y.median}, {"max", y.max}}},
+                   {"detect_ms", {{"median", t.median}, {"max", t.max}}}});
+  }
+  if (o.json)
+    std::cout << nlohmann::json{{"seed", o.seed}, {"count", o.count}, {"rows", out}}.dump(2)
+              << "\n";
+  return kExitOk;
+}
+
+const bool registered = register_command(
+    "eval3d", "Recall, precision and grasp errors of the 3D detection on simulated scenes",
+    [](CLI::App& app) {
+      auto o = std::make_shared<Options>();
+      app.add_option("--seed", o->seed, "Seed of the first scene (scene i uses seed + i)");
+      app.add_option("--count", o->count, "Scenes per (scene kind, sensor)");
+      app.add_flag("--json", o->json, "Print JSON instead of the table");
+      app.add_option("--scene", o->scenes, "Scene kinds (default: jumbled neat tight)")
+          ->check(CLI::IsMember({"jumbled", "neat", "tight"}));
+      app.add_option("--sensor", o->sensors, "Sensors (default: sweep camera)")
+          ->check(CLI::IsMember({"sweep", "camera"}));
+      return [o] { return run_eval3d(*o); };
+    });
+
+}  // namespace
+
+}  // namespace depal::cli
