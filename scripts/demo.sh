@@ -1,8 +1,18 @@
 #!/usr/bin/env bash
-# make demo: simulate a layered pallet, unload it, write a report under build/demo/.
+# make demo: simulate a layered pallet and unload it with the layer2d flow (paper 001), then a
+# mixed pallet with the sweep3d flow (paper 000); both HTML reports go under $BUILD/demo/.
 set -euo pipefail
 BUILD=${1:-build}
+DEPAL="$BUILD/bin/depal"
 OUT="$BUILD/demo"
+# The detectors of issues 2 and 3 plug in as --perception real; until both are in the build the
+# demo runs the cell on the simulator's ground truth (oracle perception).
+PERCEPTION=${DEPAL_DEMO_PERCEPTION:-oracle}
 mkdir -p "$OUT"
-echo "demo: not yet wired (see README)" >&2
-exit 1
+"$DEPAL" simulate-pallet --mode layer2d --seed 7 --out "$OUT/layered.json"
+"$DEPAL" run --scene "$OUT/layered.json" --mode layer2d --perception "$PERCEPTION" \
+  --report "$OUT/layer2d"
+"$DEPAL" simulate-pallet --mode sweep3d --seed 7 --out "$OUT/mixed.json"
+"$DEPAL" run --scene "$OUT/mixed.json" --mode sweep3d --perception "$PERCEPTION" \
+  --report "$OUT/sweep3d"
+echo "demo: open $OUT/layer2d/report.html and $OUT/sweep3d/report.html"

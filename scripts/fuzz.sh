@@ -47,15 +47,43 @@ seed() {
       carmen_scans "$data/carmen/intel-corrected.log.gz" 2 "$dir"
       carmen_scans "$data/carmen/freiburg-079-corrected.log.gz" 1 "$dir"
       ;;
-    fuzz_pcd*)
-      # Real PCD files (binary_compressed) are large; their first 64 KiB keep header and data.
-      cp "$data/kinect_frames/"*.pcd "$dir/"
+    fuzz_pcd)
+      # Real clouds are 640 x 480 (1.8 MB): their headers with the start of the compressed data
+      # (refused cleanly: too short), and the real header cut down to 2 x 2 points in each encoding
+      # the fuzzer can grow from.
       head -c 65536 "$data/mosd/learn0.pcd" >"$dir/learn0_head.pcd"
+      head -c 4096 "$data/kinect_frames/frame_20121214T142255.814212.pcd" >"$dir/kinect_head.pcd"
+      local hdr
+      hdr=$(head -n 10 "$data/mosd/learn0.pcd" | sed 's/^WIDTH .*/WIDTH 2/; s/^HEIGHT .*/HEIGHT 2/; s/^POINTS .*/POINTS 4/')
+      printf '%s\nDATA ascii\n10 0.1 0.2 0.9 4278190335\n10 0.2 0.2 0.9 0\n0 nan nan nan 0\n21 -0.1 0 1.5 16777215\n' \
+        "$hdr" >"$dir/learn0_2x2_ascii.pcd"
+      { printf '%s\nDATA binary\n' "$hdr"; head -c 80 /dev/zero; } >"$dir/learn0_2x2_binary.pcd"
       ;;
-    fuzz_cola*)
-      # A few whole CoLa-B frames and one cut in the middle.
+    fuzz_cola)
+      # The real LMS111 capture: start-up dialogue and the first scans, and a cut frame.
       head -c 8192 "$data/sick_cola/lms111_from_scanner.cola" >"$dir/lms111_8k.cola"
       head -c 1500 "$data/sick_cola/lms111_from_scanner.cola" >"$dir/lms111_cut.cola"
+      ;;
+    # No recordings of these files exist: small documented examples.
+    fuzz_scene_json)
+      printf '{"pallet": {"size_mm": [1200, 800], "base_height_mm": 144},\n "boxes": [%s, %s]}\n' \
+        '{"size_mm": [400, 300, 200], "position_mm": [-300, -200, 100], "quaternion_wxyz": [1, 0, 0, 0]}' \
+        '{"size_mm": [400, 300, 200], "position_mm": [-300, -200, 300], "quaternion_wxyz": [0.7071, 0, 0, 0.7071], "model": "a"}' \
+        >"$dir/scene.json"
+      ;;
+    fuzz_cell_json)
+      printf '{}\n' >"$dir/empty.json"
+      printf '{"T_base_pallet": {"position_mm": [1500, 0, -800], "quaternion_wxyz": [1, 0, 0, 0]},\n %s}\n' \
+        '"layer_height_mm": 250, "workspace": {"min_mm": [0, -1500, -1000], "max_mm": [3000, 1500, 2000]}, "gripper": {"cup_size_mm": 80}' \
+        >"$dir/cell.json"
+      ;;
+    fuzz_models_json)
+      printf '{"models": [{"name": "crate", "size_mm": [400, 300, 250]}, {"name": "b", "size_mm": [1, 2, 3]}]}\n' \
+        >"$dir/models.json"
+      ;;
+    fuzz_pairs_csv)
+      printf 'sx_mm,sy_mm,sz_mm,tx_mm,ty_mm,tz_mm\n0,0,0,10,20,30\n100,0,0,10,120,30\n0,100,0,-90,20,30\n' \
+        >"$dir/pairs.csv"
       ;;
   esac
 }

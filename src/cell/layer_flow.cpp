@@ -105,7 +105,8 @@ std::vector<Layer2dFlow::Candidate> Layer2dFlow::verify(const std::vector<LayerC
 
 NextPick Layer2dFlow::grasp(const Candidate& c) {
   const double L = cell_.box_size_mm.x(), W = cell_.box_size_mm.y();
-  const double z_top = level_z_ + 0.5 * cell_.layer_height_mm;
+  // Layers stand on the pallet top (z = 0): the scan plane cuts the layer whose top is here.
+  const double z_top = (std::floor(level_z_ / cell_.layer_height_mm) + 1.0) * cell_.layer_height_mm;
   const Vec3 up = Vec3::UnitZ() * cell_.approach_mm;
   const Vec3 corner_top(c.corner.x(), c.corner.y(), z_top);
   bool case_b = true;

@@ -16,22 +16,17 @@
 #include "depal/interfaces/cola.hpp"
 #include "depal/interfaces/error.hpp"
 #include "depal/interfaces/lms2xx.hpp"
-#include "depal/interfaces/scan_csv.hpp"
+#include "depal/interfaces/pcap_json.hpp"
 #include "depal/interfaces/text.hpp"
+#include "scan_export.hpp"
 
 namespace depal::cli {
 
 namespace {
 
-struct Converted {
-  std::vector<PolarScan> scans;
-  std::vector<nlohmann::json> headers;  ///< one per scan
-  nlohmann::json summary;               ///< format-specific counts (skipped messages/frames, ...)
-};
-
-Converted convert_carmen(const std::string& path) {
+ScanSet convert_carmen(const std::string& path) {
   io::CarmenLog log = io::read_carmen_log(path);
-  Converted c;
+  ScanSet c;
   for (io::CarmenScan& s : log.scans) {
     c.headers.push_back(io::carmen_header_json(s));
     c.scans.push_back(std::move(s.scan));
@@ -61,17 +56,19 @@ void warn_skipped(const std::string& in, const std::vector<io::sick::FrameIssue>
   if (skipped.size() > kShown) std::cerr << "  ...\n";
 }
 
-Converted convert_cola(const std::string& path, bool binary) {
-  const std::string bytes = io::read_file(path);
+// `bytes` is the scanner's byte stream (raw capture, or the payloads of a JSON capture).
+ScanSet convert_cola(const std::string& path, std::span<const std::uint8_t> bytes, bool binary) {
   const io::sick::ColaDecodeResult r =
-      binary ? io::sick::decode_cola_b(bytes_of(bytes)) : io::sick::decode_cola_a(bytes_of(bytes));
+      binary ? io::sick::decode_cola_b(bytes) : io::sick::decode_cola_a(bytes);
   if (r.scans.empty() && r.other_telegrams.empty())
     throw io::InputError(path, 0,
                          std::string("no CoLa-") + (binary ? "B" : "A") + " telegram found (" +
                              std::to_string(r.skipped.size()) + " damaged frames, " +
                              std::to_string(r.garbage_bytes) + " bytes outside frames)");
   warn_skipped(path, r.skipped);
-  Converted c;
+  if (r.scans.empty())
+    std::cerr << "depal convert: warning: no LMDscandata telegram in " << path << "\n";
+  ScanSet c;
   for (std::size_t i = 0; i < r.scans.size(); ++i) {
     nlohmann::json h = io::sick::lmd_header_json(r.scans[i]);
     // A retransmitted copy (same counters, same values) is kept but marked.
@@ -95,7 +92,7 @@ Converted convert_cola(const std::string& path, bool binary) {
   return c;
 }
 
-Converted convert_lms2xx(const std::string& path, const io::sick::Lms2xxConfig& config) {
+ScanSet convert_lms2xx(const std::string& path, const io::sick::Lms2xxConfig& config) {
   const std::string bytes = io::read_file(path);
   const io::sick::Lms2xxDecodeResult r = io::sick::decode_lms2xx(bytes_of(bytes));
   if (r.scans.empty() && r.other_telegrams.empty())
@@ -103,7 +100,7 @@ Converted convert_lms2xx(const std::string& path, const io::sick::Lms2xxConfig& 
                          "no LMS2xx telegram with a valid CRC found (" +
                              std::to_string(r.skipped.size()) + " damaged)");
   warn_skipped(path, r.skipped);
-  Converted c;
+  ScanSet c;
   for (std::size_t i = 0; i < r.scans.size(); ++i) {
     nlohmann::json h = io::sick::lms2xx_header_json(r.scans[i]);
     h["byte_offset"] = r.scan_offsets[i];
@@ -126,39 +123,28 @@ Converted convert_lms2xx(const std::string& path, const io::sick::Lms2xxConfig& 
   return c;
 }
 
-std::string scan_file_name(size_t index) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "scan_%04zu.csv", index);
-  return buf;
-}
-
 int run_convert(const std::string& format, const std::string& in, const std::string& out_dir,
                 const io::sick::Lms2xxConfig& lms2xx) {
-  Converted c;
+  ScanSet c;
   if (format == "carmen") {
     c = convert_carmen(in);
   } else if (format == "cola-b" || format == "cola-a") {
-    c = convert_cola(in, format == "cola-b");
+    const std::string bytes = io::read_file(in);
+    c = convert_cola(in, bytes_of(bytes), format == "cola-b");
+  } else if (format == "pcap-json") {
+    const io::sick::PcapJsonPayloads cap = io::sick::parse_pcap_json(io::read_file(in), in);
+    // CoLa-B frames start with 02 02 02 02; CoLa-A ones with a single STX.
+    const auto& b = cap.bytes;
+    const bool binary = b.size() >= 4 && b[0] == 2 && b[1] == 2 && b[2] == 2 && b[3] == 2;
+    c = convert_cola(in, b, binary);
+    c.summary["dialect"] = binary ? "cola-b" : "cola-a";
+    c.summary["packets"] = cap.packets;
   } else if (format == "lms2xx") {
     c = convert_lms2xx(in, lms2xx);
   } else {
     throw std::invalid_argument("unknown --format '" + format + "'");
   }
-  nlohmann::json scans = nlohmann::json::array();
-  for (size_t i = 0; i < c.scans.size(); ++i) {
-    const std::string file = scan_file_name(i);
-    io::write_scan_csv(out_dir + "/" + file, c.scans[i]);
-    nlohmann::json h = c.headers[i];
-    h["index"] = i;
-    h["file"] = file;
-    scans.push_back(std::move(h));
-  }
-  nlohmann::json doc = {{"format", format},
-                        {"source", in},
-                        {"scan_count", c.scans.size()},
-                        {"summary", c.summary},
-                        {"scans", std::move(scans)}};
-  io::write_file_atomic(out_dir + "/scans.json", doc.dump(2) + "\n");
+  write_scan_set(out_dir, format, in, c);
   std::cerr << "depal convert: " << c.scans.size() << " scans from " << in << " -> " << out_dir
             << "\n";
   return kExitOk;
@@ -172,7 +158,7 @@ const bool registered = register_command(
       auto out_dir = std::make_shared<std::string>();
       app.add_option("--format", *format, "Input format")
           ->required()
-          ->check(CLI::IsMember({"carmen", "cola-b", "cola-a", "lms2xx"}));
+          ->check(CLI::IsMember({"carmen", "cola-b", "cola-a", "lms2xx", "pcap-json"}));
       app.add_option("--in", *in, "Input file")->required();
       app.add_option("--out-dir", *out_dir, "Output folder for scan_NNNN.csv and scans.json")
           ->required();

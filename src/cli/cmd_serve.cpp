@@ -4,8 +4,12 @@
 #include <memory>
 
 #include "command.hpp"
+#include "depal/interfaces/cell_json.hpp"
+#include "depal/interfaces/models_json.hpp"
 #include "depal/interfaces/pick_log.hpp"
 #include "depal/interfaces/robot_server.hpp"
+#include "depal/interfaces/scene_json.hpp"
+#include "perception.hpp"
 
 namespace depal::cli {
 
@@ -33,6 +37,9 @@ struct ServeOptions {
   std::string cell;
   std::string scene;
   std::string mode;
+  std::string models;
+  std::string perception = "real";
+  std::uint64_t seed = 1;
   std::string db;
   int max_clients = 16;
   double idle_timeout_s = 300.0;
@@ -47,13 +54,29 @@ int run_serve(const ServeOptions& o) {
   if (o.max_clients < 1) throw std::invalid_argument("--max-clients must be at least 1");
   if (!(o.idle_timeout_s > 0.0 && o.idle_timeout_s <= 86400.0))
     throw std::invalid_argument("--idle-timeout must be in (0, 86400] s");
-  if (!o.scene.empty() || !o.cell.empty() || !o.mode.empty())
-    throw std::invalid_argument(
-        "--scene/--cell/--mode: the simulated cell flows are not in this build yet");
+  const bool simulated = !o.scene.empty();
+  if (simulated != !o.mode.empty()) throw std::invalid_argument("--scene and --mode go together");
+  if (!simulated && !(o.cell.empty() && o.models.empty()))
+    throw std::invalid_argument("--cell and --models need --scene");
+  std::unique_ptr<cell::PickService> cell;
+  if (simulated) {
+    const sim::PalletMode mode = sim::parse_pallet_mode(o.mode);
+    const sim::Scene scene = io::read_scene_json(o.scene);
+    // As `depal run`: without CELL.json the pallet parameters come from the scene.
+    const cell::CellConfig config =
+        o.cell.empty() ? sim::fit_cell_to_scene(cell::CellConfig::paper_setup(), scene, mode)
+                       : io::read_cell_json(o.cell);
+    const auto perception =
+        make_perception(o.perception, o.models.empty() ? std::vector<algo::BoxModel>{}
+                                                       : io::read_models_json(o.models));
+    cell = std::make_unique<sim::SimCellService>(
+        sim::make_sim_run(mode, config, scene, sim::CellTruth::from(config), perception, o.seed));
+  } else {
+    cell = std::make_unique<NoCell>();
+  }
   std::unique_ptr<io::PickLog> log;
   if (!o.db.empty()) log = std::make_unique<io::PickLog>(o.db);
-  NoCell cell;
-  io::robot::PickDesk desk(cell, log.get(), DEPAL_VERSION);
+  io::robot::PickDesk desk(*cell, log.get(), DEPAL_VERSION);
 
   io::robot::ServerConfig config;
   config.host = o.host;
@@ -68,7 +91,8 @@ int run_serve(const ServeOptions& o) {
   // The first line tells a supervising program (or a test) the port actually bound.
   std::cout << "depal serve: listening on " << o.host << ":" << server.port()
             << (o.token.empty() ? " (no token)" : " (token required)") << ", pick log "
-            << (o.db.empty() ? "off" : o.db) << std::endl;
+            << (o.db.empty() ? "off" : o.db)
+            << (simulated ? ", simulated " + o.mode + " cell" : ", no cell") << std::endl;
   server.run();
   std::cout << "depal serve: stopped; " << desk.status() << std::flush;
   return kExitOk;
@@ -82,9 +106,14 @@ const bool registered = register_command(
       app.add_option("--port", o->port, "TCP port (0 = any free port, printed at start)")
           ->required();
       app.add_option("--token", o->token, "shared secret the robot must send with HELLO");
-      app.add_option("--cell", o->cell, "CELL.json (robot, gripper, pallet placement)");
       app.add_option("--scene", o->scene, "SCENE.json: simulate the sensor and this pallet");
-      app.add_option("--mode", o->mode, "layer2d or sweep3d (with --scene)");
+      app.add_option("--mode", o->mode, "layer2d (paper 001) or sweep3d (paper 000), with --scene");
+      app.add_option("--cell", o->cell,
+                     "CELL.json (default: the papers' set-up fitted to the scene)");
+      app.add_option("--models", o->models, "MODELS.json: box models for the 3D detector");
+      app.add_option("--perception", o->perception,
+                     "real (the detectors) or oracle (simulator ground truth), with --scene");
+      app.add_option("--seed", o->seed, "sensor noise seed of the simulation (default 1)");
       app.add_option("--db", o->db, "pick log (SQLite); a restart with the same file resumes");
       app.add_option("--max-clients", o->max_clients, "connections at a time (default 16)");
       app.add_option("--idle-timeout", o->idle_timeout_s,

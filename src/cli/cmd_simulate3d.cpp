@@ -23,7 +23,7 @@ struct Options {
   std::string scene;
   std::string sensor;
   std::string models;  ///< optional MODELS.json replacing the two default models
-  std::uint64_t seed = 1;
+  long long seed = 1;  ///< >= 0 (checked by the option)
   int count = 1;
 };
 
@@ -53,8 +53,8 @@ int run_simulate3d(const Options& o) {
   config.scene.validate();
   std::vector<nlohmann::json> entries;
   for (int i = 0; i < o.count; ++i) {
-    const sim::Scenario3d s =
-        sim::simulate_scenario(scene, sensor, o.seed + static_cast<std::uint64_t>(i), config);
+    const sim::Scenario3d s = sim::simulate_scenario(
+        scene, sensor, static_cast<std::uint64_t>(o.seed) + static_cast<std::uint64_t>(i), config);
     const std::string file = cloud_file_name(s);
     io::PcdCloud pcd = io::to_pcd(s.cloud);
     pcd.header.viewpoint = viewpoint_of(s);
@@ -81,7 +81,8 @@ const bool registered = register_command(
       app.add_option("--sensor", o->sensor, "Sensor")
           ->required()
           ->check(CLI::IsMember({"sweep", "camera"}));
-      app.add_option("--seed", o->seed, "Seed of the first scene (scene i uses seed + i)");
+      app.add_option("--seed", o->seed, "Seed of the first scene (scene i uses seed + i)")
+          ->check(CLI::NonNegativeNumber);
       app.add_option("--count", o->count, "Number of scenes")->check(CLI::Range(1, 10000));
       app.add_option("--models", o->models,
                      "MODELS.json with the box types (default: carton and tray)");

@@ -26,7 +26,7 @@ Iso3 CameraConfig::default_pose() {
   T.linear().col(0) = Vec3::UnitX();
   T.linear().col(1) = -Vec3::UnitY();
   T.linear().col(2) = -Vec3::UnitZ();
-  T.translation() = Vec3(0.0, 0.0, 1500.0);
+  T.translation() = Vec3(0.0, 0.0, 2000.0);
   return T;
 }
 

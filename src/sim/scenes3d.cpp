@@ -62,23 +62,30 @@ double top_z(const OrientedBox& b) {
   return z;
 }
 
-bool collides(const OrientedBox& b, const Scene& scene, const OrientedBox& pallet) {
-  if (boxes_overlap(b, pallet)) return true;
-  return std::any_of(scene.boxes.begin(), scene.boxes.end(),
-                     [&](const SceneBox& o) { return o.present && boxes_overlap(b, o.box); });
-}
-
 /// Lowers the box from above the pile until it touches something (5 mm steps, then bisection
-/// to 1e-9 mm); it ends up touching but not interpenetrating.
+/// to 1e-9 mm); it ends up touching but not interpenetrating. Only the pallet and the boxes
+/// whose xy bounds overlap the box's can be met on the way down.
 void drop(OrientedBox& b, const Scene& scene, const OrientedBox& pallet) {
+  const Rect f = footprint(b);
+  std::vector<const OrientedBox*> below{&pallet};
   double highest = 0.0;
-  for (const SceneBox& o : scene.boxes) highest = std::max(highest, top_z(o.box));
+  for (const SceneBox& o : scene.boxes) {
+    const Rect g = footprint(o.box);
+    if (!o.present || (g.lo.array() > f.hi.array()).any() || (f.lo.array() > g.hi.array()).any())
+      continue;
+    below.push_back(&o.box);
+    highest = std::max(highest, top_z(o.box));
+  }
+  const auto collides = [&] {
+    return std::any_of(below.begin(), below.end(),
+                       [&](const OrientedBox* o) { return boxes_overlap(b, *o); });
+  };
   double& z = b.T_world_box.translation().z();
   double z_clear = highest + (b.centre().z() - bottom_z(b)) + 1.0;
   double z_hit = z_clear;
   for (;;) {
     z = z_clear - 5.0;
-    if (collides(b, scene, pallet)) {
+    if (collides()) {
       z_hit = z;
       break;
     }
@@ -86,7 +93,7 @@ void drop(OrientedBox& b, const Scene& scene, const OrientedBox& pallet) {
   }
   for (int i = 0; i < 32; ++i) {
     z = 0.5 * (z_clear + z_hit);
-    (collides(b, scene, pallet) ? z_hit : z_clear) = z;
+    (collides() ? z_hit : z_clear) = z;
   }
   z = z_clear;
 }

@@ -54,9 +54,15 @@ Iso3 SweepSensor::sensor_pose(int row) const {
 }
 
 SweepScan SweepSensor::scan(const Scene& scene) const {
+  std::vector<Iso3> poses;
+  for (int r = 0; r < config_.line_count(); ++r) poses.push_back(sensor_pose(r));
+  return scan(scene, poses);
+}
+
+SweepScan SweepSensor::scan(const Scene& scene, std::span<const Iso3> T_world_sensor_rows) const {
   LmsScanner scanner(config_.lms);
   SweepScan out;
-  const int rows = config_.line_count();
+  const int rows = static_cast<int>(T_world_sensor_rows.size());
   const int cols = config_.lms.beam_count;
   out.cloud.width = cols;
   out.cloud.height = rows;
@@ -65,7 +71,7 @@ SweepScan SweepSensor::scan(const Scene& scene) const {
   out.cloud.label.assign(out.cloud.points_mm.size(), 0u);
   out.T_world_sensor.reserve(static_cast<size_t>(rows));
   for (int r = 0; r < rows; ++r) {
-    const Iso3 T = sensor_pose(r);
+    const Iso3& T = T_world_sensor_rows[static_cast<size_t>(r)];
     out.T_world_sensor.push_back(T);
     const PolarScan line = config_.ideal ? scanner.scan_ideal(scene, T) : scanner.scan(scene, T);
     for (int c = 0; c < cols; ++c) {

@@ -5,26 +5,13 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "support/cli_files.hpp"
 #include "support/shared_data.hpp"
 
 namespace depal::test {
 namespace {
 
 namespace fs = std::filesystem;
-
-fs::path temp_dir() {
-  const fs::path d =
-      fs::temp_directory_path() / ("depal_cli_calibrate_" + std::to_string(::getpid()));
-  fs::create_directories(d);
-  return d;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 // Sensor points and the same points in the tool frame: a rotation of 90 deg about z and a shift.
 const char* kPairs =
@@ -36,12 +23,12 @@ const char* kPairs =
     "100,100,50,-90,120,80\n";
 
 TEST(CliCalibrate, PrintsTheTransformAsJson) {
-  const fs::path d = temp_dir();
+  const fs::path d = scratch_dir("cli_calibrate");
   std::ofstream(d / "PAIRS.csv") << kPairs;
   const int rc = run_shell(cli_path() + " calibrate --pairs " + (d / "PAIRS.csv").string() +
                            " --json > " + (d / "out.json").string());
   ASSERT_EQ(rc, 0);
-  const auto j = nlohmann::json::parse(slurp(d / "out.json"));
+  const auto j = nlohmann::json::parse(read_text(d / "out.json"));
   const auto& T = j.at("T_tool_sensor");
   EXPECT_NEAR(T.at("position_mm")[0].get<double>(), 10.0, 1e-6);
   EXPECT_NEAR(T.at("position_mm")[1].get<double>(), 20.0, 1e-6);
@@ -60,13 +47,13 @@ TEST(CliCalibrate, PrintsTheTransformAsJson) {
 }
 
 TEST(CliCalibrate, BadFilesExitTwoNamingFileAndLine) {
-  const fs::path d = temp_dir();
+  const fs::path d = scratch_dir("cli_calibrate");
   std::ofstream(d / "bad.csv") << "sx_mm,sy_mm,sz_mm,tx_mm,ty_mm,tz_mm\n1,2,3,4,5,6\n1,2,x,4,5,6\n";
   const std::string err = (d / "err.txt").string();
   EXPECT_EQ(run_shell(cli_path() + " calibrate --pairs " + (d / "bad.csv").string() +
                       " --json 2> " + err),
             2);
-  EXPECT_NE(slurp(err).find("bad.csv:3: bad sz_mm 'x'"), std::string::npos) << slurp(err);
+  EXPECT_NE(read_text(err).find("bad.csv:3: bad sz_mm 'x'"), std::string::npos) << read_text(err);
 
   std::ofstream(d / "line.csv")
       << "sx_mm,sy_mm,sz_mm,tx_mm,ty_mm,tz_mm\n0,0,0,0,0,0\n100,0,0,100,0,0\n"
@@ -74,7 +61,7 @@ TEST(CliCalibrate, BadFilesExitTwoNamingFileAndLine) {
   EXPECT_EQ(run_shell(cli_path() + " calibrate --pairs " + (d / "line.csv").string() +
                       " --json 2> " + err),
             2);
-  EXPECT_NE(slurp(err).find("collinear"), std::string::npos) << slurp(err);
+  EXPECT_NE(read_text(err).find("collinear"), std::string::npos) << read_text(err);
 
   EXPECT_EQ(
       run_shell(cli_path() + " calibrate --pairs " + (d / "missing.csv").string() + " 2> " + err),

@@ -72,6 +72,20 @@ TEST_F(CliConvert, ColaBCaptureToScanFiles) {
   EXPECT_NEAR(rad2deg(s.beams.back().angle_rad), 225.0, 1e-9);
 }
 
+TEST_F(CliConvert, PcapJsonCaptureGivesTheSameScans) {
+  DEPAL_REQUIRE_SHARED_DATA(cola, "sick_cola");
+  ASSERT_EQ(convert("pcap-json", (cola / "20210302_lms111.pcapng.json").string(), dir_ / "json"), 0)
+      << stderr_text();
+  ASSERT_EQ(convert("cola-b", (cola / "lms111_from_scanner.cola").string(), dir_ / "raw"), 0);
+  const auto doc = nlohmann::json::parse(io::read_file((dir_ / "json" / "scans.json").string()));
+  EXPECT_EQ(doc.at("scan_count"), 175);
+  EXPECT_EQ(doc.at("summary").at("dialect"), "cola-b");
+  for (const char* f : {"scan_0000.csv", "scan_0100.csv", "scan_0174.csv"})
+    EXPECT_EQ(io::read_file((dir_ / "json" / f).string()),
+              io::read_file((dir_ / "raw" / f).string()))
+        << f;
+}
+
 TEST_F(CliConvert, DamagedFramesAreWarnedAndSkipped) {
   DEPAL_REQUIRE_SHARED_DATA(cola, "sick_cola");
   std::string bytes = io::read_file((cola / "lms111_from_scanner.cola").string());

@@ -87,6 +87,7 @@ TEST_F(CliSimulate3d, BadInputExitsTwo) {
   EXPECT_EQ(simulate("--scene messy --sensor sweep"), 2);
   EXPECT_EQ(simulate("--scene neat --sensor sweep --count 0"), 2);
   EXPECT_EQ(simulate("--scene neat --sensor lidar"), 2);
+  EXPECT_EQ(simulate("--scene neat --sensor sweep --seed -1"), 2);
   EXPECT_EQ(simulate("--scene neat --sensor sweep --models /nonexistent/models.json"), 2);
   EXPECT_NE(stderr_text().find("/nonexistent/models.json"), std::string::npos);
 }

@@ -25,6 +25,13 @@ CameraConfig ideal_config() {
   return c;
 }
 
+/// A quarter-resolution camera (160 x 120, same field of view) keeps the tests fast where the
+/// full image adds nothing.
+CameraConfig quarter(CameraConfig c) {
+  c.intrinsics = CameraIntrinsics{160, 120, 131.25, 131.25, 79.5, 59.5};
+  return c;
+}
+
 int count_valid(const OrganizedCloud& c) {
   int n = 0;
   for (const Vec3& p : c.points_mm) n += OrganizedCloud::valid(p);
@@ -51,7 +58,7 @@ TEST(Camera3d, ProjectionRoundTrip) {
       ++checked;
     }
   EXPECT_GT(checked, 5000);
-  // Looking down from 1.5 m: the image centre sees the box top at z = 180.
+  // Looking down from 2 m: the image centre sees the box top at z = 180.
   EXPECT_NEAR(f.cloud.at(240, 320).z(), 180.0, 1e-6);
   EXPECT_FALSE(cam.project(Vec3(0, 0, 2000)).has_value());  // behind the camera
 }
@@ -66,21 +73,21 @@ TEST(Camera3d, BoxTopWithinDepthNoise) {
       const Vec3& p = f.cloud.at(r, c);
       if (!OrganizedCloud::valid(p) || std::abs(p.x()) > 180 || std::abs(p.y()) > 130) continue;
       EXPECT_EQ(f.cloud.label[static_cast<size_t>(r * 640 + c)], 1u);
-      // depth 1320 mm: sigma 0.5 + 1.425e-6 z^2 = 3.0 mm, disparity step 5.5 mm
-      EXPECT_NEAR(p.z(), 180.0, 5 * 3.0 + 5.6);
+      // depth 1820 mm: sigma 0.5 + 1.425e-6 z^2 = 5.2 mm, disparity step 10.5 mm
+      EXPECT_NEAR(p.z(), 180.0, 5 * 5.2 + 10.6);
       sum += p.z() - 180.0;
       sum2 += (p.z() - 180.0) * (p.z() - 180.0);
       ++n;
     }
-  ASSERT_GT(n, 10000);
+  ASSERT_GT(n, 6000);
   const double mean = sum / n, sigma = std::sqrt(sum2 / n - mean * mean);
-  EXPECT_NEAR(mean, 0.0, 0.5);
-  EXPECT_GT(sigma, 2.5);
-  EXPECT_LT(sigma, 4.5);
+  EXPECT_NEAR(mean, 0.0, 1.0);
+  EXPECT_GT(sigma, 4.5);  // sqrt(5.2^2 + 10.5^2 / 12) = 6.0
+  EXPECT_LT(sigma, 7.5);
 }
 
 TEST(Camera3d, DepthIsQuantisedInDisparity) {
-  CameraConfig cfg = ideal_config();
+  CameraConfig cfg = quarter(ideal_config());
   cfg.disparity_baseline_mm = 75.0;
   const CameraFrame f = CameraSensor(cfg).capture(box_at(Vec3(0, 0, 90)));
   const double fb = cfg.intrinsics.fx * 75.0;
@@ -92,11 +99,11 @@ TEST(Camera3d, DepthIsQuantisedInDisparity) {
     EXPECT_NEAR(steps, std::round(steps), 1e-6);
     ++n;
   }
-  EXPECT_GT(n, 100000);
+  EXPECT_GT(n, 160 * 120 / 2);
 }
 
 TEST(Camera3d, NoReturnAtSteepIncidence) {
-  // The box's -x face (x = 300) faces the camera at about 78 deg incidence.
+  // The box's -x face (x = 300) faces the camera at about 81 deg incidence.
   const Scene s = box_at(Vec3(500, 0, 90));
   auto face_points = [&](const CameraConfig& cfg) {
     const CameraFrame f = CameraSensor(cfg).capture(s);
@@ -105,29 +112,29 @@ TEST(Camera3d, NoReturnAtSteepIncidence) {
       n += OrganizedCloud::valid(p) && std::abs(p.x() - 300.0) < 1e-6 && p.z() > 5 && p.z() < 175;
     return n;
   };
-  CameraConfig cfg = ideal_config();
+  CameraConfig cfg = quarter(ideal_config());
   EXPECT_EQ(face_points(cfg), 0);
   cfg.max_incidence_deg = 89.0;
-  EXPECT_GT(face_points(cfg), 50);
+  EXPECT_GT(face_points(cfg), 10);
 }
 
 TEST(Camera3d, NoReturnOutsideDepthRange) {
   const Scene s = box_at(Vec3(0, 0, 90));
-  CameraConfig cfg = ideal_config();
-  cfg.max_depth_mm = 1400.0;  // box top at 1320, pallet at 1500
+  CameraConfig cfg = quarter(ideal_config());
+  cfg.max_depth_mm = 1900.0;  // box top at 1820, pallet at 2000
   const CameraFrame f = CameraSensor(cfg).capture(s);
   for (const Vec3& p : f.cloud.points_mm)
     if (OrganizedCloud::valid(p)) {
       EXPECT_NEAR(p.z(), 180.0, 1e-6);
     }
-  EXPECT_GT(count_valid(f.cloud), 10000);
+  EXPECT_GT(count_valid(f.cloud), 300);
   cfg.max_depth_mm = 1000.0;
   EXPECT_EQ(count_valid(CameraSensor(cfg).capture(s).cloud), 0);
 }
 
 TEST(Camera3d, MixedPixelsAtDepthEdges) {
   const Scene s = box_at(Vec3(0, 0, 90));
-  CameraConfig cfg = ideal_config();
+  CameraConfig cfg = quarter(ideal_config());
   auto mixed = [&](const CameraConfig& c) {
     int n = 0;
     for (const Vec3& p : CameraSensor(c).capture(s).cloud.points_mm) {
@@ -141,18 +148,18 @@ TEST(Camera3d, MixedPixelsAtDepthEdges) {
   };
   EXPECT_EQ(mixed(cfg), 0);
   cfg.footprint_samples = 3;
-  EXPECT_GT(mixed(cfg), 100);
+  EXPECT_GT(mixed(cfg), 20);
 }
 
 TEST(Camera3d, DeterministicForSameSeed) {
   const Scene s = box_at(Vec3(0, 0, 90));
-  CameraConfig cfg;
+  CameraConfig cfg = quarter(CameraConfig{});
   const CameraFrame a = CameraSensor(cfg).capture(s), b = CameraSensor(cfg).capture(s);
   cfg.seed = 2;
   const CameraFrame c = CameraSensor(cfg).capture(s);
   test::expect_identical_clouds(a.cloud, b.cloud);
   const int differ = test::differing_pixels(a.cloud, c.cloud);
-  EXPECT_GT(differ, 10000);
+  EXPECT_GT(differ, 500);
 }
 
 TEST(Camera3d, RejectsBadConfig) {

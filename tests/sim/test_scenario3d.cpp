@@ -53,6 +53,50 @@ TEST(Scenario3d, LabelledPixelsLieOnTheirBox) {
   EXPECT_LT(outside, checked / 50) << "more than the mixed pixels along the outlines";
 }
 
+TEST(Scenario3d, VisibleFractionAgreesWithThePixelsOnTheGraspFace) {
+  // Two independent computations: truth samples each face and tests line of sight; the camera
+  // casts one ray per pixel. With an ideal camera, the pixels landing on a grasp face must cover
+  // the face's projected area times its visible fraction.
+  Scenario3dConfig cfg;
+  cfg.camera.noise_base_mm = cfg.camera.noise_k_per_mm = cfg.camera.disparity_baseline_mm = 0.0;
+  cfg.camera.footprint_samples = 1;
+  int compared = 0;
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    const Scenario3d s = simulate_scenario(SceneKind::jumbled, SensorKind::camera, seed, cfg);
+    const CameraSensor cam(cfg.camera);
+    for (const BoxTruth& t : s.truth) {
+      const Vec3& n = t.grasp_normal_world;
+      int on_face = 0;
+      for (size_t k = 0; k < s.cloud.points_mm.size(); ++k)
+        on_face += s.cloud.label[k] == static_cast<std::uint32_t>(t.index + 1) &&
+                   std::abs(n.dot(s.cloud.points_mm[k] - t.grasp_position_world)) < 1e-6;
+      // Projected area (pixels) of the grasp face: shoelace over its 4 projected corners.
+      const int axis = t.grasp_face / 2, a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
+      const Vec3 h = t.box.half();
+      std::vector<Vec2> uv;
+      for (const auto& [s1, s2] :
+           {std::pair{-1, -1}, std::pair{1, -1}, std::pair{1, 1}, std::pair{-1, 1}}) {
+        Vec3 p = Vec3::Zero();
+        p[a1] = s1 * h[a1];
+        p[a2] = s2 * h[a2];
+        uv.push_back(*cam.project(t.grasp_position_world + t.box.T_world_box.linear() * p));
+      }
+      double area = 0.0;
+      for (size_t i = 0; i < 4; ++i)
+        area += uv[i].x() * uv[(i + 1) % 4].y() - uv[(i + 1) % 4].x() * uv[i].y();
+      const double expected = 0.5 * std::abs(area) * t.grasp_visible_fraction();
+      SCOPED_TRACE("seed " + std::to_string(seed) + " box " + std::to_string(t.index));
+      if (t.grasp_visible_fraction() == 0.0) {
+        EXPECT_LT(on_face, 0.03 * 0.5 * std::abs(area));
+      } else if (t.grasp_visible_fraction() >= 0.3) {
+        EXPECT_NEAR(on_face / expected, 1.0, 0.1);  // measured within 0.04
+        ++compared;
+      }
+    }
+  }
+  EXPECT_GT(compared, 10);
+}
+
 TEST(Scenario3d, KindNames) {
   for (SensorKind k : {SensorKind::sweep, SensorKind::camera})
     EXPECT_EQ(parse_sensor_kind(to_string(k)), k);

@@ -37,6 +37,18 @@ TEST(SceneOnTop, SliverOverlapAndFloatingBox) {
   EXPECT_EQ(s.boxes_on_top_of(0, 6.0), std::vector<int>({1}));
 }
 
+TEST(SceneOnTop, CornerUnderTheMiddleOfABottomEdge) {
+  // Box 0's corner (200, 150) lies 6 mm inside the bottom face of box 1 (turned 45 deg), midway
+  // between points of any coarse sampling of that face: only an exact test sees the contact.
+  Scene s;
+  s.boxes.push_back(scene_box(Vec3(0, 0, 90), Vec3(400, 300, 180)));
+  const Mat3 R = rot_z(kPi / 4);
+  const Vec3 corner_in_box1(-150.0 + 6.0, 12.5, -60.0);
+  s.boxes.push_back(scene_box(Vec3::Zero(), Vec3(300, 200, 120), R));
+  s.boxes[1].box.T_world_box.translation() = Vec3(200, 150, 180) - R * corner_in_box1;
+  EXPECT_EQ(s.boxes_on_top_of(0), std::vector<int>({1}));
+}
+
 TEST(SceneOnTop, TiltedBoxRestingOnEdge) {
   Scene s;
   s.boxes.push_back(scene_box(Vec3(0, 0, 90), Vec3(400, 300, 180)));

@@ -114,6 +114,30 @@ TEST(Sweep, MixedPixelsAtBoxEdges) {
   EXPECT_GT(mixed, 20);
 }
 
+TEST(Sweep, AlongGivenPoses) {
+  SweepConfig cfg;
+  cfg.ideal = true;
+  const SweepSensor sensor(cfg);
+  const Scene s = one_box();
+  // The configured poses reproduce scan(); other poses (lower, turned 90 deg) also see the top.
+  std::vector<Iso3> poses;
+  for (int r = 0; r < 151; ++r) poses.push_back(sensor.sensor_pose(r));
+  test::expect_identical_clouds(sensor.scan(s, poses).cloud, sensor.scan(s).cloud);
+  poses.clear();
+  for (int r = 0; r < 5; ++r) {
+    Iso3 T = sensor.sensor_pose(0);
+    T.linear() = Eigen::AngleAxisd(kPi / 2, Vec3::UnitZ()).toRotationMatrix() * T.linear();
+    T.translation() = Vec3(0.0, -20.0 + 10.0 * r, 1000.0);
+    poses.push_back(T);
+  }
+  const SweepScan scan = sensor.scan(s, poses);
+  ASSERT_EQ(scan.cloud.height, 5);
+  for (int r = 0; r < 5; ++r) {
+    EXPECT_NEAR(scan.cloud.at(r, 200).z(), 180.0, 1e-6);
+    EXPECT_NEAR(scan.cloud.at(r, 200).y(), -20.0 + 10.0 * r, 1e-6);
+  }
+}
+
 TEST(Sweep, ViewpointInsideTheSweptVolumeOnly) {
   const SweepSensor sensor(SweepConfig{});
   const auto v = sensor.viewpoint(Vec3(103.0, 20.0, 180.0));

@@ -57,4 +57,14 @@ class LineScanner {
   virtual double scan_time_s() const = 0;
 };
 
+/// A swept range sensor (paper 000): scan lines taken while the robot moves the sensor straight
+/// along its z axis, assembled into a 2.5D image through the calibrated mount.
+class SweepScanner {
+ public:
+  virtual ~SweepScanner() = default;
+  /// Sweeps length_mm from where the robot holds the sensor now, one line every step_mm; the
+  /// cloud is in the pallet frame (rows = scan lines, NaN = no return). The caller moves the robot.
+  virtual OrganizedCloud sweep(double length_mm, double step_mm) = 0;
+};
+
 }  // namespace depal::cell

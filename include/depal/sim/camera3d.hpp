@@ -24,17 +24,18 @@ struct CameraIntrinsics {
 
 struct CameraConfig {
   CameraIntrinsics intrinsics;
-  /// Camera pose in the world: by default 1.5 m above the centre of the pallet top, looking
-  /// straight down, image x along world x (so image rows run along the pallet length).
+  /// Camera pose in the world: by default 2 m above the centre of the pallet top, looking
+  /// straight down, image x along world x (so image rows run along the pallet length). From
+  /// there the whole 1.5 m pallet stays in the image up to the 700 mm pile height limit.
   Iso3 T_world_camera = default_pose();
   double min_depth_mm = 500.0;   ///< closer than this (along the optical axis): no return
   double max_depth_mm = 4000.0;  ///< farther than this: no return
   /// Depth noise: 1-sigma = noise_base_mm + noise_k_per_mm * z^2 (z in mm); the default k
-  /// gives 3.2 mm at 1.5 m (the Kinect's 1.425e-3 m^-1 z^2).
+  /// gives 5.7 mm at 2 m (the Kinect's 1.425e-3 m^-1 z^2).
   double noise_base_mm = 0.5;
   double noise_k_per_mm = 1.425e-6;
   /// Depth quantisation through disparity steps: z = fx * baseline / d with d rounded to
-  /// multiples of disparity_step_px (6.5 mm steps at 1.5 m by default). 0 disables it.
+  /// multiples of disparity_step_px (12.7 mm steps at 2 m by default). 0 disables it.
   double disparity_baseline_mm = 75.0;
   double disparity_step_px = 0.125;
   /// Angle between the ray and the surface normal beyond which nothing returns.

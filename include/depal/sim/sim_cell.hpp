@@ -9,6 +9,7 @@
 #include "depal/cell/devices.hpp"
 #include "depal/sim/lms_scanner.hpp"
 #include "depal/sim/scene.hpp"
+#include "depal/sim/sweep.hpp"
 
 namespace depal::sim {
 
@@ -77,6 +78,41 @@ class SimLineScanner : public cell::LineScanner {
   CellTruth truth_;
   const cell::Robot& robot_;
   const Scene& scene_;
+};
+
+/// The swept LMS of paper 000 (SweepSensor) carried by the tool: it sweeps from the true sensor
+/// pose along the true sensor z, and expresses the points through the mount the cell believes
+/// (CellConfig::T_tool_sensor), so that a calibration error shows in the image as it would.
+class SimSweepScanner : public cell::SweepScanner {
+ public:
+  SimSweepScanner(const LmsConfig& lms, const CellTruth& truth, const Iso3& T_tool_sensor_believed,
+                  const cell::Robot& robot, const Scene& scene);
+  OrganizedCloud sweep(double length_mm, double step_mm) override;
+
+ private:
+  LmsConfig lms_;
+  CellTruth truth_;
+  Iso3 T_tool_sensor_believed_;
+  const cell::Robot& robot_;
+  const Scene& scene_;
+  int sweeps_ = 0;
+};
+
+/// A whole simulated cell around one scene: what `depal run`, the evaluations and the tests use.
+/// The robot starts above the place pose. Not copyable (the devices refer to each other).
+struct SimCell {
+  SimCell(const cell::CellConfig& config, Scene scene, const CellTruth& truth,
+          std::uint64_t seed = 1);
+  SimCell(const SimCell&) = delete;
+  SimCell& operator=(const SimCell&) = delete;
+
+  cell::CellConfig config;  ///< what the cell believes
+  CellTruth truth;          ///< what is real
+  Scene scene;
+  SimRobot robot;
+  SimGripper gripper;
+  SimLineScanner line_scanner;    ///< LMS200 of paper 001 (0.25 deg, 10 mm, 5 mm)
+  SimSweepScanner sweep_scanner;  ///< the sweep LMS of paper 000 (SweepConfig::default_lms)
 };
 
 }  // namespace depal::sim

@@ -4,6 +4,7 @@
 // 2.5D range image (column = beam), points in the world (pallet) frame.
 
 #include <optional>
+#include <span>
 #include <vector>
 
 #include "depal/geometry/scan.hpp"
@@ -52,6 +53,9 @@ class SweepSensor {
   /// The whole sweep. Deterministic: every call with the same config and scene gives the same
   /// cloud (the noise sequence restarts from config.lms.seed).
   SweepScan scan(const Scene& scene) const;
+  /// A sweep along any sequence of sensor poses (e.g. the robot's measured flange poses times
+  /// the hand-eye transform): one row per pose, same sensor model and determinism as scan().
+  SweepScan scan(const Scene& scene, std::span<const Iso3> T_world_sensor_rows) const;
   /// The sensor origin (world) of the scan line nearest to p_world when p_world lies inside the
   /// swept volume (along the motion within half a line spacing of the first/last line, inside the
   /// field of view and the range limits); nullopt otherwise. Line of sight is not checked.

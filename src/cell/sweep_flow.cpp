@@ -1,0 +1,240 @@
+#include "depal/cell/sweep_flow.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+#include "depal/geometry/box.hpp"
+#include "depal/geometry/box_overlap.hpp"
+#include "depal/geometry/pose.hpp"
+
+namespace depal::cell {
+
+namespace {
+
+std::string fmt(const char* f, double a, double b = 0.0, double c = 0.0) {
+  char buf[200];
+  std::snprintf(buf, sizeof buf, f, a, b, c);
+  return buf;
+}
+
+/// The two detected boxes come within `gap` of each other (separating-axis distance).
+bool boxes_near(const BoxDetection& a, const BoxDetection& b, double gap) {
+  return sat_separation(OrientedBox{a.T_pallet_box, a.size_mm},
+                        OrientedBox{b.T_pallet_box, b.size_mm}) < gap;
+}
+
+}  // namespace
+
+TopFace top_face(const Iso3& T, const Vec3& size_mm) {
+  const Mat3 R = T.linear();
+  int k = 0;
+  for (int j = 1; j < 3; ++j)
+    if (std::abs(R(2, j)) > std::abs(R(2, k))) k = j;
+  const double sign = R(2, k) >= 0.0 ? 1.0 : -1.0;
+  TopFace f;
+  f.normal = sign * R.col(k);
+  f.centre = T.translation() + 0.5 * size_mm(k) * f.normal;
+  const int i = (k + 1) % 3, j = (k + 2) % 3;
+  const int lo = size_mm(i) >= size_mm(j) ? i : j, sh = lo == i ? j : i;
+  f.long_axis = R.col(lo);
+  f.long_mm = size_mm(lo);
+  f.short_mm = size_mm(sh);
+  return f;
+}
+
+Sweep3dFlow::Sweep3dFlow(const CellConfig& cell, const Sweep3dFlowConfig& config, Robot& robot,
+                         SweepScanner& scanner, SweepDetector detector)
+    : cell_(cell),
+      config_(config),
+      robot_(robot),
+      scanner_(scanner),
+      detector_(std::move(detector)),
+      motion_(cell_, robot_, log_) {
+  cell_.validate();
+}
+
+Iso3 Sweep3dFlow::sweep_start() const {
+  Iso3 T = Iso3::Identity();
+  T.linear().col(0) = -Vec3::UnitZ();  // beam at 0 deg looks straight down
+  T.linear().col(2) = Vec3::UnitX();   // motion along the pallet length
+  T.linear().col(1) = T.linear().col(2).cross(T.linear().col(0));
+  T.translation() =
+      Vec3(-0.5 * cell_.pallet_size_mm.x() - config_.sweep_margin_mm, 0.0, cell_.sweep_height_mm);
+  return T;
+}
+
+NextPick Sweep3dFlow::intervention(std::string reason) {
+  ++counters_.interventions;
+  motion_.note(StepKind::kIntervention, reason);
+  return HumanIntervention{std::move(reason)};
+}
+
+bool Sweep3dFlow::sweep_and_detect() {
+  const double length = cell_.pallet_size_mm.x() + 2.0 * config_.sweep_margin_mm;
+  const Iso3 start = sweep_start();
+  Iso3 end = start;
+  end.translation().x() += length;
+  if (!motion_.move_sensor(start, "sweep start")) return false;
+  const OrganizedCloud cloud = scanner_.sweep(length, cell_.sweep_step_mm);
+  // The sweep itself runs at the scanning speed, not the robot's maximum.
+  robot_.dwell(length / cell_.sweep_speed_mm_s);
+  if (!motion_.move_sensor(end, "sweep end")) return false;
+  load_points_ = 0;
+  const Vec2 half = 0.5 * cell_.pallet_size_mm - Vec2::Constant(config_.occupied_inset_mm);
+  for (const Vec3& p : cloud.points_mm)
+    load_points_ += OrganizedCloud::valid(p) && p.z() > config_.occupied_height_mm &&
+                    std::abs(p.x()) <= half.x() && std::abs(p.y()) <= half.y();
+  motion_.note(StepKind::kScan,
+               fmt("sweep of %.0f lines: %.0f points above the pallet", cloud.height, load_points_),
+               load_points_);
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<BoxDetection> all = detector_(cloud);
+  const double perception_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  detections_.clear();
+  for (const BoxDetection& d : all)
+    if (d.verified) detections_.push_back(d);
+  FlowStep s;
+  s.kind = StepKind::kDetect;
+  s.clock_s = robot_.clock_s();
+  s.T_base_tool = robot_.pose();
+  s.detections = static_cast<int>(detections_.size());
+  s.perception_s = perception_s;
+  s.detail = fmt("%.0f boxes detected, %.0f verified", static_cast<double>(all.size()),
+                 static_cast<double>(detections_.size()));
+  for (const auto& d : detections_) s.points_pallet.push_back(d.T_pallet_box.translation());
+  log_.add(std::move(s));
+  image_valid_ = true;
+  return true;
+}
+
+Sweep3dFlow::Choice Sweep3dFlow::choose() {
+  Choice best;
+  double best_z = -1e300;
+  for (size_t i = 0; i < detections_.size(); ++i) {
+    const BoxDetection& d = detections_[i];
+    const TopFace f = top_face(d.T_pallet_box, d.size_mm);
+    const double tilt = std::acos(std::clamp(f.normal.z(), -1.0, 1.0));
+    std::string why;
+    if (rad2deg(tilt) > config_.max_face_tilt_deg)
+      why = fmt("top face tilted %.1f deg > %.1f deg", rad2deg(tilt), config_.max_face_tilt_deg);
+    else if (f.short_mm < cell_.gripper.cup_size_mm)
+      why = fmt("top face %.0f mm narrower than the %.0f mm cup", f.short_mm,
+                cell_.gripper.cup_size_mm);
+    // Another detection reaching above this top face over its footprint is resting on it.
+    for (size_t j = 0; j < detections_.size() && why.empty(); ++j) {
+      if (j == i) continue;
+      const TopFace g = top_face(detections_[j].T_pallet_box, detections_[j].size_mm);
+      if (g.centre.z() > f.centre.z() + 5.0 && boxes_near(d, detections_[j], 5.0))
+        why = "another detected box lies on it";
+    }
+    Iso3 T = Iso3::Identity();
+    if (why.empty()) {
+      // Tool z against the face normal, tool x along the face's long side.
+      const Vec3 z = -f.normal;
+      const Vec3 x = (f.long_axis - f.long_axis.dot(z) * z).normalized();
+      T.linear().col(0) = x;
+      T.linear().col(1) = z.cross(x);
+      T.linear().col(2) = z;
+      T.translation() = f.centre;
+      Iso3 above = T;
+      above.translation() += cell_.approach_mm * f.normal;
+      why = motion_.refusal(T);
+      if (why.empty()) why = motion_.refusal(above);
+    }
+    if (!why.empty()) {
+      motion_.note(
+          StepKind::kRefuse,
+          fmt("box at (%.0f, %.0f, %.0f) mm not grasped: ", d.T_pallet_box.translation().x(),
+              d.T_pallet_box.translation().y(), d.T_pallet_box.translation().z()) +
+              why);
+      continue;
+    }
+    if (f.centre.z() > best_z) {
+      best_z = f.centre.z();
+      best.index = static_cast<int>(i);
+      best.T_pallet_grasp = T;
+    }
+  }
+  return best;
+}
+
+NextPick Sweep3dFlow::next_pick() {
+  if (outstanding_)
+    throw std::logic_error("next_pick() before report_result() of grasp " +
+                           std::to_string(*outstanding_));
+  if (empty_) return PalletEmpty{};
+  if (failures_in_a_row_ >= config_.max_failures_in_a_row) {
+    failures_in_a_row_ = 0;
+    image_valid_ = false;
+    return intervention(std::to_string(config_.max_failures_in_a_row) +
+                        " grasps in a row failed: check the boxes and the gripper");
+  }
+  if (!image_valid_ && !sweep_and_detect())
+    return intervention("sweep poses refused (see the refusal above)");
+  if (detections_.empty()) {
+    image_valid_ = false;
+    if (load_points_ < config_.occupied_min_points) {
+      empty_ = true;
+      motion_.note(StepKind::kEmpty, "no points above the pallet: pallet empty");
+      return PalletEmpty{};
+    }
+    return intervention(fmt("%.0f points above the pallet but no verified box", load_points_));
+  }
+  const Choice c = choose();
+  if (c.index < 0) {
+    image_valid_ = false;
+    return intervention("no detected box is graspable (see the refusals above)");
+  }
+  outstanding_ = next_id_++;
+  outstanding_index_ = c.index;
+  FlowStep s;
+  s.kind = StepKind::kChoice;
+  s.clock_s = robot_.clock_s();
+  s.T_base_tool = motion_.to_base(c.T_pallet_grasp);
+  const Vec3 g = c.T_pallet_grasp.translation();
+  s.detail = fmt("grasp %.0f: highest graspable top face at (%.1f, %.1f, ",
+                 static_cast<double>(*outstanding_), g.x(), g.y()) +
+             fmt("%.1f) mm, model '", g.z()) + detections_[static_cast<size_t>(c.index)].model +
+             "'";
+  s.points_pallet = {g};
+  log_.add(std::move(s));
+  return Grasp{*outstanding_, motion_.to_base(c.T_pallet_grasp)};
+}
+
+void Sweep3dFlow::report_result(std::uint64_t id, bool ok, std::optional<double> vacuum_kpa) {
+  if (!outstanding_ || *outstanding_ != id)
+    throw std::logic_error("report_result() for grasp " + std::to_string(id) +
+                           " that is not outstanding");
+  outstanding_.reset();
+  const BoxDetection picked = detections_[static_cast<size_t>(outstanding_index_)];
+  std::string detail = "grasp " + std::to_string(id) + (ok ? ": picked" : ": failed") +
+                       (vacuum_kpa ? fmt(" (vacuum %.1f kPa)", *vacuum_kpa) : std::string());
+  if (!ok) {
+    ++counters_.failed;
+    ++failures_in_a_row_;
+    image_valid_ = false;
+    detail += "; re-sweep";
+  } else {
+    ++counters_.picked;
+    failures_in_a_row_ = 0;
+    detections_.erase(detections_.begin() + outstanding_index_);
+    bool disturbed = false;
+    for (const BoxDetection& d : detections_)
+      disturbed = disturbed || boxes_near(picked, d, config_.clearance_mm);
+    if (disturbed || detections_.empty()) {
+      image_valid_ = false;
+      detail += detections_.empty() ? "; image used up: re-sweep"
+                                    : "; it stood near other boxes: re-sweep";
+    } else {
+      detail += "; it touched no other detected box: the image is re-used";
+    }
+  }
+  outstanding_index_ = -1;
+  motion_.note(StepKind::kResult, detail);
+}
+
+}  // namespace depal::cell

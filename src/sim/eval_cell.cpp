@@ -1,0 +1,169 @@
+#include "depal/sim/eval_cell.hpp"
+
+#include <cmath>
+#include <random>
+#include <variant>
+
+#include "depal/algorithms/calibration.hpp"
+#include "depal/geometry/pose.hpp"
+#include "depal/sim/calibration_rig.hpp"
+
+namespace depal::sim {
+
+namespace {
+
+/// The mount the installation really has: 2 deg and a few mm off the CAD mount.
+Iso3 true_mount(const cell::CellConfig& cad) {
+  Iso3 T = cad.T_tool_sensor;
+  T.linear() = T.linear() *
+               Eigen::AngleAxisd(deg2rad(2.0), Vec3(0.3, 1.0, 0.2).normalized()).toRotationMatrix();
+  T.translation() += Vec3(3.0, -4.0, 2.0);
+  return T;
+}
+
+struct Stats {
+  double sum = 0, sum2 = 0, max = 0;
+  int n = 0;
+  void add(double v) {
+    sum += v;
+    sum2 += v * v;
+    max = std::max(max, v);
+    ++n;
+  }
+  double mean() const { return n ? sum / n : 0.0; }
+  double std() const { return n > 1 ? std::sqrt(std::max(0.0, sum2 / n - mean() * mean())) : 0.0; }
+};
+
+}  // namespace
+
+PalletEval evaluate_pallets(PalletMode mode, int count, std::uint64_t seed,
+                            const Perception& perception) {
+  PalletEval e;
+  Stats offset, yaw, cycle;
+  double time = 0.0, perception_s = 0.0;
+  for (int i = 0; i < count; ++i) {
+    const Scene scene = random_pallet(mode, seed + static_cast<std::uint64_t>(i));
+    const cell::CellConfig c = fit_cell_to_scene(cell::CellConfig::paper_setup(), scene, mode);
+    const UnloadResult r = run_pallet(mode, c, scene, CellTruth::from(c), perception,
+                                      seed + static_cast<std::uint64_t>(i));
+    ++e.pallets;
+    e.boxes += static_cast<int>(scene.boxes.size());
+    e.picked += r.picked;
+    e.failed += r.failed;
+    e.left += static_cast<int>(r.left.size());
+    e.pallets_cleared += r.left.empty();
+    e.interventions += r.interventions;
+    for (const std::string& why : r.intervention_reasons) ++e.intervention_reasons[why];
+    for (const PickRecord& p : r.picks) {
+      e.held_down_attempts += p.reason.find("cannot be lifted") != std::string::npos;
+      cycle.add(p.cycle_s);
+      if (!p.ok || !std::isfinite(p.grasp_offset_mm)) continue;
+      offset.add(p.grasp_offset_mm);
+      yaw.add(p.grasp_yaw_error_deg);
+      e.off_face_grasps += p.grasp_offset_mm > 15.0;
+    }
+    time += r.time_s;
+    perception_s += r.perception_s;
+  }
+  e.offset_mean_mm = offset.mean();
+  e.offset_max_mm = offset.max;
+  e.yaw_error_mean_deg = yaw.mean();
+  e.yaw_error_max_deg = yaw.max;
+  e.cycle_mean_s = cycle.mean();
+  e.picks_per_hour = time > 0 ? 3600.0 * e.picked / time : 0.0;
+  e.perception_per_pick_ms = cycle.n ? 1e3 * perception_s / cycle.n : 0.0;
+  e.perception_fraction = time > 0 ? perception_s / time : 0.0;
+  return e;
+}
+
+CalibrationEval evaluate_calibration(int trials, std::uint64_t seed) {
+  const cell::CellConfig cad = cell::CellConfig::paper_setup();
+  const Iso3 truth = true_mount(cad);
+  const auto stations = robot_calibration_stations(Vec3(0.0, 0.0, 150.0), cad.T_tool_sensor);
+  std::mt19937_64 rng(seed);
+  CalibrationEval e;
+  Stats rot, trans, rms;
+  for (int k = 0; k < trials; ++k) {
+    const CalibrationPairs p = simulate_calibration(stations, truth, {1.0, 0.1}, rng);
+    const auto r = algo::calibrate_sensor_to_tool(p.p_sensor, p.p_tool);
+    ++e.trials;
+    if (!r.ok) {
+      ++e.refused;
+      continue;
+    }
+    rot.add(rad2deg(rotation_angle_between(r.T_tool_sensor.linear(), truth.linear())));
+    trans.add((r.T_tool_sensor.translation() - truth.translation()).norm());
+    rms.add(r.rms_mm);
+  }
+  e.rotation_mean_deg = rot.mean();
+  e.rotation_max_deg = rot.max;
+  e.translation_mean_mm = trans.mean();
+  e.translation_max_mm = trans.max;
+  e.rms_mean_mm = rms.mean();
+  return e;
+}
+
+Table3Eval evaluate_table3(const Perception& perception, std::uint64_t seed,
+                           int measurements_per_position) {
+  const cell::CellConfig cad = cell::CellConfig::paper_setup();
+  const Iso3 mount = true_mount(cad);
+  const auto stations = robot_calibration_stations(Vec3(0.0, 0.0, 150.0), cad.T_tool_sensor);
+  std::mt19937_64 rng(seed);
+  Table3Eval e;
+  Stats all_pos, all_rot, cal_rot, cal_trans;
+  int k = 0;
+  for (const double y : {-120.0, 0.0, 120.0})
+    for (const double x : {-350.0, -175.0, 0.0, 175.0, 350.0}) {
+      Table3Row row;
+      row.position_mm = Vec2(x, y);
+      Stats pos, rot;
+      Scene scene;
+      SceneBox b;
+      b.box.size_mm = Vec3(350.0, 250.0, 150.0);
+      b.box.T_world_box = make_pose(Vec3(x, y, 75.0), Quat::Identity());
+      scene.boxes.push_back(b);
+      for (int m = 0; m < measurements_per_position; ++m, ++k) {
+        const CalibrationPairs p = simulate_calibration(stations, mount, {1.0, 0.1}, rng);
+        const auto cal = algo::calibrate_sensor_to_tool(p.p_sensor, p.p_tool);
+        cell::CellConfig believed = fit_cell_to_scene(cad, scene, PalletMode::layer2d);
+        believed.max_heap_height_mm = 150.0;  // one layer: the first scan cuts the box
+        believed.T_tool_sensor = cal.T_tool_sensor;
+        cal_rot.add(rad2deg(rotation_angle_between(cal.T_tool_sensor.linear(), mount.linear())));
+        cal_trans.add((cal.T_tool_sensor.translation() - mount.translation()).norm());
+        CellTruth truth = CellTruth::from(believed);
+        truth.T_tool_sensor = mount;
+        SimRun run = make_sim_run(PalletMode::layer2d, believed, scene, truth, perception,
+                                  seed * 1000003 + static_cast<std::uint64_t>(k));
+        ++row.measurements;
+        const cell::NextPick next = run.flow->next_pick();
+        const auto* g = std::get_if<cell::Grasp>(&next);
+        if (!g) {
+          ++row.missed;
+          continue;
+        }
+        const Iso3 T_pallet_grasp = believed.T_base_pallet.inverse() * g->T_base_tool;
+        const double dp = (T_pallet_grasp.translation() - top_face_centre(b.box)).norm();
+        const Vec3 tx = T_pallet_grasp.linear().col(0);
+        const double dyaw = std::abs(rad2deg(std::remainder(std::atan2(tx.y(), tx.x()), kPi)));
+        pos.add(dp);
+        rot.add(dyaw);
+        all_pos.add(dp);
+        all_rot.add(dyaw);
+      }
+      row.position_mean_mm = pos.mean();
+      row.position_std_mm = pos.std();
+      row.orientation_mean_deg = rot.mean();
+      row.orientation_std_deg = rot.std();
+      e.rows.push_back(row);
+    }
+  e.position_mean_mm = all_pos.mean();
+  e.orientation_mean_deg = all_rot.mean();
+  e.calibration.trials = cal_rot.n;
+  e.calibration.rotation_mean_deg = cal_rot.mean();
+  e.calibration.rotation_max_deg = cal_rot.max;
+  e.calibration.translation_mean_mm = cal_trans.mean();
+  e.calibration.translation_max_mm = cal_trans.max;
+  return e;
+}
+
+}  // namespace depal::sim

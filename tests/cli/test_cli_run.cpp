@@ -1,0 +1,87 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+
+#include "support/cli_files.hpp"
+#include "support/shared_data.hpp"
+
+namespace depal::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(CliRun, UnloadsASimulatedLayeredPalletWithReport) {
+  const fs::path d = scratch_dir("cli_run_layer");
+  const std::string scene = (d / "SCENE.json").string();
+  ASSERT_EQ(run_shell(cli_path() + " simulate-pallet --mode layer2d --seed 3 --out " + scene +
+                      " > /dev/null"),
+            0);
+  const auto s = nlohmann::json::parse(read_text(scene));
+  const size_t boxes = s.at("boxes").size();
+  ASSERT_GT(boxes, 3u);
+  ASSERT_EQ(run_shell(cli_path() + " run --scene " + scene +
+                      " --mode layer2d --perception oracle --json --report " +
+                      (d / "rep").string() + " > " + (d / "out.json").string()),
+            0);
+  const auto j = nlohmann::json::parse(read_text(d / "out.json"));
+  EXPECT_EQ(j.at("picked").get<size_t>(), boxes);
+  EXPECT_EQ(j.at("failed").get<int>(), 0);
+  EXPECT_EQ(j.at("interventions").get<int>(), 0);
+  EXPECT_TRUE(j.at("left").empty());
+  EXPECT_GT(j.at("picks_per_hour").get<double>(), 100.0);
+  EXPECT_GT(j.at("time_s").get<double>(), 0.0);
+  std::set<int> seen;
+  for (const auto& p : j.at("picks")) {
+    EXPECT_TRUE(p.at("ok").get<bool>());
+    seen.insert(p.at("box").get<int>());
+    EXPECT_EQ(p.at("grasp").at("position_mm").size(), 3u);
+    EXPECT_EQ(p.at("grasp").at("quaternion_wxyz").size(), 4u);
+    EXPECT_GT(p.at("cycle_s").get<double>(), 0.0);
+  }
+  EXPECT_EQ(seen.size(), boxes);  // every box exactly once
+  const std::string html = read_text(d / "rep" / "report.html");
+  EXPECT_NE(html.find("<svg"), std::string::npos);
+  EXPECT_NE(html.find("picks per hour"), std::string::npos);
+  fs::remove_all(d);
+}
+
+TEST(CliRun, SweepModeUnloadsAMixedPallet) {
+  const fs::path d = scratch_dir("cli_run_sweep");
+  const std::string scene = (d / "SCENE.json").string();
+  ASSERT_EQ(run_shell(cli_path() + " simulate-pallet --mode sweep3d --seed 4 --out " + scene +
+                      " > /dev/null"),
+            0);
+  ASSERT_EQ(run_shell(cli_path() + " run --scene " + scene +
+                      " --mode sweep3d --perception oracle --json > " + (d / "out.json").string()),
+            0);
+  const auto j = nlohmann::json::parse(read_text(d / "out.json"));
+  EXPECT_TRUE(j.at("left").empty());
+  EXPECT_EQ(j.at("interventions").get<int>(), 0);
+  fs::remove_all(d);
+}
+
+TEST(CliRun, BadInputExitsTwo) {
+  const fs::path d = scratch_dir("cli_run_bad");
+  std::ofstream(d / "bad.json") << "{\"boxes\": [{\"size_mm\": [1, 2]}]}";
+  const std::string err = (d / "err.txt").string();
+  EXPECT_EQ(run_shell(cli_path() + " run --scene " + (d / "bad.json").string() +
+                      " --mode layer2d --json 2> " + err),
+            2);
+  EXPECT_NE(read_text(err).find("boxes[0].size_mm"), std::string::npos) << read_text(err);
+  std::ofstream(d / "ok.json") << "{}";
+  EXPECT_EQ(run_shell(cli_path() + " run --scene " + (d / "ok.json").string() +
+                      " --mode layer3d 2> " + err),
+            2);
+  EXPECT_NE(read_text(err).find("unknown mode"), std::string::npos);
+  EXPECT_EQ(run_shell(cli_path() + " simulate-pallet --mode x --out " + (d / "o.json").string() +
+                      " 2> " + err),
+            2);
+  fs::remove_all(d);
+}
+
+}  // namespace
+}  // namespace depal::test
