@@ -222,15 +222,27 @@ void Sweep3dFlow::report_result(std::uint64_t id, bool ok, std::optional<double>
     ++counters_.picked;
     failures_in_a_row_ = 0;
     detections_.erase(detections_.begin() + outstanding_index_);
+    // Re-use the image only when the pick cannot have changed what the others look like: the
+    // box stood on the pallet itself (so it hid nothing beneath it) and came no closer than
+    // the clearance to any other detected box.
+    double bottom = 1e300;
+    for (const Vec3& c : OrientedBox{picked.T_pallet_box, picked.size_mm}.corners_world())
+      bottom = std::min(bottom, c.z());
     bool disturbed = false;
     for (const BoxDetection& d : detections_)
       disturbed = disturbed || boxes_near(picked, d, config_.clearance_mm);
-    if (disturbed || detections_.empty()) {
+    if (detections_.empty()) {
       image_valid_ = false;
-      detail += detections_.empty() ? "; image used up: re-sweep"
-                                    : "; it stood near other boxes: re-sweep";
+      detail += "; image used up: re-sweep";
+    } else if (bottom > config_.on_pallet_mm) {
+      image_valid_ = false;
+      detail +=
+          fmt("; it stood %.0f mm above the pallet and may have hidden boxes: re-sweep", bottom);
+    } else if (disturbed) {
+      image_valid_ = false;
+      detail += "; it stood near other boxes: re-sweep";
     } else {
-      detail += "; it touched no other detected box: the image is re-used";
+      detail += "; it stood on the pallet clear of the other boxes: the image is re-used";
     }
   }
   outstanding_index_ = -1;

@@ -62,6 +62,34 @@ TEST(Sweep3dFlow, UnloadsJumbledPilesTopDown) {
   }
 }
 
+// C rests on a small box B that it hides completely, B on a large box A that shows around C.
+// After C is lifted the image must not be re-used: A now carries the uncovered B.
+TEST(Sweep3dFlow, ResweepsAfterLiftingABoxThatMayHaveHiddenOthers) {
+  sim::Scene s;
+  const auto add = [&](Vec3 size, double z) {
+    sim::SceneBox b;
+    b.box.size_mm = size;
+    b.box.T_world_box = make_pose(Vec3(0, 0, z + 0.5 * size.z()), Quat::Identity());
+    s.boxes.push_back(b);
+  };
+  add(Vec3(600, 400, 100), 0);    // A
+  add(Vec3(150, 150, 100), 100);  // B
+  add(Vec3(300, 300, 100), 200);  // C
+  CellRig rig(s);
+  Sweep3dFlow flow(rig.config, {}, rig.robot, rig.scanner, sim::oracle_sweep_detector(rig.scene));
+  const auto r = sim::unload(flow, flow.log(), rig.config, rig.robot, rig.gripper, rig.scene);
+  EXPECT_EQ(r.picked, 3);
+  EXPECT_EQ(r.failed, 0);
+  ASSERT_EQ(r.picks.size(), 3u);
+  EXPECT_EQ(r.picks[0].box, 2);
+  EXPECT_EQ(r.picks[1].box, 1);
+  EXPECT_EQ(r.picks[2].box, 0);
+  bool said = false;
+  for (const auto& st : flow.log().steps())
+    said = said || st.detail.find("may have hidden boxes: re-sweep") != std::string::npos;
+  EXPECT_TRUE(said);
+}
+
 TEST(Sweep3dFlow, UnverifiedDetectionsAreNeverActedOn) {
   sim::SceneGenConfig gen;
   gen.pallet_size_mm = Vec2(1100, 600);

@@ -2,8 +2,9 @@
 // The paper 000 operation (figure 1) as a steppable PickService: sweep the sensor along the
 // pallet, detect boxes in the range image, pick the best graspable one (the highest verified top
 // face that fits the cup), and re-sweep after every pick unless the pick cannot have disturbed
-// the others (then the remaining detections are re-used, and the log says so), until the pallet
-// is empty or the flow needs a human.
+// or uncovered anything (it stood on the pallet, clear of the others: then the remaining
+// detections are re-used, and the log says so), until the pallet is empty or the flow needs a
+// human.
 
 #include <functional>
 #include <string>
@@ -30,7 +31,10 @@ using SweepDetector = std::function<std::vector<BoxDetection>(const OrganizedClo
 
 struct Sweep3dFlowConfig {
   double max_face_tilt_deg = 15.0;  ///< top faces tilted more are not grasped
-  double clearance_mm = 20.0;       ///< footprints this close may touch: re-sweep after a pick
+  double clearance_mm = 20.0;       ///< boxes this close may have been moved: re-sweep after a pick
+  /// A picked box whose bottom was higher than this above the pallet may have hidden others
+  /// beneath it: re-sweep after it.
+  double on_pallet_mm = 15.0;
   /// Points this far above the pallet top and this far inside its edges count as load (clear of
   /// noise and of the mixed pixels along the pallet's edges)...
   double occupied_height_mm = 30.0;
