@@ -69,25 +69,33 @@ ScanSet convert_cola(const std::string& path, std::span<const std::uint8_t> byte
   if (r.scans.empty())
     std::cerr << "depal convert: warning: no LMDscandata telegram in " << path << "\n";
   ScanSet c;
+  std::vector<io::sick::FrameIssue> unusable;  // parsed, but no scan line to write
+  const io::sick::LmdScanData* last = nullptr;
   for (std::size_t i = 0; i < r.scans.size(); ++i) {
-    nlohmann::json h = io::sick::lmd_header_json(r.scans[i]);
+    const io::sick::LmdScanData& s = r.scans[i];
+    const auto* d = s.first_distance();
+    if (!d || (d->angular_step == 0 && d->values.size() > 1)) {
+      unusable.push_back({r.scan_offsets[i], d ? "angular step 0" : "no distance channel"});
+      continue;
+    }
+    nlohmann::json h = io::sick::lmd_header_json(s);
     // A retransmitted copy (same counters, same values) is kept but marked.
-    const auto* d = r.scans[i].first_distance();
-    const auto* prev = i > 0 ? r.scans[i - 1].first_distance() : nullptr;
-    h["repeat_of_previous"] = prev && d &&
-                              c.headers.back().at("scan_counter") == h.at("scan_counter") &&
-                              c.headers.back().at("telegram_counter") == h.at("telegram_counter") &&
-                              prev->values == d->values;
+    h["repeat_of_previous"] = last && last->scan_counter == s.scan_counter &&
+                              last->telegram_counter == s.telegram_counter &&
+                              last->first_distance()->values == d->values;
+    last = &s;
     h["byte_offset"] = r.scan_offsets[i];
     c.headers.push_back(std::move(h));
     c.scans.push_back(io::sick::to_polar_scan(r.scans[i]));
   }
-  nlohmann::json skipped = nlohmann::json::array();
-  for (const auto& s : r.skipped)
-    skipped.push_back({{"byte_offset", s.offset}, {"reason", s.reason}});
+  if (!unusable.empty()) {
+    std::cerr << "depal convert: warning: " << unusable.size()
+              << " LMDscandata telegram(s) without a usable distance channel skipped\n";
+  }
   c.summary = {{"other_telegrams", r.other_telegrams},
-               {"skipped_frames", skipped.size()},
-               {"skipped", skipped},
+               {"skipped_frames", r.skipped.size()},
+               {"skipped", skipped_json(r.skipped)},
+               {"unusable_scans", skipped_json(unusable)},
                {"garbage_bytes", r.garbage_bytes}};
   return c;
 }

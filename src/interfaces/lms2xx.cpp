@@ -1,5 +1,6 @@
 #include "depal/interfaces/lms2xx.hpp"
 
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
@@ -166,6 +167,8 @@ PolarScan to_polar_scan(const Lms2xxScan& s, const Lms2xxConfig& config) {
   if (config.start_angle_deg && config.step_deg) {
     start = *config.start_angle_deg;
     step = *config.step_deg;
+    if (!(step > 0.0) || !std::isfinite(start))
+      throw std::invalid_argument("LMS2xx: the angular step must be > 0 and the start finite");
   } else if (const auto layout = layout_for_count(s.values.size())) {
     start = -layout->first / 2.0;
     step = layout->second;

@@ -4,6 +4,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "depal/interfaces/cola.hpp"
 #include "depal/interfaces/lms2xx.hpp"
 #include "depal/interfaces/scan_csv.hpp"
 #include "depal/interfaces/text.hpp"
@@ -127,6 +128,40 @@ TEST_F(CliConvert, Lms2xxSerialCaptureToScanFiles) {
       0);
   const PolarScan t = io::read_scan_csv((dir_ / "out2" / "scan_0000.csv").string());
   EXPECT_NEAR(rad2deg(t.beams.back().angle_rad), 140.0, 1e-9);
+  EXPECT_EQ(
+      run_shell(cli_path() + " convert --format lms2xx --in '" + in.string() + "' --out-dir '" +
+                (dir_ / "out3").string() + "' --start-deg 40 --step-deg 0 2>/dev/null"),
+      2);
+}
+
+TEST_F(CliConvert, TelegramsWithoutAUsableDistanceChannelAreSkipped) {
+  io::sick::LmdScanData s;
+  io::sick::LmdChannel rssi;
+  rssi.content = "RSSI1";
+  rssi.angular_step = 5000;
+  rssi.values = {1, 2, 3};
+  s.channels16.push_back(rssi);
+  std::string bytes;
+  const auto append = [&](const io::sick::LmdScanData& t) {
+    const auto f = io::sick::frame_cola_b(io::sick::encode_lmd_payload_b(t));
+    bytes.append(f.begin(), f.end());
+  };
+  append(s);  // no DIST channel
+  s.channels16[0].content = "DIST1";
+  s.channels16[0].angular_step = 0;
+  append(s);  // every beam at the same angle
+  s.channels16[0].angular_step = 5000;
+  append(s);  // fine
+  const fs::path in = dir_ / "mixed.cola";
+  io::write_file_atomic(in.string(), bytes);
+  ASSERT_EQ(convert("cola-b", in.string(), dir_ / "out"), 0) << stderr_text();
+  EXPECT_NE(stderr_text().find("2 LMDscandata telegram(s) without a usable distance channel"),
+            std::string::npos)
+      << stderr_text();
+  const auto doc = nlohmann::json::parse(io::read_file((dir_ / "out" / "scans.json").string()));
+  EXPECT_EQ(doc.at("scan_count"), 1);
+  EXPECT_EQ(doc.at("summary").at("unusable_scans").size(), 2u);
+  EXPECT_EQ(io::read_scan_csv((dir_ / "out" / "scan_0000.csv").string()).beams.size(), 3u);
 }
 
 TEST_F(CliConvert, BadInputExitsTwoAndNamesTheFile) {
