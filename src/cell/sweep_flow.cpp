@@ -56,14 +56,22 @@ Sweep3dFlow::Sweep3dFlow(const CellConfig& cell, const Sweep3dFlowConfig& config
   cell_.validate();
 }
 
-Iso3 Sweep3dFlow::sweep_start() const {
+Iso3 Sweep3dFlow::sweep_start(int view) const {
+  const bool across = view % 2 == 1;  // odd views sweep across the pallet (along y)
+  const Vec3 motion = across ? Vec3::UnitY() : Vec3::UnitX();
+  const double half = 0.5 * (across ? cell_.pallet_size_mm.y() : cell_.pallet_size_mm.x());
   Iso3 T = Iso3::Identity();
   T.linear().col(0) = -Vec3::UnitZ();  // beam at 0 deg looks straight down
-  T.linear().col(2) = Vec3::UnitX();   // motion along the pallet length
+  T.linear().col(2) = motion;
   T.linear().col(1) = T.linear().col(2).cross(T.linear().col(0));
-  T.translation() =
-      Vec3(-0.5 * cell_.pallet_size_mm.x() - config_.sweep_margin_mm, 0.0, cell_.sweep_height_mm);
+  T.translation() = -(half + config_.sweep_margin_mm) * motion;
+  T.translation().z() = cell_.sweep_height_mm;
   return T;
+}
+
+double Sweep3dFlow::sweep_length(int view) const {
+  return (view % 2 == 1 ? cell_.pallet_size_mm.y() : cell_.pallet_size_mm.x()) +
+         2.0 * config_.sweep_margin_mm;
 }
 
 NextPick Sweep3dFlow::intervention(std::string reason) {
@@ -72,11 +80,11 @@ NextPick Sweep3dFlow::intervention(std::string reason) {
   return HumanIntervention{std::move(reason)};
 }
 
-bool Sweep3dFlow::sweep_and_detect() {
-  const double length = cell_.pallet_size_mm.x() + 2.0 * config_.sweep_margin_mm;
-  const Iso3 start = sweep_start();
+bool Sweep3dFlow::sweep_and_detect(int view) {
+  const double length = sweep_length(view);
+  const Iso3 start = sweep_start(view);
   Iso3 end = start;
-  end.translation().x() += length;
+  end.translation() += length * start.linear().col(2);
   if (!motion_.move_sensor(start, "sweep start")) return false;
   const OrganizedCloud cloud = scanner_.sweep(length, cell_.sweep_step_mm);
   // The sweep itself runs at the scanning speed, not the robot's maximum.
@@ -173,16 +181,23 @@ NextPick Sweep3dFlow::next_pick() {
     return intervention(std::to_string(config_.max_failures_in_a_row) +
                         " grasps in a row failed: check the boxes and the gripper");
   }
-  if (!image_valid_ && !sweep_and_detect())
-    return intervention("sweep poses refused (see the refusal above)");
-  if (detections_.empty()) {
-    image_valid_ = false;
-    if (load_points_ < config_.occupied_min_points) {
+  // Sweep (unless the image is still valid); when load shows but nothing is verified, sweep
+  // again across the pallet (the other edge directions in the rows), then ask for help.
+  for (int view = 0; !image_valid_ || detections_.empty(); ++view) {
+    if (view > config_.review_sweeps)
+      return intervention(
+          fmt("%.0f points above the pallet but no verified box after %.0f "
+              "re-view sweeps",
+              load_points_, config_.review_sweeps));
+    if (view > 0)
+      motion_.note(StepKind::kReview, "no verified box: re-view sweep " + std::to_string(view));
+    if (!sweep_and_detect(view)) return intervention("sweep poses refused (see the refusal above)");
+    if (detections_.empty() && load_points_ < config_.occupied_min_points) {
       empty_ = true;
+      image_valid_ = false;
       motion_.note(StepKind::kEmpty, "no points above the pallet: pallet empty");
       return PalletEmpty{};
     }
-    return intervention(fmt("%.0f points above the pallet but no verified box", load_points_));
   }
   const Choice c = choose();
   if (c.index < 0) {

@@ -42,6 +42,7 @@ struct Sweep3dFlowConfig {
   int occupied_min_points = 20;    ///< ... and fewer of them than this is an empty pallet
   double sweep_margin_mm = 100.0;  ///< the sweep starts/ends this far beyond the pallet ends
   int max_failures_in_a_row = 2;
+  int review_sweeps = 1;  ///< extra sweeps when load shows but no box is verified
 };
 
 class Sweep3dFlow : public PickService {
@@ -53,15 +54,17 @@ class Sweep3dFlow : public PickService {
   void report_result(std::uint64_t id, bool ok, std::optional<double> vacuum_kpa) override;
   PickCounters status() const override { return counters_; }
   const FlowLog& log() const { return log_; }
-  /// Sensor pose (pallet frame) at the start of the sweep: x_s down, z_s along +x.
-  Iso3 sweep_start() const;
+  /// Sensor pose (pallet frame) at the start of sweep `view`: x_s down, z_s along +x (even
+  /// views, the paper's sweep along the length) or +y (odd views: re-view sweeps across).
+  Iso3 sweep_start(int view = 0) const;
+  double sweep_length(int view = 0) const;
 
  private:
   struct Choice {
     int index = -1;
     Iso3 T_pallet_grasp = Iso3::Identity();
   };
-  bool sweep_and_detect();
+  bool sweep_and_detect(int view);
   Choice choose();
   NextPick intervention(std::string reason);
 

@@ -1,0 +1,32 @@
+#include "depal/cell/perception.hpp"
+
+#include <memory>
+#include <stdexcept>
+
+#include "depal/algorithms/detect3d.hpp"
+#include "depal/algorithms/model_db.hpp"
+
+namespace depal::cell {
+
+SweepDetector make_sweep_detector(const std::vector<algo::BoxModel>& models) {
+  if (models.empty()) throw std::invalid_argument("3D detector: no box models");
+  auto db = std::make_shared<const algo::ModelDatabase>(algo::build_model_database(models));
+  auto names = std::make_shared<std::vector<std::string>>();
+  for (const auto& m : models) names->push_back(m.name);
+  return [db, names](const OrganizedCloud& cloud) {
+    const algo::Detect3dResult r = algo::detect_boxes(cloud, *db, algo::Detect3dConfig::sweep());
+    std::vector<BoxDetection> out;
+    for (const algo::DetectedBox& b : r.boxes) {
+      BoxDetection d;
+      d.T_pallet_box = b.box.T_world_box;
+      d.size_mm = b.box.size_mm;
+      d.model = (*names)[static_cast<size_t>(b.model)];
+      d.verified = true;  // recognise_boxes returns verified boxes only
+      d.score = b.coverage;
+      out.push_back(std::move(d));
+    }
+    return out;
+  };
+}
+
+}  // namespace depal::cell
