@@ -168,11 +168,11 @@ TEST(SupportPlane, RotationToZUp) {
 // support, so nearly all its pixels must be inliers and up must point roughly along -y.
 TEST(SupportPlaneRealData, MosdTableIsTheSupport) {
   DEPAL_REQUIRE_SHARED_DATA(dir, "mosd");
-  int files = 0;
-  for (const auto& e : std::filesystem::directory_iterator(dir)) {
-    if (e.path().extension() != ".pcd") continue;
-    SCOPED_TRACE(e.path().string());
-    const OrganizedCloud c = io::read_pcd(e.path().string());
+  // Every third capture (boxes 0..16 and stacked boxes 17..24 alike) keeps the test fast.
+  for (int k = 0; k <= 24; k += 3) {
+    const std::filesystem::path path = dir / ("learn" + std::to_string(k) + ".pcd");
+    SCOPED_TRACE(path.string());
+    const OrganizedCloud c = io::read_pcd(path.string());
     const SupportPlaneResult r = estimate_support_plane(c);
     ASSERT_TRUE(r.ok) << r.reason;
     size_t table = 0, table_in = 0;
@@ -182,11 +182,9 @@ TEST(SupportPlaneRealData, MosdTableIsTheSupport) {
         table_in += std::abs(r.plane.signed_distance(c.points_mm[i])) <=
                     SupportPlaneConfig{}.threshold_mm(c.points_mm[i]);
       }
-    EXPECT_GT(static_cast<double>(table_in), 0.9 * static_cast<double>(table));
+    EXPECT_GT(static_cast<double>(table_in), 0.98 * static_cast<double>(table));
     EXPECT_LT(r.up.y(), -0.5);
-    ++files;
   }
-  EXPECT_EQ(files, 25);
 }
 
 // Three consecutive frames of a static scene: the floor normal must agree within 1 deg.
