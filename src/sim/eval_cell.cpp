@@ -1,5 +1,6 @@
 #include "depal/sim/eval_cell.hpp"
 
+#include <cctype>
 #include <cmath>
 #include <random>
 #include <variant>
@@ -19,6 +20,20 @@ Iso3 true_mount(const cell::CellConfig& cad) {
                Eigen::AngleAxisd(deg2rad(2.0), Vec3(0.3, 1.0, 0.2).normalized()).toRotationMatrix();
   T.translation() += Vec3(3.0, -4.0, 2.0);
   return T;
+}
+
+/// The reason with its numbers replaced by N, so that reasons of one kind count together.
+std::string kind_of(const std::string& why) {
+  std::string out;
+  for (size_t i = 0; i < why.size(); ++i) {
+    const bool digit = std::isdigit(static_cast<unsigned char>(why[i])) ||
+                       (why[i] == '.' && !out.empty() && out.back() == 'N');
+    if (!digit)
+      out += why[i];
+    else if (out.empty() || out.back() != 'N')
+      out += 'N';
+  }
+  return out;
 }
 
 struct Stats {
@@ -53,7 +68,7 @@ PalletEval evaluate_pallets(PalletMode mode, int count, std::uint64_t seed,
     e.left += static_cast<int>(r.left.size());
     e.pallets_cleared += r.left.empty();
     e.interventions += r.interventions;
-    for (const std::string& why : r.intervention_reasons) ++e.intervention_reasons[why];
+    for (const std::string& why : r.intervention_reasons) ++e.intervention_reasons[kind_of(why)];
     for (const PickRecord& p : r.picks) {
       e.held_down_attempts += p.reason.find("cannot be lifted") != std::string::npos;
       cycle.add(p.cycle_s);

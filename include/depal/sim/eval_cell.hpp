@@ -20,7 +20,7 @@ struct PalletEval {
   double offset_mean_mm = 0.0, offset_max_mm = 0.0;  ///< grasp to top-face centre, lifted boxes
   double yaw_error_mean_deg = 0.0, yaw_error_max_deg = 0.0;
   int interventions = 0;
-  std::map<std::string, int> intervention_reasons;
+  std::map<std::string, int> intervention_reasons;  ///< by kind (numbers shown as N)
   double picks_per_hour = 0.0;  ///< over all pallets: picks / (robot + perception time)
   double cycle_mean_s = 0.0;    ///< mean cycle time per pick
   double perception_per_pick_ms = 0.0;
