@@ -71,9 +71,11 @@ std::vector<Vec2> footprint(const OrientedBox& box) {
 }
 
 struct View {
-  double scale, cx, cy, w, h;
-  std::string x(double px) const { return num(w / 2 + scale * (px - cx)); }
-  std::string y(double py) const { return num(h / 2 - scale * (py - cy)); }  // y up
+  double scale, w, h;
+  double X(double px) const { return w / 2 + scale * px; }
+  double Y(double py) const { return h / 2 - scale * py; }  // pallet y up on the page
+  std::string x(double px) const { return num(X(px)); }
+  std::string y(double py) const { return num(Y(py)); }
 };
 
 /// Top view of the pallet: boxes present before the pick (shade = height), the picked box in
@@ -82,8 +84,9 @@ std::string top_view(const sim::Scene& scene, const std::vector<bool>& present,
                      const std::optional<int>& picked, const std::vector<Vec3>& detections,
                      const std::optional<Vec3>& grasp) {
   const Vec2 half = 0.5 * scene.pallet.size_mm;
-  View v{280.0 / (2 * half.x() + 200), 0, 0, 280,
-         280 * (2 * half.y() + 200) / (2 * half.x() + 200)};
+  constexpr double kWidth = 320.0, kMargin = 100.0;  // px, mm around the pallet
+  const double scale = kWidth / (2 * (half.x() + kMargin));
+  const View v{scale, kWidth, 2 * (half.y() + kMargin) * scale};
   std::ostringstream s;
   s << "<svg xmlns='http://www.w3.org/2000/svg' width='" << num(v.w, 0) << "' height='"
     << num(v.h, 0) << "'><rect x='" << v.x(-half.x()) << "' y='" << v.y(half.y()) << "' width='"
@@ -112,9 +115,9 @@ std::string top_view(const sim::Scene& scene, const std::vector<bool>& present,
   for (const Vec3& d : detections)
     s << "<circle cx='" << v.x(d.x()) << "' cy='" << v.y(d.y()) << "' r='3' fill='#2060d0'/>";
   if (grasp) {
-    const std::string gx = v.x(grasp->x()), gy = v.y(grasp->y());
-    s << "<path d='M" << num(std::stod(gx) - 6) << " " << gy << " h12 M" << gx << " "
-      << num(std::stod(gy) - 6) << " v12' stroke='#000' stroke-width='2'/>";
+    const double gx = v.X(grasp->x()), gy = v.Y(grasp->y());
+    s << "<path d='M" << num(gx - 6) << " " << num(gy) << " h12 M" << num(gx) << " " << num(gy - 6)
+      << " v12' stroke='#000' stroke-width='2'/>";
   }
   s << "</svg>";
   return s.str();
