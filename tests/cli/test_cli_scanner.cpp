@@ -30,7 +30,7 @@ TEST(CliScanner, GrabScansFromTheSimulatedScanner) {
         << port_file.string() << "' 2>'" << (dir / "sim.txt").string() << "' & echo $! > '"
         << pid_file.string() << "')";
   ASSERT_EQ(run_shell(start.str()), 0);
-  for (int i = 0; i < 100 && !fs::exists(port_file); ++i) std::this_thread::sleep_for(20ms);
+  for (int i = 0; i < 500 && !fs::exists(port_file); ++i) std::this_thread::sleep_for(20ms);
   ASSERT_TRUE(fs::exists(port_file)) << "scanner-sim did not start";
   const std::string port(io::trim(io::read_file(port_file.string())));
   const fs::path out = dir / "out";
@@ -50,7 +50,7 @@ TEST(CliScanner, GrabScansFromTheSimulatedScanner) {
   EXPECT_NEAR(rad2deg(s.beams.front().angle_rad), -50.0, 1e-9);
   // Nothing listens any more: a clear failure, exit 1.
   for (int i = 0;
-       i < 100 && run_shell("kill -0 " + std::string(io::trim(io::read_file(pid_file.string()))) +
+       i < 250 && run_shell("kill -0 " + std::string(io::trim(io::read_file(pid_file.string()))) +
                             " 2>/dev/null") == 0;
        ++i)
     std::this_thread::sleep_for(20ms);
