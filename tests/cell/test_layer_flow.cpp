@@ -101,6 +101,33 @@ TEST(Layer2dFlow, UnloadsEveryBoxWithTheOrientationTest) {
   }
 }
 
+// The paper: boxes neatly layered but at arbitrary orientation within a layer.
+TEST(Layer2dFlow, LayersAtAnArbitraryYaw) {
+  for (const double yaw_deg : {30.0, -55.0}) {
+    sim::Scene s;
+    const Mat3 R = rot_z(deg2rad(yaw_deg));
+    for (int k = 0; k < 2; ++k)
+      for (const double u : {-177.0, 177.0}) {
+        sim::SceneBox b;
+        b.box.size_mm = Vec3(350, 250, 150);
+        b.box.T_world_box.linear() = R;
+        b.box.T_world_box.translation() = R * Vec3(u, 0, 0) + Vec3(0, 0, 75 + 150.0 * k);
+        s.boxes.push_back(b);
+      }
+    CellRig run(s);
+    Layer2dFlow flow(run.config, {}, run.robot, run.gripper, run.scanner,
+                     sim::oracle_layer_detector(run.scene, run.scanner));
+    const auto r = sim::unload(flow, flow.log(), run.config, run.robot, run.gripper, run.scene);
+    EXPECT_EQ(r.picked, 4) << yaw_deg;
+    EXPECT_EQ(r.interventions, 0) << (r.intervention_reasons.empty() ? ""
+                                                                     : r.intervention_reasons[0]);
+    for (const auto& p : r.picks) {
+      EXPECT_LT(p.grasp_offset_mm, 1.0);
+      EXPECT_LT(p.grasp_yaw_error_deg, 0.1);
+    }
+  }
+}
+
 TEST(Layer2dFlow, SideLengthEvidenceSkipsTheTest) {
   CellRig run(layered(1));
   Layer2dFlow flow(run.config, {}, run.robot, run.gripper, run.scanner,
