@@ -30,8 +30,6 @@ std::optional<Slab> slab(const Vec3& o, const Vec3& d, const Vec3& h) {
   return Slab{t_in, t_out, face};
 }
 
-constexpr double kParallelRayLength = 1e5;  // mm above the point for the parallel-ray model
-
 }  // namespace
 
 double BoxEvidence::min_side_support() const {
@@ -67,7 +65,7 @@ FaceFrame face_frame(const OrientedBox& box, int face) {
 }
 
 BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, const Vec2& seed_pixel,
-                        const std::optional<Vec3>& viewpoint, const EvidenceConfig& config,
+                        const SensorRays& rays, const EvidenceConfig& config,
                         EvidenceWorkspace& ws) {
   BoxEvidence ev;
   const int w = cloud.width, h = cloud.height;
@@ -89,18 +87,11 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
 
   // Ray of pixel p in the box frame; s = the point's distance along it.
   auto ray = [&](const Vec3& p, Vec3& o_b, Vec3& d_b, double& s) {
-    Vec3 o, d;
-    if (viewpoint) {
-      d = p - *viewpoint;
-      s = d.norm();
-      if (s < 1e-9) return false;
-      d /= s;
-      o = *viewpoint;
-    } else {
-      d = -Vec3::UnitZ();
-      o = p + kParallelRayLength * Vec3::UnitZ();
-      s = kParallelRayLength;
-    }
+    const Vec3 o = rays.origin_for(p);
+    Vec3 d = p - o;
+    s = d.norm();
+    if (s < 1e-9) return false;
+    d /= s;
     o_b = Rt * (o - c);
     d_b = Rt * d;
     return true;
@@ -219,7 +210,8 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
           }
           const Vec3 dqc = q - ff.centre;
           const double q_out = sign * (sd < 2 ? dqc.dot(ff.u) : dqc.dot(ff.v)) - lim;
-          step = dz < 0.0 || (q_out > -config.side_outward_mm && q_out <= config.riser_beyond_mm);
+          step = dz < 0.0 || (config.risers_count && q_out > -config.side_outward_mm &&
+                              q_out <= config.riser_beyond_mm);
           break;
         }
         if (step) break;

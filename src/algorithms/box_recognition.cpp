@@ -54,14 +54,9 @@ bool overlaps(const OrientedBox& a, const OrientedBox& b, double margin) {
 class Recogniser {
  public:
   Recogniser(const OrganizedCloud& cloud, std::span<const SceneVertex> vertices,
-             const ModelDatabase& db, const std::optional<Vec3>& viewpoint,
-             const RecognitionConfig& config, RecognitionResult& out)
-      : cloud_(cloud),
-        vertices_(vertices),
-        db_(db),
-        viewpoint_(viewpoint),
-        config_(config),
-        out_(out) {}
+             const ModelDatabase& db, const SensorRays& rays, const RecognitionConfig& config,
+             RecognitionResult& out)
+      : cloud_(cloud), vertices_(vertices), db_(db), rays_(rays), config_(config), out_(out) {}
 
   void run() {
     std::vector<int> order(vertices_.size());
@@ -154,7 +149,7 @@ class Recogniser {
     loose.side_outward_mm += config_.hypothesis_slack_mm;
     loose.side_band_mm += config_.hypothesis_slack_mm;
     loose.riser_beyond_mm += config_.hypothesis_slack_mm;
-    BoxEvidence ev = measure_box(cloud_, box, v.pixel, viewpoint_, loose, ws_);
+    BoxEvidence ev = measure_box(cloud_, box, v.pixel, rays_, loose, ws_);
     if (const auto why = check(ev, box, false)) {
       reject(*why);
       ++out_.refused;
@@ -163,7 +158,7 @@ class Recogniser {
     const OrientedBox first = box;
     for (int it = 0; it < config_.refine_iterations; ++it) {
       box = refine_box_pose(box, ev, config_.side_bias_mm);
-      ev = measure_box(cloud_, box, v.pixel, viewpoint_, config_.evidence, ws_);
+      ev = measure_box(cloud_, box, v.pixel, rays_, config_.evidence, ws_);
       if (const auto why = check(ev, box, true)) {
         reject(*why);
         ++out_.refused;
@@ -235,7 +230,7 @@ class Recogniser {
   const OrganizedCloud& cloud_;
   std::span<const SceneVertex> vertices_;
   const ModelDatabase& db_;
-  const std::optional<Vec3>& viewpoint_;
+  const SensorRays& rays_;
   const RecognitionConfig& config_;
   RecognitionResult& out_;
   std::vector<char> used_;
@@ -338,11 +333,10 @@ const char* to_string(Rejection r) {
 
 RecognitionResult recognise_boxes(const OrganizedCloud& cloud,
                                   std::span<const SceneVertex> vertices, const ModelDatabase& db,
-                                  const std::optional<Vec3>& viewpoint,
-                                  const RecognitionConfig& config) {
+                                  const SensorRays& rays, const RecognitionConfig& config) {
   const auto t0 = std::chrono::steady_clock::now();
   RecognitionResult out;
-  Recogniser(cloud, vertices, db, viewpoint, config, out).run();
+  Recogniser(cloud, vertices, db, rays, config, out).run();
   out.time_us =
       std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
   return out;

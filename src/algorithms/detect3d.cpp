@@ -26,7 +26,7 @@ Detect3dConfig Detect3dConfig::sweep() {
 
 Detect3dConfig Detect3dConfig::camera() {
   Detect3dConfig c;
-  c.viewpoint_cloud = Vec3::Zero();
+  c.rays_cloud = SensorRays::central(Vec3::Zero());
   c.edges.scan.resolution_mm = 2.0;
   c.edges.scan.random_error_mm = 4.0;
   c.filter.jump_mm = 25.0;
@@ -47,8 +47,9 @@ Detect3dResult detect_boxes(const OrganizedCloud& cloud, const ModelDatabase& db
   rotated.points_mm.resize(cloud.points_mm.size());
   const Mat3 R = out.T_detect_cloud.linear();
   for (size_t i = 0; i < cloud.points_mm.size(); ++i) rotated.points_mm[i] = R * cloud.points_mm[i];
-  const std::optional<Vec3> viewpoint =
-      config.viewpoint_cloud ? std::optional<Vec3>(R * *config.viewpoint_cloud) : std::nullopt;
+  const SensorRays rays = config.rays_cloud.kind == SensorRays::Kind::kParallel
+                              ? SensorRays::parallel(-Vec3::UnitZ())
+                              : config.rays_cloud.transformed(out.T_detect_cloud);
   out.timing.rotate = ms_since(t0);
 
   auto filtered = filter_range_image(rotated, config.filter);
@@ -60,7 +61,7 @@ Detect3dResult detect_boxes(const OrganizedCloud& cloud, const ModelDatabase& db
   out.cloud_detect = std::move(filtered.cloud);
 
   RangeEdgeConfig ec = config.edges;
-  ec.viewpoint = viewpoint;
+  ec.rays = rays;
   auto edges = detect_range_edges(out.cloud_detect, ec);
   out.lines_scanned = edges.lines_scanned;
   out.jump_pixels = edges.jump_pixels;
@@ -81,8 +82,7 @@ Detect3dResult detect_boxes(const OrganizedCloud& cloud, const ModelDatabase& db
   out.timing.vertices = vertices.time_us / 1000.0;
   out.vertices = std::move(vertices.vertices);
 
-  out.recognition =
-      recognise_boxes(out.cloud_detect, out.vertices, db, viewpoint, config.recognition);
+  out.recognition = recognise_boxes(out.cloud_detect, out.vertices, db, rays, config.recognition);
   out.timing.recognition = out.recognition.time_us / 1000.0;
   out.boxes = std::move(out.recognition.boxes);
   out.recognition.boxes.clear();

@@ -49,7 +49,7 @@ struct LineScanner {
     // Profile axes: depth = viewing direction, position = the line's principal direction made
     // orthogonal to it. The line's pixels (nearly) share a plane with their rays, so this 2D
     // projection keeps the segments straight and the jumps along the depth axis.
-    Vec3 depth = config.viewpoint ? Vec3(centroid - *config.viewpoint) : Vec3(-Vec3::UnitZ());
+    Vec3 depth = centroid - config.rays.origin_for(centroid);
     if (depth.norm() < 1e-9) return;
     depth.normalize();
     Mat3 scatter = Mat3::Zero();

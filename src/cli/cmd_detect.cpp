@@ -40,9 +40,16 @@ nlohmann::json detect_one(const std::string& path, const algo::ModelDatabase& db
   algo::Detect3dConfig config =
       o.sensor == "camera" ? algo::Detect3dConfig::camera() : algo::Detect3dConfig::sweep();
   config.up_cloud = frame.up;
-  if (o.sensor == "camera")  // central rays from the PCD's VIEWPOINT (metres)
-    config.viewpoint_cloud =
-        1000.0 * Vec3(raw.header.viewpoint[0], raw.header.viewpoint[1], raw.header.viewpoint[2]);
+  // Rays from the PCD's VIEWPOINT (metres): the camera centre, or a point of the sweep's path
+  // (the path runs along the rows; without a VIEWPOINT the sweep's rays are taken parallel).
+  const Vec3 vp =
+      1000.0 * Vec3(raw.header.viewpoint[0], raw.header.viewpoint[1], raw.header.viewpoint[2]);
+  if (o.sensor == "camera") {
+    config.rays_cloud = algo::SensorRays::central(vp);
+  } else if (vp.norm() > 0.0) {
+    if (const auto motion = algo::row_direction(cloud))
+      config.rays_cloud = algo::SensorRays::swept(vp, *motion);
+  }
   algo::Detect3dResult result;
   std::vector<double> times;
   for (int i = 0; i < o.repeat; ++i) {

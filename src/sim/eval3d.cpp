@@ -104,10 +104,14 @@ ScenarioScore score_detections(const Scenario3d& scenario, const algo::Detect3dR
 algo::Detect3dConfig detection_config_for(const Scenario3d& scenario) {
   if (scenario.sensor_kind == SensorKind::camera) {
     algo::Detect3dConfig c = algo::Detect3dConfig::camera();
-    c.viewpoint_cloud = scenario.T_world_sensor.front().translation();
+    c.rays_cloud = algo::SensorRays::central(scenario.T_world_sensor.front().translation());
     return c;
   }
-  return algo::Detect3dConfig::sweep();
+  algo::Detect3dConfig c = algo::Detect3dConfig::sweep();
+  const Vec3 first = scenario.T_world_sensor.front().translation();
+  const Vec3 last = scenario.T_world_sensor.back().translation();
+  if ((last - first).norm() > 1e-6) c.rays_cloud = algo::SensorRays::swept(first, last - first);
+  return c;
 }
 
 std::vector<Eval3dRow> run_eval3d(const Eval3dConfig& config) {

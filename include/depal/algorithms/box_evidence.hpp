@@ -14,6 +14,7 @@
 #include <optional>
 #include <vector>
 
+#include "depal/algorithms/sensor_rays.hpp"
 #include "depal/geometry/box.hpp"
 #include "depal/geometry/fit.hpp"
 #include "depal/geometry/scan.hpp"
@@ -28,10 +29,13 @@ struct EvidenceConfig {
   double side_outward_mm = 6.0;        ///< ... or this far outside it (pose uncertainty)
   double side_step_mm = 20.0;          ///< height step just outside the face that marks a real side
   double riser_beyond_mm = 15.0;       ///< a step up must lie at most this far beyond the side
-  int side_search_px = 3;              ///< pixels searched outward for the first valid one
-  double side_bin_mm = 20.0;           ///< bin length for the side support fraction
-  int max_region_pixels = 400000;      ///< flood fill bound
-  int seed_window_px = 6;              ///< seeds searched within this of the seed pixel
+  /// Whether a step up (a taller neighbour) backs a side at all. Off by default: the face may
+  /// continue under the neighbour, so only a drop (a visible gap or the box's own side) counts.
+  bool risers_count = false;
+  int side_search_px = 3;          ///< pixels searched outward for the first valid one
+  double side_bin_mm = 20.0;       ///< bin length for the side support fraction
+  int max_region_pixels = 400000;  ///< flood fill bound
+  int seed_window_px = 6;          ///< seeds searched within this of the seed pixel
 };
 
 /// Reusable buffers (sized to the image on first use); not shared between threads.
@@ -78,10 +82,10 @@ struct FaceFrame {
 };
 FaceFrame face_frame(const OrientedBox& box, int face);
 
-/// `cloud` is in the detection frame (z up); viewpoint nullopt = parallel rays along -z.
+/// `cloud` and `rays` are in the detection frame (z up).
 /// seed_pixel is (col, row).
 BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, const Vec2& seed_pixel,
-                        const std::optional<Vec3>& viewpoint, const EvidenceConfig& config,
+                        const SensorRays& rays, const EvidenceConfig& config,
                         EvidenceWorkspace& ws);
 
 }  // namespace depal::algo

@@ -46,7 +46,7 @@ struct RecognitionConfig {
   double sphere_angle_deg = 10.0;       ///< feature-sphere compatibility (paper)
   double vertex_distance_mm = 40.0;     ///< back-transformed vertex to the model vertex (added)
   double vertex_edge_angle_deg = 20.0;  ///< adjacent vertex edges vs the model's edges (added)
-  bool paper_vertex_gate = true;        ///< false: also test hypotheses without compatible vertex
+  bool paper_vertex_gate = false;       ///< false: also test hypotheses without compatible vertex
   EvidenceConfig evidence;
   double max_contradiction_fraction = 0.02;
   double min_coverage = 0.6;  ///< of the grasp face's grid cells
@@ -102,10 +102,9 @@ struct RecognitionResult {
 OrientedBox refine_box_pose(const OrientedBox& box, const BoxEvidence& evidence,
                             double side_bias_mm);
 
-/// `cloud` in the detection frame (z up); viewpoint nullopt = parallel rays along -z.
+/// `cloud` and `rays` in the detection frame (z up).
 RecognitionResult recognise_boxes(const OrganizedCloud& cloud,
                                   std::span<const SceneVertex> vertices, const ModelDatabase& db,
-                                  const std::optional<Vec3>& viewpoint,
-                                  const RecognitionConfig& config);
+                                  const SensorRays& rays, const RecognitionConfig& config);
 
 }  // namespace depal::algo

@@ -20,11 +20,11 @@ namespace depal::algo {
 
 struct Detect3dConfig {
   Vec3 up_cloud = Vec3::UnitZ();  ///< up (away from the pallet), cloud frame; normalised on use
-  /// Sensor position in the cloud frame for central rays (a camera); nullopt = parallel rays
-  /// against `up` (a swept, downward-looking line scanner).
-  std::optional<Vec3> viewpoint_cloud;
+  /// The sensor's rays in the cloud frame. Parallel rays (the default) are taken along -up
+  /// whatever their direction field says.
+  SensorRays rays_cloud;
   RangeFilterConfig filter;
-  RangeEdgeConfig edges;  ///< its viewpoint is set from viewpoint_cloud
+  RangeEdgeConfig edges;  ///< its rays are set from rays_cloud
   EdgeLineConfig lines;
   VertexConfig vertices;
   RecognitionConfig recognition;

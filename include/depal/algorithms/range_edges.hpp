@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "depal/algorithms/scan_line.hpp"
+#include "depal/algorithms/sensor_rays.hpp"
 #include "depal/geometry/scan.hpp"
 
 namespace depal::algo {
@@ -36,9 +37,9 @@ struct RangeEdgeConfig {
   /// Runs of up to this many points deeper than both neighbours by min_jump_mm are narrow gaps
   /// (joints between touching boxes): both flanks become jump edge pixels.
   int max_gap_pixels = 3;
-  /// Sensor position in the cloud's frame (mm) when the rays are central (a camera); nullopt =
-  /// parallel rays looking down (-z), as for a downward-looking swept line scanner.
-  std::optional<Vec3> viewpoint;
+  /// The sensor's rays (cloud frame): a profile's depth axis points from the ray origin of its
+  /// centroid toward the centroid.
+  SensorRays rays;
 };
 
 struct RangeEdgeResult {

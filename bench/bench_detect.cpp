@@ -1,0 +1,55 @@
+// 3D detection speed (paper 000 pipeline) on a 151 x 401 LMS sweep of a jumbled pile and a
+// 640 x 480 depth-camera cloud of the same kind of scene, with the per-stage times as counters
+// (milliseconds, mean over the iterations).
+
+#include <benchmark/benchmark.h>
+
+#include "depal/algorithms/detect3d.hpp"
+#include "depal/sim/eval3d.hpp"
+
+namespace {
+
+using namespace depal;
+
+void run(benchmark::State& state, sim::SensorKind sensor) {
+  const sim::Scenario3d s = sim::simulate_scenario(sim::SceneKind::jumbled, sensor, 3);
+  const algo::ModelDatabase db = algo::build_model_database(s.models);
+  const algo::Detect3dConfig config = sim::detection_config_for(s);
+  algo::Detect3dTimings sum;
+  double boxes = 0.0;
+  for (auto _ : state) {
+    const algo::Detect3dResult r = algo::detect_boxes(s.cloud, db, config);
+    const algo::Detect3dTimings& t = r.timing;
+    sum.filter += t.filter;
+    sum.edges_rows += t.edges_rows;
+    sum.edges_cols += t.edges_cols;
+    sum.components += t.components;
+    sum.lines += t.lines;
+    sum.vertices += t.vertices;
+    sum.recognition += t.recognition;
+    boxes += static_cast<double>(r.boxes.size());
+    benchmark::DoNotOptimize(r.boxes.data());
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["filter_ms"] = sum.filter / n;
+  state.counters["edges_rows_ms"] = sum.edges_rows / n;
+  state.counters["edges_cols_ms"] = sum.edges_cols / n;
+  state.counters["components_ms"] = sum.components / n;
+  state.counters["lines_ms"] = sum.lines / n;
+  state.counters["vertices_ms"] = sum.vertices / n;
+  state.counters["recognition_ms"] = sum.recognition / n;
+  state.counters["boxes"] = boxes / n;
+  state.SetLabel(std::to_string(s.cloud.width) + "x" + std::to_string(s.cloud.height));
+}
+
+void BM_Detect3d_Sweep151x401(benchmark::State& state) {
+  run(state, sim::SensorKind::sweep);
+}
+BENCHMARK(BM_Detect3d_Sweep151x401)->Unit(benchmark::kMillisecond);
+
+void BM_Detect3d_Camera640x480(benchmark::State& state) {
+  run(state, sim::SensorKind::camera);
+}
+BENCHMARK(BM_Detect3d_Camera640x480)->Unit(benchmark::kMillisecond);
+
+}  // namespace

@@ -1,0 +1,33 @@
+#pragma once
+// Where each pixel's ray comes from, for the edge profiles' depth axis and the verification's
+// ray tests: parallel rays (a downward-looking scanner far away), a central projection (a camera
+// at a point) or a linear sweep (a line scanner moving along a path, its scan plane perpendicular
+// to the motion: the ray to p starts at the point of the path nearest to p).
+
+#include <optional>
+
+#include "depal/geometry/scan.hpp"
+
+namespace depal::algo {
+
+struct SensorRays {
+  enum class Kind { kParallel, kCentral, kSwept };
+  Kind kind = Kind::kParallel;
+  Vec3 point = Vec3::Zero();        ///< kCentral: the centre; kSwept: a point on the path (mm)
+  Vec3 direction = -Vec3::UnitZ();  ///< kParallel: the viewing direction; kSwept: the motion (unit)
+
+  static SensorRays parallel(const Vec3& view_direction);
+  static SensorRays central(const Vec3& centre);
+  static SensorRays swept(const Vec3& path_point, const Vec3& motion);
+  /// The origin of the ray that observed p (parallel rays: 100 m back along the direction).
+  Vec3 origin_for(const Vec3& p) const;
+  /// The same rays in another frame: T maps this frame's coordinates into the other.
+  SensorRays transformed(const Iso3& T) const;
+};
+
+/// The mean direction from each row to the next (mm steps between vertically adjacent valid
+/// pixels, each under max_step_mm, normalised and averaged): a sweep's motion. nullopt when no
+/// pair qualifies.
+std::optional<Vec3> row_direction(const OrganizedCloud& cloud, double max_step_mm = 60.0);
+
+}  // namespace depal::algo
