@@ -20,14 +20,16 @@ struct RunningServer {
   RunningServer(cell::PickService& cell, ServerConfig config)
       : desk(cell, nullptr, "test"),
         server(desk, std::move(config)),
+        bound(server.port()),  // read before the server thread touches the acceptor
         thread([this] { server.run(); }) {}
   ~RunningServer() {
     server.stop();
     thread.join();
   }
-  std::uint16_t port() const { return server.port(); }
+  std::uint16_t port() const { return bound; }
   PickDesk desk;
   RobotServer server;
+  std::uint16_t bound;
   std::thread thread;
 };
 
