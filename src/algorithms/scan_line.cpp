@@ -28,23 +28,26 @@ double depth_of(const Vec2& p, DepthAxis axis) {
 /// RMS orthogonal residual of the least-squares line through three points (closed form: the
 /// smallest eigenvalue of their scatter matrix), without the trigonometry of a full fit.
 double rms3(const Vec2& a, const Vec2& b, const Vec2& c) {
-  const Vec2 m = (a + b + c) / 3.0;
+  constexpr double kThird = 1.0 / 3.0;
+  const Vec2 m = (a + b + c) * kThird;
   const Vec2 da = a - m, db = b - m, dc = c - m;
   const double sxx = da.x() * da.x() + db.x() * db.x() + dc.x() * dc.x();
   const double syy = da.y() * da.y() + db.y() * db.y() + dc.y() * dc.y();
   const double sxy = da.x() * da.y() + db.x() * db.y() + dc.x() * dc.y();
   const double tr = sxx + syy, det = sxx * syy - sxy * sxy;
   const double lmin = 0.5 * (tr - std::sqrt(std::max(0.0, tr * tr - 4.0 * det)));
-  return std::sqrt(std::max(0.0, lmin) / 3.0);
+  return std::sqrt(std::max(0.0, lmin) * kThird);
 }
 
-/// Distance of p from the infinite line through a and b (|p - a| when a == b).
-double distance_to_chord(const Vec2& p, const Vec2& a, const Vec2& b) {
+/// Squared distance of p from the infinite line through a and b (|p - a|^2 when a == b);
+/// squared to keep square roots out of the per-point loops.
+double distance_to_chord_sq(const Vec2& p, const Vec2& a, const Vec2& b) {
   const Vec2 d = b - a;
-  const double len = d.norm();
+  const double len2 = d.squaredNorm();
   const Vec2 ap = p - a;
-  if (len < 1e-12) return ap.norm();
-  return std::abs(d.x() * ap.y() - d.y() * ap.x()) / len;
+  if (len2 < 1e-24) return ap.squaredNorm();
+  const double cross = d.x() * ap.y() - d.y() * ap.x();
+  return cross * cross / len2;
 }
 
 /// Orients the line's normal toward the sensor (against the depth direction at its centroid).
@@ -100,26 +103,39 @@ class Segmenter {
 
   // Stage 1, eq. (5). The robust method also collects, per smooth point, its distance from the
   // chord of its neighbours: for i.i.d. orthogonal noise sigma that distance has standard
-  // deviation sigma * sqrt(3/2), which gives a noise estimate immune to outliers via the median.
+  // deviation sigma * sqrt(3/2). A median would collapse on 10 mm quantised ranges (many zero
+  // differences), so sigma comes from the RMS of the smallest 90 % (outliers and corners cut
+  // off), corrected for the truncation of a normal distribution at its 90 % quantile.
   void quality() {
     const double jump = jump_threshold();
+    // Depths once per point (a square root each for kRange).
+    ws_.depth.resize(p_.size());
+    for (size_t i = 0; i < p_.size(); ++i) ws_.depth[i] = depth_of(p_[i], cfg_.depth);
     double sum = 0.0;
     int np = 0;
     for (int i = 1; i + 1 < n(); ++i) {
-      const Vec2 &a = p_[i - 1], &b = p_[i], &c = p_[i + 1];
-      if (std::abs(depth_of(c, cfg_.depth) - depth_of(a, cfg_.depth)) > jump) continue;
+      const auto k = static_cast<size_t>(i);
+      if (std::abs(ws_.depth[k + 1] - ws_.depth[k - 1]) > jump) continue;
+      const Vec2 &a = p_[k - 1], &b = p_[k], &c = p_[k + 1];
       sum += rms3(a, b, c);
       ++np;
-      if (robust_) ws_.scratch.push_back(distance_to_chord(b, a, c));
+      if (robust_) ws_.scratch.push_back(distance_to_chord_sq(b, a, c));
     }
     out_.smooth_points = np;
     out_.rho_mm = np > 0 ? sum / np : 0.0;
     out_.t_split_mm = out_.rho_mm + cfg_.resolution_mm;
     if (robust_ && !ws_.scratch.empty()) {
-      auto mid = ws_.scratch.begin() + static_cast<std::ptrdiff_t>(ws_.scratch.size() / 2);
-      std::nth_element(ws_.scratch.begin(), mid, ws_.scratch.end());
-      out_.noise_sigma_mm = 1.4826 * *mid / std::sqrt(1.5);
-      out_.t_split_mm = std::max(out_.t_split_mm, cfg_.split_sigmas * out_.noise_sigma_mm);
+      // scratch holds squared distances: the 90 % cut and the RMS work on them directly.
+      const auto keep = std::max<size_t>(1, ws_.scratch.size() * 9 / 10);
+      auto cut = ws_.scratch.begin() + static_cast<std::ptrdiff_t>(keep - 1);
+      std::nth_element(ws_.scratch.begin(), cut, ws_.scratch.end());
+      double sq = 0.0;
+      for (auto it = ws_.scratch.begin(); it <= cut; ++it) sq += *it;
+      // Var of N(0, 1) truncated to +-1.645 is 0.6232.
+      out_.noise_sigma_mm = std::sqrt(sq / static_cast<double>(keep) / (0.6232 * 1.5));
+      out_.t_split_mm =
+          std::max({out_.t_split_mm, cfg_.split_sigmas * out_.noise_sigma_mm,
+                    cfg_.split_floor_errors * (cfg_.resolution_mm + cfg_.random_error_mm)});
     }
   }
 
@@ -127,11 +143,15 @@ class Segmenter {
   // continuation of both its left and its right neighbours; a point on any surface, even seen at a
   // grazing angle, lies on the continuation of at least one side.
   void reject_mixed_pixels() {
-    const double jump = jump_threshold();
+    const double jump2 = jump_threshold() * jump_threshold();
     for (int i = 2; i + 2 < n(); ++i) {
-      const double dl = distance_to_chord(p_[i], p_[i - 2], p_[i - 1]);
-      const double dr = distance_to_chord(p_[i], p_[i + 1], p_[i + 2]);
-      if (dl > jump && dr > jump) ws_.usable[static_cast<size_t>(i)] = 0;
+      // The distance from the left extrapolation is at most |p_i - p_i-1| (likewise right):
+      // close neighbours, the common case, settle it without the chord distances.
+      if ((p_[i] - p_[i - 1]).squaredNorm() <= jump2 || (p_[i + 1] - p_[i]).squaredNorm() <= jump2)
+        continue;
+      if (distance_to_chord_sq(p_[i], p_[i - 2], p_[i - 1]) > jump2 &&
+          distance_to_chord_sq(p_[i], p_[i + 1], p_[i + 2]) > jump2)
+        ws_.usable[static_cast<size_t>(i)] = 0;
     }
     ws_.kept.clear();
     for (int i = 0; i < n(); ++i)
@@ -146,10 +166,33 @@ class Segmenter {
     return std::max(cfg_.trim_sigmas * out_.noise_sigma_mm, cfg_.resolution_mm);
   }
 
-  const Vec2& kept_point(int pos) const {
-    return robust_ ? p_[ws_.kept[static_cast<size_t>(pos)]] : p_[pos];
-  }
   int kept_index(int pos) const { return robust_ ? ws_.kept[static_cast<size_t>(pos)] : pos; }
+
+  /// Farthest point of q[a+1 .. b-1] from the chord q[a] q[b] when farther than t, else -1.
+  /// |cross| is compared against t * |chord| to avoid a division per point; a degenerate chord
+  /// (both ends on one spot) compares plain distances.
+  static int farthest_beyond(std::span<const Vec2> q, int a, int b, double t) {
+    int best = -1;
+    const Vec2 pa = q[static_cast<size_t>(a)];
+    const Vec2 chord = q[static_cast<size_t>(b)] - pa;
+    const double len = chord.norm();
+    if (len < 1e-12) {
+      double best_d = t;
+      for (int k = a + 1; k < b; ++k) {
+        const double d = (q[static_cast<size_t>(k)] - pa).norm();
+        if (d > best_d) best_d = d, best = k;
+      }
+      return best;
+    }
+    double best_d = t * len;
+    const double cx = chord.x(), cy = chord.y();
+    for (int k = a + 1; k < b; ++k) {
+      const Vec2& p = q[static_cast<size_t>(k)];
+      const double d = std::abs(cx * (p.y() - pa.y()) - cy * (p.x() - pa.x()));
+      if (d > best_d) best_d = d, best = k;
+    }
+    return best;
+  }
 
   // Stage 2: Duda-Hart iterative end-point fit, depth first so spans come out in scan order.
   // The paper splits AC / CE at the farthest point C (shared); the robust method gives C to the
@@ -157,23 +200,20 @@ class Segmenter {
   void split() {
     ws_.spans.clear();
     ws_.stack.clear();
-    const int m = robust_ ? static_cast<int>(ws_.kept.size()) : n();
+    std::span<const Vec2> q = p_;
+    if (robust_) {  // the kept points, contiguous
+      ws_.kept_points.clear();
+      for (int i : ws_.kept) ws_.kept_points.push_back(p_[static_cast<size_t>(i)]);
+      q = ws_.kept_points;
+    }
+    const int m = static_cast<int>(q.size());
     if (m == 0) return;
     ws_.stack.emplace_back(0, m - 1);
     const double t = out_.t_split_mm;
     while (!ws_.stack.empty()) {
       const auto [a, b] = ws_.stack.back();
       ws_.stack.pop_back();
-      int best = -1;
-      double best_d = t;
-      const Vec2 &pa = kept_point(a), &pb = kept_point(b);
-      for (int k = a + 1; k < b; ++k) {
-        const double d = distance_to_chord(kept_point(k), pa, pb);
-        if (d > best_d) {
-          best_d = d;
-          best = k;
-        }
-      }
+      const int best = farthest_beyond(q, a, b, t);
       if (best < 0) {
         ws_.spans.emplace_back(a, b);
         continue;
@@ -187,40 +227,47 @@ class Segmenter {
   // Least-squares fit of points [first, last]; the robust method then drops points beyond
   // trim_sigmas * sigma (at least R) and refits, twice. Returns false when the fit degenerates.
   bool fit(ScanLineSegment& s) {
-    const auto first = static_cast<size_t>(s.first);
-    const size_t count = static_cast<size_t>(s.last - s.first + 1);
-    const auto pts = p_.subspan(first, count);
+    const auto first = static_cast<size_t>(s.first), end = static_cast<size_t>(s.last) + 1;
+    // One pass per (re)fit with running moments about the first point.
+    LineMoments m{p_[first]};
+    std::optional<Line2> line;
     if (!robust_) {
-      const auto line = fit_line2(pts);
-      if (!line) return false;
-      s.line = *line;
-      s.support = static_cast<int>(count);
+      for (size_t i = first; i < end; ++i) m.add(p_[i]);
+      line = m.line();
+      s.support = static_cast<int>(end - first);
     } else {
-      for (size_t i = first; i < first + count; ++i) ws_.weights[i] = ws_.usable[i] ? 1.0 : 0.0;
-      const std::span<const double> w(ws_.weights.data() + first, count);
+      for (size_t i = first; i < end; ++i) {
+        ws_.weights[i] = ws_.usable[i] ? 1.0 : 0.0;
+        if (ws_.usable[i]) m.add(p_[i]);
+      }
+      line = m.line();
+      s.support = static_cast<int>(m.w);
       const double trim = trim_distance();
-      std::optional<Line2> line = fit_line2(pts, w);
       for (int iter = 0; iter < 2 && line; ++iter) {
+        LineMoments inliers{p_[first]};
         bool changed = false;
-        for (size_t i = first; i < first + count; ++i) {
+        for (size_t i = first; i < end; ++i) {
           if (!ws_.usable[i]) continue;
-          const double wi = std::abs(line->signed_distance(p_[i])) <= trim ? 1.0 : 0.0;
-          changed |= wi != ws_.weights[i];
-          ws_.weights[i] = wi;
+          const bool in = std::abs(line->signed_distance(p_[i])) <= trim;
+          changed |= in != (ws_.weights[i] > 0.0);
+          ws_.weights[i] = in ? 1.0 : 0.0;
+          if (in) inliers.add(p_[i]);
         }
         if (!changed) break;
-        line = fit_line2(pts, w);
+        line = inliers.line();
+        s.support = static_cast<int>(inliers.w);
       }
-      if (!line) return false;
-      s.line = *line;
-      s.support = 0;
-      for (size_t i = first; i < first + count; ++i) s.support += ws_.weights[i] > 0.0;
     }
+    if (!line) return false;
+    s.line = *line;
     orient_toward_sensor(s.line, cfg_.depth);
     int a = s.first, b = s.last;
     if (robust_) {
       while (a < b && ws_.weights[static_cast<size_t>(a)] <= 0.0) ++a;
       while (b > a && ws_.weights[static_cast<size_t>(b)] <= 0.0) --b;
+      // Trimmed end points are released, so that the neighbour can claim them.
+      s.first = a;
+      s.last = b;
     }
     const auto project = [&](const Vec2& q) -> Vec2 {
       return q - s.line.signed_distance(q) * s.line.normal;
@@ -245,7 +292,12 @@ class Segmenter {
       if (s.last <= s.first || !fit(s) || (robust_ && too_small(s))) continue;
       out_.segments.push_back(s);
     }
-    if (!robust_) return;
+  }
+
+  // Extends every segment over the free points next to it that lie within the trim distance of
+  // its line and closer to it than to the neighbour's line, then refits; false when nothing grew.
+  bool grow() {
+    bool grown = false;
     auto& segs = out_.segments;
     const double trim = trim_distance();
     for (size_t i = 0; i < segs.size(); ++i) {
@@ -260,41 +312,32 @@ class Segmenter {
         return ws_.usable[static_cast<size_t>(k)] && d <= trim &&
                (!other || d < std::abs(other->signed_distance(q)));
       };
-      const int first = s.first, last = s.last;
+      const ScanLineSegment before = s;
       while (s.last < hi && fits(s.last + 1, next)) ++s.last;
       while (s.first > lo && fits(s.first - 1, prev)) --s.first;
-      if ((s.first != first || s.last != last) && !fit(s)) {
-        s.first = first;
-        s.last = last;
-        fit(s);
-      }
+      if (s.first == before.first && s.last == before.last) continue;
+      if (!fit(s)) s = before;
+      grown |= s.first < before.first || s.last > before.last;
     }
+    return grown;
   }
 
-  static double normal_angle(const ScanLineSegment& a, const ScanLineSegment& b) {
-    return std::acos(std::min(1.0, std::abs(a.line.normal.dot(b.line.normal))));
+  /// |cos| of the angle between two segments' normals (1 = parallel).
+  static double normal_cos(const ScanLineSegment& a, const ScanLineSegment& b) {
+    return std::abs(a.line.normal.dot(b.line.normal));
   }
 
-  // Robust merge also needs the two lines to coincide (each centroid within T_split of the other
-  // line): parallel faces at different depths are not one surface.
-  bool mergeable(const ScanLineSegment& a, const ScanLineSegment& b) const {
-    if (!robust_) return true;
-    const double t = out_.t_split_mm;
-    return std::abs(a.line.signed_distance(b.line.point)) <= t &&
-           std::abs(b.line.signed_distance(a.line.point)) <= t;
-  }
-
-  // Stage 4: repeatedly merge the most parallel neighbouring pair below AON, then refit.
-  void merge() {
-    const double aon = deg2rad(cfg_.merge_angle_deg);
+  // Stage 4 (paper): repeatedly merge the most parallel neighbouring pair below AON, refit.
+  void merge_paper() {
+    const double cos_aon = std::cos(deg2rad(cfg_.merge_angle_deg));
     auto& segs = out_.segments;
     while (segs.size() >= 2) {
       int best = -1;
-      double best_angle = aon;
+      double best_cos = cos_aon;
       for (size_t i = 0; i + 1 < segs.size(); ++i) {
-        const double ang = normal_angle(segs[i], segs[i + 1]);
-        if (ang < best_angle && mergeable(segs[i], segs[i + 1])) {
-          best_angle = ang;
+        const double c = normal_cos(segs[i], segs[i + 1]);
+        if (c > best_cos) {
+          best_cos = c;
           best = static_cast<int>(i);
         }
       }
@@ -306,10 +349,62 @@ class Segmenter {
       segs[static_cast<size_t>(best)] = merged;
       segs.erase(segs.begin() + best + 1);
     }
+  }
+
+  // Stage 4 (robust): a fixed AON cannot tell a short noisy fragment (its direction is uncertain
+  // by several degrees) from a real kink, so neighbours are merged when their union is one line
+  // within the noise: the trimmed merged fit keeps (nearly) all points and its RMS residual stays
+  // at the pooled RMS of the two parts. Parallel faces at different depths fail the test.
+  void merge_robust() {
+    const double min_cos = std::cos(deg2rad(std::max(cfg_.merge_angle_deg, cfg_.merge_candidate_deg)));
+    auto& segs = out_.segments;
+    size_t i = 0;
+    while (i + 1 < segs.size()) {
+      const ScanLineSegment &a = segs[i], &b = segs[i + 1];
+      bool merged_ok = false;
+      ScanLineSegment m;
+      // A visible gap (several point spacings) separates two objects, e.g. neighbouring boxes
+      // whose faces are nearly but not exactly aligned.
+      const double spacing = std::max(a.length_mm() / std::max(1, a.support - 1),
+                                      b.length_mm() / std::max(1, b.support - 1));
+      const double gap = (p_[static_cast<size_t>(b.first)] - p_[static_cast<size_t>(a.last)]).norm();
+      // Cheap necessary conditions first: nearly parallel, no gap, each centroid near the other
+      // line; only then the trial fit of the union.
+      const double t = out_.t_split_mm;
+      if (normal_cos(a, b) > min_cos && gap <= cfg_.merge_gap_spacings * spacing &&
+          std::abs(a.line.signed_distance(b.line.point)) <= t &&
+          std::abs(b.line.signed_distance(a.line.point)) <= t) {
+        m.first = a.first;
+        m.last = b.last;
+        const double na = a.support, nb = b.support;
+        const double pooled =
+            std::sqrt((na * a.line.rms * a.line.rms + nb * b.line.rms * b.line.rms) / (na + nb));
+        merged_ok = fit(m) && m.support >= 0.95 * (na + nb) &&
+                    m.line.rms <= cfg_.merge_rms_ratio * pooled + 0.1;
+      }
+      if (!merged_ok) {
+        ++i;
+        continue;
+      }
+      segs[i] = m;
+      segs.erase(segs.begin() + static_cast<std::ptrdiff_t>(i) + 1);
+      if (i > 0) --i;  // the grown segment may now merge with its left neighbour
+    }
+  }
+
+  void merge() {
     if (robust_) {
+      merge_robust();
+      // Fragments dropped in stage 3 leave free points (often right at a corner): the merged
+      // segments claim them, and may then merge further.
+      bool grown = false;
+      for (int pass = 0; pass < 4 && grow(); ++pass) grown = true;
+      if (grown) merge_robust();
       int fitted = 0;
-      for (const auto& s : segs) fitted += s.support;
+      for (const auto& s : out_.segments) fitted += s.support;
       out_.rejected_points = n() - fitted;
+    } else {
+      merge_paper();
     }
   }
 

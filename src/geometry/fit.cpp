@@ -6,6 +6,36 @@
 
 namespace depal {
 
+namespace {
+
+/// The line through centroid c along the principal axis of the 2x2 scatter matrix, in closed
+/// form without trigonometry (the hot path of the scan-line segmentation): the eigenvector of
+/// the largest eigenvalue, from the better conditioned of its two formulas, direction.x >= 0.
+std::optional<Line2> line_from_scatter(const Vec2& c, double sxx, double sxy, double syy,
+                                       double wsum) {
+  if (sxx + syy <= 1e-18) return std::nullopt;
+  const double tr = sxx + syy;
+  const double det = sxx * syy - sxy * sxy;
+  const double disc = std::sqrt(std::max(0.0, tr * tr - 4.0 * det));
+  const double lmax = 0.5 * (tr + disc);
+  const Vec2 v1(lmax - syy, sxy), v2(sxy, lmax - sxx);
+  Vec2 d = v1.squaredNorm() >= v2.squaredNorm() ? v1 : v2;
+  if (d.squaredNorm() <= 1e-300) d = sxx >= syy ? Vec2::UnitX() : Vec2::UnitY();  // isotropic
+  d.normalize();
+  if (d.x() < 0.0 || (d.x() == 0.0 && d.y() < 0.0)) d = -d;
+  Line2 line;
+  line.point = c;
+  line.direction = d;
+  line.normal = Vec2(-line.direction.y(), line.direction.x());
+  line.offset = line.normal.dot(c);
+  // Smallest eigenvalue of the scatter matrix = sum of squared orthogonal residuals.
+  const double lmin = 0.5 * (tr - disc);
+  line.rms = std::sqrt(std::max(0.0, lmin) / wsum);
+  return line;
+}
+
+}  // namespace
+
 std::optional<Line2> fit_line2(std::span<const Vec2> points, std::span<const double> weights) {
   if (points.size() < 2) return std::nullopt;
   const bool weighted = !weights.empty();
@@ -26,20 +56,16 @@ std::optional<Line2> fit_line2(std::span<const Vec2> points, std::span<const dou
     sxy += w * d.x() * d.y();
     syy += w * d.y() * d.y();
   }
-  if (sxx + syy <= 1e-18) return std::nullopt;
-  // Direction of the principal axis of the 2x2 scatter matrix, in closed form.
-  const double theta = 0.5 * std::atan2(2.0 * sxy, sxx - syy);
-  Line2 line;
-  line.point = c;
-  line.direction = Vec2(std::cos(theta), std::sin(theta));
-  line.normal = Vec2(-line.direction.y(), line.direction.x());
-  line.offset = line.normal.dot(c);
-  // Smallest eigenvalue of the scatter matrix = sum of squared orthogonal residuals.
-  const double tr = sxx + syy;
-  const double det = sxx * syy - sxy * sxy;
-  const double lmin = 0.5 * (tr - std::sqrt(std::max(0.0, tr * tr - 4.0 * det)));
-  line.rms = std::sqrt(std::max(0.0, lmin) / wsum);
-  return line;
+  return line_from_scatter(c, sxx, sxy, syy, wsum);
+}
+
+std::optional<Line2> LineMoments::line() const {
+  if (w <= 0.0) return std::nullopt;
+  const double mx = sx / w, my = sy / w;
+  const double cxx = sxx - w * mx * mx, cxy = sxy - w * mx * my, cyy = syy - w * my * my;
+  // Coincident points: the centred scatter is only rounding noise of the raw sums.
+  if (cxx + cyy <= 1e-12 * (sxx + syy)) return std::nullopt;
+  return line_from_scatter(ref + Vec2(mx, my), cxx, cxy, cyy, w);
 }
 
 std::optional<Vec2> intersect(const Line2& a, const Line2& b) {

@@ -86,7 +86,13 @@ TEST(ScanLine, NoiseFreeCornerGivesThreeExactSegments) {
     EXPECT_NEAR(std::abs(a->line.signed_distance(sc.apex)), 0.0, 0.5);
     EXPECT_NEAR(std::abs(b->line.signed_distance(sc.apex)), 0.0, 0.5);
     EXPECT_NEAR(r.rho_mm, 0.0, 0.05);  // only the apex triple is not collinear
-    EXPECT_NEAR(r.t_split_mm, cfg.resolution_mm, 0.05);
+    // T_split = rho + R (paper); the robust method adds a floor (0 by default).
+    const double expected =
+        method == SegmentationMethod::kPaper
+            ? cfg.resolution_mm
+            : std::max(cfg.resolution_mm,
+                       cfg.split_floor_errors * (cfg.resolution_mm + cfg.random_error_mm));
+    EXPECT_NEAR(r.t_split_mm, expected, 0.05);
     // Normals face the sensor at the origin.
     EXPECT_LT(a->line.offset, 0.0);
     EXPECT_LT(b->line.offset, 0.0);

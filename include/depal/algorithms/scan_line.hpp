@@ -19,8 +19,9 @@
 // kRobust keeps these stages and adds: mixed-pixel / outlier rejection before the split (a point
 // far from the extrapolations of both neighbour pairs), a split threshold that also covers the
 // measured noise (quantisation + random error), an iteratively trimmed refit, a minimum segment
-// support, and merging only of neighbours that are also collinear and close (not parallel faces
-// at different depths).
+// support with growth of the neighbours over dropped fragments, and a merge test on the union's
+// residuals instead of a fixed AON (short fragments have uncertain directions; parallel faces at
+// different depths must not merge).
 
 #include <span>
 #include <vector>
@@ -53,8 +54,19 @@ struct ScanLineConfig {
   double min_length_mm = 30.0;
   /// kRobust only: T_split >= split_sigmas * (robust noise sigma, orthogonal, mm).
   double split_sigmas = 4.0;
+  /// kRobust only: T_split >= split_floor_errors * (R + E): a chord between two noisy,
+  /// quantised end points is itself off by up to ~R + E, so a smaller threshold splits noise.
+  /// 0 here (range-image profiles); the layer scans use 2 (LayerScanConfig::for_method).
+  double split_floor_errors = 0.0;
   /// kRobust only: refit drops points farther than trim_sigmas * sigma (mm) from the line.
   double trim_sigmas = 3.0;
+  /// kRobust only: neighbours whose normals differ by less than this (deg) are merge candidates;
+  /// they merge when the trimmed union keeps >= 95 % of the points and its RMS residual is at
+  /// most merge_rms_ratio times the pooled RMS of the two parts.
+  double merge_candidate_deg = 30.0;
+  double merge_rms_ratio = 1.1;
+  /// kRobust only: no merge across a gap wider than this many mean point spacings.
+  double merge_gap_spacings = 4.0;
 };
 
 struct ScanLineSegment {
@@ -97,8 +109,10 @@ struct ScanLineResult {
 /// path does not allocate once the buffers have grown. Not shared between threads.
 struct ScanLineWorkspace {
   std::vector<int> kept;                   ///< indices of the points that survived rejection
+  std::vector<Vec2> kept_points;           ///< those points, contiguous (robust split)
   std::vector<char> usable;                ///< per input point: survived the rejection stage
   std::vector<double> weights;             ///< per input point, 0 = not used in the current fit
+  std::vector<double> depth;               ///< per input point: its depth (DepthAxis)
   std::vector<double> scratch;             ///< noise samples for the robust sigma
   std::vector<std::pair<int, int>> stack;  ///< split recursion (positions in `kept`)
   std::vector<std::pair<int, int>> spans;  ///< split result (positions in `kept`, inclusive)

@@ -13,7 +13,7 @@ namespace depal {
 /// Infinite 2D line { p : normal . p = offset }, |normal| = 1, with a point on it and its
 /// direction (direction = normal rotated by -90 deg, i.e. (n.y, -n.x)).
 struct Line2 {
-  Vec2 point = Vec2::Zero();      ///< centroid of the fitted points
+  Vec2 point = Vec2::Zero();       ///< centroid of the fitted points
   Vec2 direction = Vec2::UnitX();  ///< unit direction
   Vec2 normal = Vec2::UnitY();     ///< unit normal
   double offset = 0.0;             ///< normal . point
@@ -24,6 +24,25 @@ struct Line2 {
 /// Orthogonal least-squares line through points (optionally weighted, weights >= 0).
 /// Returns nullopt for fewer than 2 points or when all points coincide.
 std::optional<Line2> fit_line2(std::span<const Vec2> points, std::span<const double> weights = {});
+
+/// Running weighted sums for the same orthogonal least-squares line in one pass (points added
+/// one by one, e.g. while filtering). Sums are taken about `ref` (pick a point near the data)
+/// so that the centred scatter does not lose precision.
+struct LineMoments {
+  Vec2 ref = Vec2::Zero();
+  double w = 0.0, sx = 0.0, sy = 0.0, sxx = 0.0, sxy = 0.0, syy = 0.0;
+  void add(const Vec2& p, double weight = 1.0) {  // inline: called per point in hot loops
+    const double dx = p.x() - ref.x(), dy = p.y() - ref.y();
+    w += weight;
+    sx += weight * dx;
+    sy += weight * dy;
+    sxx += weight * dx * dx;
+    sxy += weight * dx * dy;
+    syy += weight * dy * dy;
+  }
+  /// nullopt for no weight or when all points coincide.
+  std::optional<Line2> line() const;
+};
 
 /// Intersection of two infinite lines; nullopt when they are parallel within 1e-9 rad.
 std::optional<Vec2> intersect(const Line2& a, const Line2& b);

@@ -1,0 +1,45 @@
+#include "depal/algorithms/layer_scan.hpp"
+
+#include <chrono>
+
+namespace depal::algo {
+
+LayerScanConfig LayerScanConfig::for_method(SegmentationMethod method) {
+  LayerScanConfig c;
+  c.segmentation.method = method;
+  c.corners.method = method;
+  c.corners.max_jump_mm = 2.0 * (c.segmentation.resolution_mm + c.segmentation.random_error_mm);
+  // Layer scans: boxes of >= 60 mm sides put a 90-degree apex >= 42 mm off the chord, so a
+  // high split threshold costs no corner and keeps 10 mm quantisation from splitting faces.
+  c.segmentation.split_sigmas = 5.0;
+  c.segmentation.split_floor_errors = 2.0;
+  return c;
+}
+
+void analyse_layer_scan(const PolarScan& scan, const LayerScanConfig& config,
+                        ScanLineWorkspace& workspace, LayerScanResult& out) {
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  out.points_sensor.clear();
+  out.beam_index.clear();
+  for (size_t i = 0; i < scan.beams.size(); ++i) {
+    if (!scan.beams[i].valid()) continue;
+    out.points_sensor.push_back(scan.beams[i].point_sensor());
+    out.beam_index.push_back(static_cast<int>(i));
+  }
+  segment_scan_line(out.points_sensor, config.segmentation, workspace, out.segmentation);
+  const auto t1 = Clock::now();
+  detect_corners(out.points_sensor, out.segmentation, config.corners, out.corners);
+  const auto t2 = Clock::now();
+  out.corners_us = std::chrono::duration<double, std::micro>(t2 - t1).count();
+  out.total_us = std::chrono::duration<double, std::micro>(t2 - t0).count();
+}
+
+LayerScanResult analyse_layer_scan(const PolarScan& scan, const LayerScanConfig& config) {
+  ScanLineWorkspace ws;
+  LayerScanResult out;
+  analyse_layer_scan(scan, config, ws, out);
+  return out;
+}
+
+}  // namespace depal::algo

@@ -1,0 +1,156 @@
+#include <gtest/gtest.h>
+
+#include "depal/algorithms/corners.hpp"
+#include "depal/algorithms/layer_scan.hpp"
+#include "depal/geometry/pose.hpp"
+#include "depal/sim/lms_scanner.hpp"
+#include "support/sim_fixtures.hpp"
+
+namespace depal::algo {
+namespace {
+
+// One 300 x 200 x 150 box at the origin (yaw 0); the sensor at mid height, 600 mm from the
+// box's (+x, +y) corner along the outward bisector, looking at it: the corner is at (600, 0) in
+// the sensor frame with its sides at -45 and +45 deg.
+sim::Scene one_box() {
+  sim::Scene s;
+  s.boxes.push_back(test::scene_box(Vec3(0, 0, 75), Vec3(300, 200, 150)));
+  return s;
+}
+
+Iso3 sensor_pose() {
+  Iso3 T = Iso3::Identity();
+  T.linear() = rot_z(deg2rad(-135.0));
+  T.translation() = Vec3(150, 100, 75) + 600.0 * Vec3(1, 1, 0).normalized();
+  return T;
+}
+
+sim::LmsConfig ideal_lms() {
+  sim::LmsConfig c;
+  c.random_error_mm = 0.0;
+  c.resolution_mm = 0.0;
+  c.footprint_samples = 1;
+  return c;
+}
+
+double side_error_deg(const Corner& c, double a_deg, double b_deg) {
+  const double s =
+      angle_distance(c.side_rad[0], deg2rad(a_deg)) + angle_distance(c.side_rad[1], deg2rad(b_deg));
+  const double x =
+      angle_distance(c.side_rad[0], deg2rad(b_deg)) + angle_distance(c.side_rad[1], deg2rad(a_deg));
+  return rad2deg(0.5 * std::min(s, x));  // mean over the two sides
+}
+
+TEST(Corners, NoiseFreeBoxCornerBothMethods) {
+  sim::LmsScanner scanner(ideal_lms());
+  const PolarScan scan = scanner.scan(one_box(), sensor_pose());
+  for (auto method : {SegmentationMethod::kPaper, SegmentationMethod::kRobust}) {
+    const auto r = analyse_layer_scan(scan, LayerScanConfig::for_method(method));
+    ASSERT_EQ(r.corners.size(), 1u) << static_cast<int>(method);
+    const Corner& c = r.corners[0];
+    // Paper: the edge midpoint, within a beam spacing (2.6 mm at 600 mm); robust: the
+    // intersection of the fitted lines.
+    const double tol = method == SegmentationMethod::kPaper ? 3.0 : 0.5;
+    EXPECT_NEAR(c.position.x(), 600.0, tol);
+    EXPECT_NEAR(c.position.y(), 0.0, tol);
+    EXPECT_LT(side_error_deg(c, -45.0, 45.0), 0.2);
+    EXPECT_NEAR(rad2deg(c.magnitude_rad), 90.0, 0.3);
+    // Sides point away from the corner and are seen (nearly) whole: 300 and 200 mm.
+    EXPECT_NEAR(std::max(c.side_length_mm[0], c.side_length_mm[1]), 300.0, 8.0);
+    EXPECT_NEAR(std::min(c.side_length_mm[0], c.side_length_mm[1]), 200.0, 8.0);
+  }
+}
+
+TEST(Corners, RobustUnderLmsNoiseAndMixedPixels) {
+  int found = 0;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    sim::LmsConfig cfg = sim::LmsConfig::lms200_paper();
+    cfg.seed = seed;
+    sim::LmsScanner scanner(cfg);
+    const auto r = analyse_layer_scan(scanner.scan(one_box(), sensor_pose()),
+                                      LayerScanConfig::for_method(SegmentationMethod::kRobust));
+    ASSERT_LE(r.corners.size(), 1u) << seed;  // never a false corner
+    if (r.corners.empty()) continue;
+    ++found;
+    const Corner& c = r.corners[0];
+    EXPECT_LT((c.position - Vec2(600, 0)).norm(), 5.0) << seed;
+    EXPECT_LT(side_error_deg(c, -45.0, 45.0), 2.0) << seed;
+    EXPECT_NEAR(rad2deg(c.magnitude_rad), 90.0, 3.0) << seed;
+  }
+  EXPECT_EQ(found, 20);
+}
+
+// Points sampled every `step` mm along a polyline (no ray casting needed for these checks).
+std::vector<Vec2> polyline(const std::vector<Vec2>& v, double step) {
+  std::vector<Vec2> out;
+  for (size_t i = 0; i + 1 < v.size(); ++i) {
+    const double len = (v[i + 1] - v[i]).norm();
+    for (double t = 0; t < len; t += step) out.push_back(v[i] + t / len * (v[i + 1] - v[i]));
+  }
+  out.push_back(v.back());
+  return out;
+}
+
+ScanLineConfig noise_free(SegmentationMethod m) {
+  ScanLineConfig c;
+  c.method = m;
+  return c;
+}
+
+TEST(Corners, ConcaveCornerIsNotABoxCorner) {
+  // The inside of an L seen from the origin: the apex is farther than the sides' far ends.
+  const auto pts = polyline({Vec2(800, -300), Vec2(1000, 0), Vec2(800, 300)}, 3.0);
+  for (auto m : {SegmentationMethod::kPaper, SegmentationMethod::kRobust}) {
+    const auto seg = segment_scan_line(pts, noise_free(m));
+    ASSERT_EQ(seg.segments.size(), 2u);
+    CornerConfig cc;
+    cc.method = m;
+    EXPECT_TRUE(detect_corners(pts, seg, cc).empty());
+    // The same corner mirrored toward the sensor is convex and is found.
+    const auto conv = polyline({Vec2(1000, -300), Vec2(800, 0), Vec2(1000, 300)}, 3.0);
+    const auto seg2 = segment_scan_line(conv, noise_free(m));
+    // The sides of (200, 300) are at 56.3 deg to each other's normal: 2 x 56.3 = 112.6 deg.
+    cc.right_angle_tolerance_deg = 25.0;
+    const auto corners = detect_corners(conv, seg2, cc);
+    ASSERT_EQ(corners.size(), 1u);
+    EXPECT_NEAR(rad2deg(corners[0].magnitude_rad), 180.0 - 2.0 * rad2deg(std::atan2(200, 300)),
+                0.2);
+  }
+}
+
+TEST(Corners, AngleAndSideLengthThresholds) {
+  // A convex 90 deg corner with sides of 100 and 70 mm.
+  const Vec2 apex(700, 0);
+  const Vec2 a = apex + 100.0 * Vec2(1, -1).normalized(), b = apex + 70.0 * Vec2(1, 1).normalized();
+  const auto pts = polyline({a, apex, b}, 2.0);
+  for (auto m : {SegmentationMethod::kPaper, SegmentationMethod::kRobust}) {
+    const auto seg = segment_scan_line(pts, noise_free(m));
+    CornerConfig cc;
+    cc.method = m;
+    ASSERT_EQ(detect_corners(pts, seg, cc).size(), 1u);
+    cc.min_side_mm = 80.0;  // the 70 mm side is now too short
+    EXPECT_TRUE(detect_corners(pts, seg, cc).empty());
+  }
+  // A 120 deg convex corner is no box corner at the default tolerance.
+  const Vec2 c = apex + 150.0 * Vec2(std::cos(deg2rad(60)), std::sin(deg2rad(60)));
+  const Vec2 d = apex + 150.0 * Vec2(std::cos(deg2rad(-60)), std::sin(deg2rad(-60)));
+  const auto wide = polyline({d, apex, c}, 2.0);
+  const auto seg = segment_scan_line(wide, noise_free(SegmentationMethod::kRobust));
+  EXPECT_TRUE(detect_corners(wide, seg, CornerConfig{}).empty());
+}
+
+TEST(Corners, RobustRefusesGrazingSide) {
+  // One side nearly along the beams (80 deg incidence): the robust method refuses the corner.
+  const Vec2 apex(700, 0);
+  const Vec2 along = Vec2(std::cos(deg2rad(10)), std::sin(deg2rad(10)));  // ~radial side
+  const Vec2 across(along.y(), -along.x());
+  const auto pts = polyline({apex + 150.0 * across, apex, apex + 300.0 * along}, 2.0);
+  const auto seg = segment_scan_line(pts, noise_free(SegmentationMethod::kRobust));
+  EXPECT_TRUE(detect_corners(pts, seg, CornerConfig{}).empty());
+  CornerConfig lax;
+  lax.max_incidence_deg = 89.0;
+  EXPECT_EQ(detect_corners(pts, seg, lax).size(), 1u);
+}
+
+}  // namespace
+}  // namespace depal::algo
