@@ -172,6 +172,11 @@ class Recogniser {
       ++out_.refused;
       return false;
     }
+    if (ambiguous_tiling(box, ev.grasp_face)) {
+      reject(Rejection::kAmbiguousTiling);
+      ++out_.refused;
+      return false;
+    }
     for (const DetectedBox& d : out_.boxes) {
       if (overlaps(d.box, box, config_.overlap_margin_mm)) {
         reject(Rejection::kOverlap);
@@ -181,6 +186,35 @@ class Recogniser {
     }
     accept(vi, l, kind, box, ev);
     return true;
+  }
+
+  // True when the face (A x B) equals an n x k grid (n * k >= 2) of some model face plus gaps and
+  // one of the grid's joints would be invisible: then it may be several touching boxes.
+  bool ambiguous_tiling(const OrientedBox& box, int face) const {
+    const FaceFrame ff = face_frame(box, face);
+    const double A = 2.0 * ff.half.x(), B = 2.0 * ff.half.y();
+    const double tol = config_.tiling_tolerance_mm;
+    auto fits = [tol](double side, double part) {
+      const int n = static_cast<int>(std::lround(side / part));
+      return n >= 1 && std::abs(side - n * part) <= tol ? n : 0;
+    };
+    auto joint_visible = [&](const Vec3& joint_dir) {
+      return rays_.kind == SensorRays::Kind::kSwept &&
+             std::abs(joint_dir.dot(rays_.direction)) >=
+                 std::cos(deg2rad(config_.visible_joint_angle_deg));
+    };
+    for (const ModelEntry& m : db_.models) {
+      const Vec3& s = m.model.size_mm;
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) {
+          if (i == j) continue;
+          const int n = fits(A, s[i]), k = fits(B, s[j]);
+          if (n * k < 2) continue;
+          // Joints across A run along v, joints across B along u.
+          if ((n > 1 && !joint_visible(ff.v)) || (k > 1 && !joint_visible(ff.u))) return true;
+        }
+    }
+    return false;
   }
 
   std::optional<Rejection> check(const BoxEvidence& ev, const OrientedBox& box,
@@ -325,6 +359,8 @@ const char* to_string(Rejection r) {
       return "refinement_diverged";
     case Rejection::kOverlap:
       return "overlaps_verified_box";
+    case Rejection::kAmbiguousTiling:
+      return "may_be_touching_boxes";
     case Rejection::kCount:
       break;
   }

@@ -30,6 +30,7 @@ Detect3dConfig Detect3dConfig::camera() {
   c.edges.scan.resolution_mm = 2.0;
   c.edges.scan.random_error_mm = 4.0;
   c.filter.jump_mm = 25.0;
+  c.lines.link_radius_px = 2;
   return c;
 }
 

@@ -15,9 +15,10 @@ double micros_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
 }
 
-// 8-connected components of the valid edge pixels; returns the pixels of each component.
+// Connected components of the valid edge pixels (neighbours within `radius` pixels); returns the
+// pixels of each component.
 std::vector<std::vector<int>> label_components(const OrganizedCloud& cloud, const EdgeMap& edges,
-                                               std::vector<int>& label) {
+                                               int radius, std::vector<int>& label) {
   const int w = edges.width, h = edges.height;
   label.assign(edges.flags.size(), -1);
   std::vector<std::vector<int>> comps;
@@ -35,8 +36,8 @@ std::vector<std::vector<int>> label_components(const OrganizedCloud& cloud, cons
       stack.pop_back();
       comps.back().push_back(p);
       const int r = p / w, c = p % w;
-      for (int dr = -1; dr <= 1; ++dr) {
-        for (int dc = -1; dc <= 1; ++dc) {
+      for (int dr = -radius; dr <= radius; ++dr) {
+        for (int dc = -radius; dc <= radius; ++dc) {
           const int rr = r + dr, cc = c + dc;
           if (rr < 0 || cc < 0 || rr >= h || cc >= w) continue;
           const int q = rr * w + cc;
@@ -196,7 +197,8 @@ EdgeLineResult extract_edge_lines(const OrganizedCloud& cloud, const EdgeMap& ed
     throw std::invalid_argument("edge lines: edge map and cloud differ in size");
   EdgeLineResult out;
   auto t0 = Clock::now();
-  const auto comps = label_components(cloud, edges, out.component);
+  const auto comps =
+      label_components(cloud, edges, std::max(1, config.link_radius_px), out.component);
   out.components = static_cast<int>(comps.size());
   out.components_us = micros_since(t0);
   t0 = Clock::now();

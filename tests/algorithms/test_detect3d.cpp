@@ -22,7 +22,7 @@ sim::Scene two_boxes() {
   a.model = "carton";
   a.box.size_mm = models()[0].size_mm;
   a.box.T_world_box =
-      make_pose(Vec3(-300, 40, 90), Quat(Eigen::AngleAxisd(deg2rad(20), Vec3::UnitZ())));
+      make_pose(Vec3(-300, 40, 90), Quat(Eigen::AngleAxisd(deg2rad(100), Vec3::UnitZ())));
   sim::SceneBox b;
   b.model = "tray";
   b.box.size_mm = models()[1].size_mm;
@@ -30,6 +30,14 @@ sim::Scene two_boxes() {
       make_pose(Vec3(320, -60, 60), Quat(Eigen::AngleAxisd(deg2rad(-35), Vec3::UnitZ())));
   s.boxes = {a, b};
   return s;
+}
+
+// The detection settings of the default sweep (its path: x at 1.5 m above the pallet).
+Detect3dConfig sweep_config() {
+  Detect3dConfig c = Detect3dConfig::sweep();
+  const sim::SweepConfig sc;
+  c.rays_cloud = SensorRays::swept(sc.start_world, sc.direction_world);
+  return c;
 }
 
 OrganizedCloud sweep(const sim::Scene& scene) {
@@ -57,7 +65,7 @@ double yaw_error_deg(const OrientedBox& a, const OrientedBox& b) {
 TEST(Detect3d, FindsTwoFreeBoxesOnASweepWithGraspAccuracy) {
   const auto scene = two_boxes();
   const auto db = build_model_database(models());
-  const auto r = detect_boxes(sweep(scene), db, Detect3dConfig::sweep());
+  const auto r = detect_boxes(sweep(scene), db, sweep_config());
   ASSERT_EQ(r.boxes.size(), 2u);
   for (const auto& truth : scene.boxes) {
     const DetectedBox* d = find(r, db, truth);
@@ -80,15 +88,16 @@ TEST(Detect3d, DetectionIsInvariantToRigidMotionsOfTheCloud) {
   const auto scene = two_boxes();
   const auto db = build_model_database(models());
   const OrganizedCloud cloud = sweep(scene);
-  const auto ref = detect_boxes(cloud, db, Detect3dConfig::sweep());
+  const auto ref = detect_boxes(cloud, db, sweep_config());
   Iso3 T = Iso3::Identity();
   T.linear() = Quat(Eigen::AngleAxisd(0.7, Vec3(0.3, -1.0, 0.4).normalized())).toRotationMatrix();
   T.translation() = Vec3(2500, -800, 300);
   OrganizedCloud moved = cloud;
   for (Vec3& p : moved.points_mm)
     if (OrganizedCloud::valid(p)) p = T * p;
-  Detect3dConfig config = Detect3dConfig::sweep();
+  Detect3dConfig config = sweep_config();
   config.up_cloud = T.linear() * Vec3::UnitZ();
+  config.rays_cloud = config.rays_cloud.transformed(T);
   const auto got = detect_boxes(moved, db, config);
   ASSERT_EQ(got.boxes.size(), ref.boxes.size());
   for (size_t i = 0; i < ref.boxes.size(); ++i) {

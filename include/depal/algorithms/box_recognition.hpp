@@ -38,6 +38,8 @@ enum class Rejection {
   kSideSupport,         ///< a side of the grasp face has no height step outside it
   kRefinement,          ///< the refinement moved the pose too far
   kOverlap,             ///< the box overlaps a box verified before
+  kAmbiguousTiling,     ///< the face could be several touching model faces whose joint the
+                        ///< sensor cannot see (rows parallel to it), so the box is not certain
   kCount
 };
 const char* to_string(Rejection r);
@@ -61,8 +63,12 @@ struct RecognitionConfig {
   double side_bias_mm = 2.5;  ///< side points lie this far inside the true side (mean)
   double max_refine_shift_mm = 25.0;
   double max_refine_rotation_deg = 6.0;
-  double overlap_margin_mm = 10.0;  ///< verified boxes shrunk by this may not overlap
-  int max_evidence_tests = 400;     ///< time bound: image tests per cloud
+  double overlap_margin_mm = 10.0;    ///< verified boxes shrunk by this may not overlap
+  int max_evidence_tests = 400;       ///< time bound: image tests per cloud
+  double tiling_tolerance_mm = 35.0;  ///< n faces + gaps match a side within this
+  /// A joint is visible to a sweep when it runs within this angle of the motion (every scan line
+  /// crosses it); joints under central / parallel rays are never taken as visible.
+  double visible_joint_angle_deg = 30.0;
 };
 
 /// A verified box, in the frame of the cloud given to recognise_boxes (z up), mm.

@@ -1,9 +1,10 @@
 #pragma once
 // From edge pixels to 3D line segments (paper 000, section 2.3): connected components of the
-// edge map (8-connected) give a coarse grouping; within each component the robust two-stage 3D
-// fit (robust_line.hpp) extracts lines one after the other (an L-shaped component at a box corner
-// yields its two arms), each kept as the longest gap-free run of its inliers. Every line also
-// carries the least-squares 2D line of its pixels in the image (for overlays and pixel lookups).
+// edge map (8-connected, or linked over small gaps) give a coarse grouping; within each component
+// the robust two-stage 3D fit (robust_line.hpp) extracts lines one after the other (an L-shaped
+// component at a box corner yields its two arms), each kept as the longest gap-free run of its
+// inliers. Every line also carries the least-squares 2D line of its pixels in the image (for
+// overlays and pixel lookups).
 
 #include <vector>
 
@@ -15,9 +16,12 @@ namespace depal::algo {
 struct EdgeLineConfig {
   RobustLineConfig robust;
   int min_component_pixels = 8;  ///< smaller components are noise
-  int min_line_pixels = 8;       ///< fewer supporting pixels: no line
-  double min_length_mm = 50.0;   ///< shorter segments are not kept
-  double max_gap_mm = 40.0;      ///< a run of inliers along the line breaks at larger gaps
+  /// Edge pixels within this many pixels (Chebyshev) join one component; 1 = 8-connectivity.
+  /// Larger values bridge the dotted edges of noisy camera images.
+  int link_radius_px = 1;
+  int min_line_pixels = 8;      ///< fewer supporting pixels: no line
+  double min_length_mm = 50.0;  ///< shorter segments are not kept
+  double max_gap_mm = 40.0;     ///< a run of inliers along the line breaks at larger gaps
   int max_lines_per_component = 12;
   /// Collinear pieces (of one edge broken by missed pixels) are merged when their directions
   /// differ by less than merge_angle_deg, each one's ends lie within merge_distance_mm of the
