@@ -12,10 +12,12 @@ TEST(SweepDetector, FindsASingleBoxAtItsPoseInTheCellsSweep) {
   const auto models = sim::SceneGenConfig::default_models();
   sim::Scene scene;
   sim::SceneBox b;
-  b.box.size_mm = models[0].size_mm;
+  // The tray: a lone carton's top (400 x 300) could also be two touching trays whose joint the
+  // parallel-ray default cannot rule out, so the detector refuses it by design (docs/detect3d.md).
+  b.box.size_mm = models[1].size_mm;
   b.box.T_world_box = make_pose(Vec3(60, -40, 0.5 * b.box.size_mm.z()),
                                 Quat(Eigen::AngleAxisd(0.4, Vec3::UnitZ())));
-  b.model = models[0].name;
+  b.model = models[1].name;
   scene.boxes.push_back(b);
   const CellConfig c = CellConfig::paper_setup();
   sim::SimCell cell(c, scene, sim::CellTruth::from(c));
