@@ -2,8 +2,8 @@
 
 #include <sstream>
 
-#include "depal/interfaces/error.hpp"
 #include "depal/interfaces/pairs_csv.hpp"
+#include "support/input_error.hpp"
 
 namespace depal::io {
 namespace {
@@ -14,12 +14,7 @@ PointPairs parse(const std::string& text) {
 }
 
 std::string error_of(const std::string& text) {
-  try {
-    parse(text);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return test::input_error_of([&] { parse(text); });
 }
 
 const std::string kHeader = "sx_mm,sy_mm,sz_mm,tx_mm,ty_mm,tz_mm\n";

@@ -1,10 +1,9 @@
-#include "depal/interfaces/scan_csv.hpp"
-
 #include <gtest/gtest.h>
 
 #include <sstream>
 
-#include "depal/interfaces/error.hpp"
+#include "depal/interfaces/scan_csv.hpp"
+#include "support/input_error.hpp"
 
 namespace depal::io {
 namespace {
@@ -15,12 +14,7 @@ PolarScan parse(const std::string& text) {
 }
 
 std::string error_of(const std::string& text) {
-  try {
-    parse(text);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return test::input_error_of([&] { parse(text); });
 }
 
 TEST(ScanCsv, ParsesReturnsAndNoReturns) {
