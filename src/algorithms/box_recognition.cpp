@@ -144,48 +144,51 @@ class Recogniser {
     OrientedBox box;
     box.T_world_box = hyp->T_scene_model;
     box.size_mm = model.model.size_mm;
+    HypothesisRecord& rec = out_.trace.emplace_back();
+    rec.vertex = vi;
+    rec.lfs = l;
+    rec.model = lfs.model;
+    rec.hypothesis = box;
     // The unrefined pose is only as good as one vertex: its sides are searched more widely.
     EvidenceConfig loose = config_.evidence;
     loose.side_outward_mm += config_.hypothesis_slack_mm;
     loose.side_band_mm += config_.hypothesis_slack_mm;
     loose.riser_beyond_mm += config_.hypothesis_slack_mm;
     BoxEvidence ev = measure_box(cloud_, box, v.pixel, rays_, loose, ws_);
-    if (const auto why = check(ev, box, false)) {
-      reject(*why);
-      ++out_.refused;
-      return false;
-    }
+    note(rec, box, ev);
+    if (const auto why = check(ev, box, false)) return refuse(rec, *why);
     const OrientedBox first = box;
     for (int it = 0; it < config_.refine_iterations; ++it) {
       box = refine_box_pose(box, ev, config_.side_bias_mm);
       ev = measure_box(cloud_, box, v.pixel, rays_, config_.evidence, ws_);
-      if (const auto why = check(ev, box, true)) {
-        reject(*why);
-        ++out_.refused;
-        return false;
-      }
+      rec.stage = it + 1;
+      note(rec, box, ev);
+      if (const auto why = check(ev, box, true)) return refuse(rec, *why);
     }
     if ((box.centre() - first.centre()).norm() > config_.max_refine_shift_mm ||
         rotation_angle_between(box.T_world_box.linear(), first.T_world_box.linear()) >
-            deg2rad(config_.max_refine_rotation_deg)) {
-      reject(Rejection::kRefinement);
-      ++out_.refused;
-      return false;
-    }
-    if (ambiguous_tiling(box, ev.grasp_face)) {
-      reject(Rejection::kAmbiguousTiling);
-      ++out_.refused;
-      return false;
-    }
-    for (const DetectedBox& d : out_.boxes) {
-      if (overlaps(d.box, box, config_.overlap_margin_mm)) {
-        reject(Rejection::kOverlap);
-        ++out_.refused;
-        return false;
-      }
-    }
+            deg2rad(config_.max_refine_rotation_deg))
+      return refuse(rec, Rejection::kRefinement);
+    if (ambiguous_tiling(box, ev.grasp_face)) return refuse(rec, Rejection::kAmbiguousTiling);
+    for (const DetectedBox& d : out_.boxes)
+      if (overlaps(d.box, box, config_.overlap_margin_mm)) return refuse(rec, Rejection::kOverlap);
     accept(vi, l, kind, box, ev);
     return true;
+  }
+
+  static void note(HypothesisRecord& rec, const OrientedBox& box, const BoxEvidence& ev) {
+    rec.box = box;
+    rec.coverage = ev.coverage;
+    rec.contradiction_fraction = ev.contradiction_fraction();
+    rec.plane_rms_mm = ev.face_plane ? ev.face_plane->rms : 0.0;
+    rec.side_support = ev.side_support;
+  }
+
+  bool refuse(HypothesisRecord& rec, Rejection why) {
+    rec.rejection = why;
+    reject(why);
+    ++out_.refused;
+    return false;
   }
 
   // True when the face (A x B) equals an n x k grid (n * k >= 2) of some model face plus gaps and

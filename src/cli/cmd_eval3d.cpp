@@ -21,6 +21,7 @@ struct Options {
   std::uint64_t seed = 1;
   int count = 20;
   bool json = false;
+  bool misses = false;
   std::vector<std::string> scenes;
   std::vector<std::string> sensors;
 };
@@ -69,6 +70,16 @@ int run_eval3d(const Options& o) {
                   scene.c_str(), sensor.c_str(), r.scenarios, r.total.eligible,
                   r.total.eligible_detected, r.recall(), r.total.reported, r.total.false_boxes,
                   r.precision(), p.max, n.max, y.max, t.median);
+    if (!o.json && !r.total.misses.empty()) {
+      std::printf("  missed:");
+      for (const auto& [reason, count] : r.total.misses)
+        std::printf(" %s %d", reason.c_str(), count);
+      std::printf("\n");
+      if (o.misses)
+        for (const auto& m : r.total.miss_descriptions) std::printf("    %s\n", m.c_str());
+    }
+    if (!o.json && o.misses)
+      for (const auto& f : r.total.false_descriptions) std::printf("  false: %s\n", f.c_str());
     out.push_back({{"scene", scene},
                    {"sensor", sensor},
                    {"scenarios", r.scenarios},
@@ -79,6 +90,8 @@ int run_eval3d(const Options& o) {
                    {"correct", r.total.correct},
                    {"false_boxes", r.total.false_boxes},
                    {"false_descriptions", r.total.false_descriptions},
+                   {"misses", r.total.misses},
+                   {"miss_descriptions", r.total.miss_descriptions},
                    {"precision", r.precision()},
                    {"wrong_picks", r.total.graspable_wrong},
                    {"grasp_position_error_mm", {{"median", p.median}, {"max", p.max}}},
@@ -99,6 +112,8 @@ const bool registered = register_command(
       app.add_option("--seed", o->seed, "Seed of the first scene (scene i uses seed + i)");
       app.add_option("--count", o->count, "Scenes per (scene kind, sensor)");
       app.add_flag("--json", o->json, "Print JSON instead of the table");
+      app.add_flag("--misses", o->misses,
+                   "Table: also list every missed eligible box and every false box");
       app.add_option("--scene", o->scenes, "Scene kinds (default: jumbled neat tight)")
           ->check(CLI::IsMember({"jumbled", "neat", "tight"}));
       app.add_option("--sensor", o->sensors, "Sensors (default: sweep camera)")

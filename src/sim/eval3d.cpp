@@ -1,7 +1,9 @@
 #include "depal/sim/eval3d.hpp"
 
+#include <bit>
 #include <cmath>
 #include <cstdio>
+#include <string>
 
 #include "depal/geometry/pose.hpp"
 
@@ -22,16 +24,120 @@ const std::array<Mat3, 4>& symmetries() {
   return s;
 }
 
+bool same_model(const algo::ModelDatabase& db, int model, const BoxTruth& truth) {
+  return db.models[static_cast<size_t>(model)].model.name == truth.model;
+}
+
+// The box in the detection frame.
+OrientedBox to_detection(const OrientedBox& b, const algo::Detect3dResult& r) {
+  OrientedBox out = b;
+  out.T_world_box = r.T_detect_cloud * b.T_world_box;
+  return out;
+}
+
+// Grasp-face sides of the truth box that have an edge line running along them (bit per side,
+// sides in corner order c0-c1, c1-c2, c2-c3, c3-c0).
+int sides_with_lines(const std::array<Vec3, 4>& corners, const algo::Detect3dResult& r,
+                     const MatchConfig& config) {
+  int mask = 0;
+  const double cos_min = std::cos(deg2rad(config.side_angle_deg));
+  for (int sd = 0; sd < 4; ++sd) {
+    const Vec3 a = corners[static_cast<size_t>(sd)], b = corners[static_cast<size_t>((sd + 1) % 4)];
+    const Vec3 d = (b - a).normalized();
+    const Line3 side{a, d, 0.0};
+    for (const algo::EdgeLine& l : r.lines) {
+      if (std::abs(l.line.direction.dot(d)) < cos_min) continue;
+      if (side.distance(l.start) > config.side_distance_mm ||
+          side.distance(l.end) > config.side_distance_mm)
+        continue;
+      // The line must overlap the side.
+      const double s0 = d.dot(l.start - a), s1 = d.dot(l.end - a);
+      const double len = (b - a).norm();
+      if (std::min(std::max(s0, s1), len) - std::max(std::min(s0, s1), 0.0) > 0.25 * len) {
+        mask |= 1 << sd;
+        break;
+      }
+    }
+  }
+  return mask;
+}
+
 }  // namespace
+
+double box_rotation_error_deg(const Mat3& R_a, const Mat3& R_b) {
+  double best = 180.0;
+  for (const Mat3& S : symmetries())
+    best = std::min(best, rad2deg(rotation_angle_between(R_a * S, R_b)));
+  return best;
+}
+
+std::string miss_reason(const BoxTruth& truth, const algo::Detect3dResult& result,
+                        const algo::ModelDatabase& db, const MatchConfig& config,
+                        std::string* detail) {
+  const OrientedBox t = to_detection(truth.box, result);
+  const algo::FaceFrame ff = algo::face_frame(t, algo::grasp_face_of(t));
+  const std::array<Vec3, 4> corners{ff.centre - ff.half.x() * ff.u - ff.half.y() * ff.v,
+                                    ff.centre + ff.half.x() * ff.u - ff.half.y() * ff.v,
+                                    ff.centre + ff.half.x() * ff.u + ff.half.y() * ff.v,
+                                    ff.centre - ff.half.x() * ff.u + ff.half.y() * ff.v};
+  char buf[400];
+  auto say = [&](const std::string& reason) {
+    if (detail) *detail = reason + ": " + buf;
+    return reason;
+  };
+  std::snprintf(buf, sizeof buf, "%s at (%.0f, %.0f, %.0f), grasp face %.0f %% seen",
+                truth.model.c_str(), truth.box.centre().x(), truth.box.centre().y(),
+                truth.box.centre().z(), 100.0 * truth.grasp_visible_fraction());
+  const std::string what = buf;
+  int vertices = 0;
+  for (const algo::SceneVertex& v : result.vertices)
+    for (const Vec3& c : corners)
+      if ((v.position - c).norm() <= config.corner_distance_mm) {
+        ++vertices;
+        break;
+      }
+  if (vertices == 0) {
+    const int mask = sides_with_lines(corners, result, config);
+    const bool adjacent = (mask & (mask >> 1)) != 0 || ((mask & 1) && (mask & 8));
+    std::snprintf(buf, sizeof buf, "%s; sides with a line: %d", what.c_str(),
+                  std::popcount(static_cast<unsigned>(mask)));
+    return say(adjacent ? "no_vertex" : "no_edge_lines");
+  }
+  // The hypotheses of this box that got furthest.
+  const algo::HypothesisRecord* best = nullptr;
+  auto progress = [](const algo::HypothesisRecord& h) {
+    return h.stage * 100 + (h.rejection ? static_cast<int>(*h.rejection) : 99);
+  };
+  for (const algo::HypothesisRecord& h : result.recognition.trace) {
+    if (!same_model(db, h.model, truth)) continue;
+    bool near = false;
+    for (const OrientedBox* b : {&h.hypothesis, &h.box})
+      near = near || ((b->centre() - t.centre()).norm() <= config.hypothesis_centre_mm &&
+                      box_rotation_error_deg(b->T_world_box.linear(), t.T_world_box.linear()) <=
+                          config.hypothesis_rotation_deg);
+    if (near && (!best || progress(h) > progress(*best))) best = &h;
+  }
+  if (!best) {
+    std::snprintf(buf, sizeof buf, "%s; %d vertices at its corners%s", what.c_str(), vertices,
+                  result.recognition.budget_exhausted ? "; test budget exhausted" : "");
+    return say("no_hypothesis");
+  }
+  const auto& s = best->side_support;
+  std::snprintf(buf, sizeof buf,
+                "%s; stage %d, coverage %.2f, through %.3f, plane rms %.1f mm, sides %.2f %.2f "
+                "%.2f %.2f",
+                what.c_str(), best->stage, best->coverage, best->contradiction_fraction,
+                best->plane_rms_mm, s[0], s[1], s[2], s[3]);
+  if (!best->rejection) return say("verified_off_pose");
+  return say(std::string("rejected_") + algo::to_string(*best->rejection));
+}
 
 DetectionError detection_error(const algo::DetectedBox& detected, const BoxTruth& truth) {
   DetectionError e;
   e.centre_mm = (detected.box.centre() - truth.box.centre()).norm();
   const Mat3 Rd = detected.box.T_world_box.linear();
   const Mat3 Rt = truth.box.T_world_box.linear();
-  e.rotation_deg = 180.0;
-  for (const Mat3& S : symmetries())
-    e.rotation_deg = std::min(e.rotation_deg, rad2deg(rotation_angle_between(Rd * S, Rt)));
+  e.rotation_deg = box_rotation_error_deg(Rd, Rt);
   e.grasp_position_mm = (detected.grasp_position - truth.grasp_position_world).norm();
   e.grasp_normal_deg = rad2deg(
       std::acos(std::clamp(detected.grasp_normal.dot(truth.grasp_normal_world), -1.0, 1.0)));
@@ -96,7 +202,13 @@ ScenarioScore score_detections(const Scenario3d& scenario, const algo::Detect3dR
     const BoxTruth& tr = scenario.truth[t];
     if (!tr.free() || tr.grasp_visible_fraction() < config.min_grasp_visible) continue;
     ++s.eligible;
-    if (matched[t] >= 0) ++s.eligible_detected;
+    if (matched[t] >= 0) {
+      ++s.eligible_detected;
+      continue;
+    }
+    std::string detail;
+    ++s.misses[miss_reason(tr, result, db, config, &detail)];
+    s.miss_descriptions.push_back(detail);
   }
   return s;
 }
@@ -140,6 +252,9 @@ std::vector<Eval3dRow> run_eval3d(const Eval3dConfig& config) {
         t.errors.insert(t.errors.end(), sc.errors.begin(), sc.errors.end());
         for (const std::string& f : sc.false_descriptions)
           t.false_descriptions.push_back("seed " + std::to_string(s.seed) + ": " + f);
+        for (const auto& [reason, n] : sc.misses) t.misses[reason] += n;
+        for (const std::string& m : sc.miss_descriptions)
+          t.miss_descriptions.push_back("seed " + std::to_string(s.seed) + ": " + m);
       }
       rows.push_back(std::move(row));
     }

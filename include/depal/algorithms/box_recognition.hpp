@@ -92,10 +92,29 @@ struct DetectedBox {
   double min_side_support = 0.0;
 };
 
+/// One hypothesis that reached the image tests, and how far it got (diagnostics: which test
+/// refused a box, on what evidence).
+struct HypothesisRecord {
+  int vertex = -1;  ///< generating scene vertex
+  int lfs = -1;     ///< index into ModelDatabase::lfs
+  int model = -1;
+  OrientedBox hypothesis;  ///< the unrefined pose (eq. 1 and 2), frame of the cloud given
+  OrientedBox box;         ///< the last pose tested (refined when stage > 0), same frame
+  int stage = 0;  ///< 0 = tests of the unrefined pose, k = after the k-th refinement; the final
+                  ///< tests (refinement shift, tiling, overlap) run at stage refine_iterations
+  std::optional<Rejection> rejection;  ///< nullopt: verified (became a DetectedBox)
+  // The last evidence measured.
+  double coverage = 0.0;
+  double contradiction_fraction = 0.0;
+  double plane_rms_mm = 0.0;
+  std::array<double, 4> side_support{};
+};
+
 struct RecognitionResult {
   std::vector<DetectedBox> boxes;
-  int hypotheses = 0;      ///< vertex x LFS matches formed
-  int evidence_tests = 0;  ///< hypotheses that reached the image tests
+  std::vector<HypothesisRecord> trace;  ///< every hypothesis that reached the image tests
+  int hypotheses = 0;                   ///< vertex x LFS matches formed
+  int evidence_tests = 0;               ///< hypotheses that reached the image tests
   std::array<int, static_cast<size_t>(Rejection::kCount)> rejections{};
   int refused = 0;  ///< hypotheses refused by the image tests (after the paper's gate)
   bool budget_exhausted = false;

@@ -4,6 +4,7 @@
 // reported box, and the grasp errors of the correct detections.
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,12 @@ struct MatchConfig {
   double max_centre_error_mm = 20.0;    ///< a detection is correct within this of a true box ...
   double max_rotation_error_deg = 4.0;  ///< ... and this rotation error (box symmetries allowed)
   double min_grasp_visible = 0.7;       ///< recall counts free boxes with this much grasp face seen
+  // Where a missed box was lost (diagnostics only).
+  double corner_distance_mm = 30.0;  ///< a scene vertex this near a grasp-face corner is its vertex
+  double side_distance_mm = 20.0;  ///< a line this near a grasp-face side (both ends) runs along it
+  double side_angle_deg = 10.0;    ///< ... and this parallel to it
+  double hypothesis_centre_mm = 40.0;     ///< a tested hypothesis this near the true box ...
+  double hypothesis_rotation_deg = 10.0;  ///< ... and this well aligned was a hypothesis of it
 };
 
 /// Errors of one detection against one true box (world frame).
@@ -29,6 +36,22 @@ struct DetectionError {
 
 DetectionError detection_error(const algo::DetectedBox& detected, const BoxTruth& truth);
 
+/// Smallest rotation (degrees) between two box orientations over the symmetries of a cuboid.
+double box_rotation_error_deg(const Mat3& R_a, const Mat3& R_b);
+
+/// Why an eligible true box was not detected, stage by stage (detection frame of `result`):
+///   "no_edge_lines"      no two adjacent sides of its grasp face have an edge line along them;
+///   "no_vertex"          such lines exist, but no scene vertex lies at a grasp-face corner;
+///   "no_hypothesis"      a vertex exists, but no hypothesis near the box reached the image tests
+///                        (the vertex went to another box, no LFS matched, the test budget);
+///   "rejected_<reason>"  hypotheses near the box were refused; the reason of the one that got
+///                        furthest (algo::to_string(Rejection));
+///   "verified_off_pose"  a hypothesis near it was verified, but its pose is outside the match.
+/// `detail` gets a one-line description of the evidence.
+std::string miss_reason(const BoxTruth& truth, const algo::Detect3dResult& result,
+                        const algo::ModelDatabase& db, const MatchConfig& config,
+                        std::string* detail = nullptr);
+
 struct ScenarioScore {
   int truth_boxes = 0;
   int eligible = 0;  ///< free, grasp face visible >= min_grasp_visible
@@ -39,6 +62,8 @@ struct ScenarioScore {
   int graspable_wrong = 0;             ///< the chosen box is not a free true box
   std::vector<DetectionError> errors;  ///< of the correct detections
   std::vector<std::string> false_descriptions;  ///< what the false boxes were
+  std::map<std::string, int> misses;            ///< eligible boxes not detected, by miss_reason
+  std::vector<std::string> miss_descriptions;   ///< one line per missed eligible box
 };
 
 /// Matches detections (world frame) to the scenario's truth.

@@ -1,0 +1,117 @@
+#include <gtest/gtest.h>
+
+#include <numeric>
+
+#include "depal/geometry/pose.hpp"
+#include "depal/sim/eval3d.hpp"
+
+namespace depal::sim {
+namespace {
+
+const algo::ModelDatabase& db() {
+  static const algo::ModelDatabase d = algo::build_model_database(SceneGenConfig::default_models());
+  return d;
+}
+
+// A free tray (300 x 200 x 120) standing on the pallet at yaw 20 deg, top fully seen.
+BoxTruth tray_truth() {
+  BoxTruth t;
+  t.index = 0;
+  t.model = "tray";
+  t.box.size_mm = Vec3(300, 200, 120);
+  t.box.T_world_box =
+      make_pose(Vec3(100, -50, 60), Quat(Eigen::AngleAxisd(deg2rad(20), Vec3::UnitZ())));
+  t.visible_fraction[5] = 1.0;
+  t.grasp_face = 5;
+  t.grasp_position_world = Vec3(100, -50, 120);
+  return t;
+}
+
+// Corners of the tray's top face, in the order of the face frame (u = box x, v = box y).
+std::array<Vec3, 4> top_corners(const BoxTruth& t) {
+  const algo::FaceFrame ff = algo::face_frame(t.box, 5);
+  return {ff.centre - ff.half.x() * ff.u - ff.half.y() * ff.v,
+          ff.centre + ff.half.x() * ff.u - ff.half.y() * ff.v,
+          ff.centre + ff.half.x() * ff.u + ff.half.y() * ff.v,
+          ff.centre - ff.half.x() * ff.u + ff.half.y() * ff.v};
+}
+
+algo::EdgeLine line_between(const Vec3& a, const Vec3& b) {
+  algo::EdgeLine l;
+  l.start = a;
+  l.end = b;
+  l.line.point = a;
+  l.line.direction = (b - a).normalized();
+  return l;
+}
+
+TEST(Eval3d, AMissWithoutLinesIsLostAtTheEdges) {
+  const algo::Detect3dResult r;
+  std::string detail;
+  EXPECT_EQ(miss_reason(tray_truth(), r, db(), {}, &detail), "no_edge_lines");
+  EXPECT_NE(detail.find("tray at (100, -50, 60)"), std::string::npos) << detail;
+}
+
+TEST(Eval3d, OppositeSidesAloneGiveNoVertexEither) {
+  const auto c = top_corners(tray_truth());
+  algo::Detect3dResult r;
+  r.lines = {line_between(c[0], c[1]), line_between(c[2], c[3])};
+  EXPECT_EQ(miss_reason(tray_truth(), r, db(), {}), "no_edge_lines");
+  // Two adjacent sides (a few mm off, as fitted lines are) could make a vertex.
+  r.lines = {line_between(c[0] + Vec3(3, 0, 0), c[1]), line_between(c[1], c[2] + Vec3(0, 4, 0))};
+  EXPECT_EQ(miss_reason(tray_truth(), r, db(), {}), "no_vertex");
+}
+
+TEST(Eval3d, AMissWithAVertexIsLostInRecognition) {
+  const BoxTruth t = tray_truth();
+  const auto c = top_corners(t);
+  algo::Detect3dResult r;
+  algo::SceneVertex v;
+  v.position = c[1] + Vec3(5, -5, 2);
+  r.vertices = {v};
+  EXPECT_EQ(miss_reason(t, r, db(), {}), "no_hypothesis");
+  // A hypothesis of another model, and one far from the box, do not count.
+  auto record = [&](int model, const Vec3& offset, int stage, std::optional<algo::Rejection> why) {
+    algo::HypothesisRecord h;
+    h.model = model;  // models: 0 = carton, 1 = tray
+    h.hypothesis = t.box;
+    h.hypothesis.T_world_box.translation() += offset;
+    h.box = stage > 0 ? t.box : h.hypothesis;
+    h.stage = stage;
+    h.rejection = why;
+    return h;
+  };
+  r.recognition.trace = {record(1, Vec3(80, 0, 0), 0, algo::Rejection::kCoverage),
+                         record(0, Vec3::Zero(), 0, algo::Rejection::kCoverage)};
+  EXPECT_EQ(miss_reason(t, r, db(), {}), "no_hypothesis");
+  // Near hypotheses: the reason of the one that got furthest (a later refinement stage).
+  r.recognition.trace.push_back(record(1, Vec3(15, 10, 0), 0, algo::Rejection::kContradiction));
+  EXPECT_EQ(miss_reason(t, r, db(), {}), "rejected_seen_through_box");
+  r.recognition.trace.push_back(record(1, Vec3(15, 10, 0), 2, algo::Rejection::kSideSupport));
+  EXPECT_EQ(miss_reason(t, r, db(), {}), "rejected_side_without_edge");
+  r.recognition.trace.push_back(record(1, Vec3(15, 10, 0), 2, std::nullopt));
+  EXPECT_EQ(miss_reason(t, r, db(), {}), "verified_off_pose");
+}
+
+TEST(Eval3d, EveryEligibleBoxIsDetectedOrHasAMissReason) {
+  for (SceneKind kind : {SceneKind::jumbled, SceneKind::neat}) {
+    const Scenario3d s = simulate_scenario(kind, SensorKind::sweep, 3);
+    const algo::Detect3dResult r = algo::detect_boxes(s.cloud, db(), detection_config_for(s));
+    const ScenarioScore sc = score_detections(s, r, db());
+    const int missed = std::accumulate(sc.misses.begin(), sc.misses.end(), 0,
+                                       [](int a, const auto& m) { return a + m.second; });
+    EXPECT_EQ(sc.eligible_detected + missed, sc.eligible);
+    EXPECT_EQ(static_cast<int>(sc.miss_descriptions.size()), missed);
+    EXPECT_GT(sc.eligible, 0);
+  }
+}
+
+TEST(Eval3d, RotationErrorIgnoresTheCuboidSymmetries) {
+  const Mat3 R = Eigen::AngleAxisd(0.3, Vec3(1, 2, 3).normalized()).toRotationMatrix();
+  EXPECT_NEAR(box_rotation_error_deg(R * Vec3(-1, -1, 1).asDiagonal(), R), 0.0, 1e-6);
+  const Mat3 turned = R * Eigen::AngleAxisd(deg2rad(5), Vec3::UnitZ()).toRotationMatrix();
+  EXPECT_NEAR(box_rotation_error_deg(turned, R), 5.0, 1e-6);
+}
+
+}  // namespace
+}  // namespace depal::sim
