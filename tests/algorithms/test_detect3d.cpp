@@ -4,6 +4,7 @@
 
 #include "depal/algorithms/detect3d.hpp"
 #include "depal/geometry/pose.hpp"
+#include "depal/sim/eval3d.hpp"
 #include "depal/sim/sweep.hpp"
 
 namespace depal::algo {
@@ -104,6 +105,71 @@ TEST(Detect3d, DetectionIsInvariantToRigidMotionsOfTheCloud) {
     EXPECT_LT((got.boxes[i].box.centre() - T * ref.boxes[i].box.centre()).norm(), 0.5);
     EXPECT_LT((got.boxes[i].grasp_normal - T.linear() * ref.boxes[i].grasp_normal).norm(), 1e-4);
   }
+}
+
+// What every stage produces on the benchmark scenes (bench/bench_detect.cpp: jumbled, seed 3):
+// speed work must leave these exactly as they are. A change that is meant to alter results
+// updates the numbers in the same commit and says why.
+struct StageCounts {
+  int valid, mixed, spikes, isolated;  // range filter
+  int lines_scanned, jump, crease;     // range edges
+  int components, small_components;    // edge lines
+  int lines, line_pixels;              //
+  int vertex_candidates, vertices;     // vertices
+  int boxes, chosen;                   // recognition, grasp choice
+};
+
+StageCounts stage_counts(const Detect3dResult& r) {
+  int line_pixels = 0;
+  for (const EdgeLine& l : r.lines) line_pixels += l.support;
+  return {r.valid_pixels,
+          r.mixed_removed,
+          r.spikes_removed,
+          r.isolated_removed,
+          r.lines_scanned,
+          r.jump_pixels,
+          r.crease_pixels,
+          r.components,
+          r.small_components,
+          static_cast<int>(r.lines.size()),
+          line_pixels,
+          r.vertex_candidates,
+          static_cast<int>(r.vertices.size()),
+          static_cast<int>(r.boxes.size()),
+          r.chosen};
+}
+
+void expect_counts(const StageCounts& got, const StageCounts& want) {
+  EXPECT_EQ(got.valid, want.valid);
+  EXPECT_EQ(got.mixed, want.mixed);
+  EXPECT_EQ(got.spikes, want.spikes);
+  EXPECT_EQ(got.isolated, want.isolated);
+  EXPECT_EQ(got.lines_scanned, want.lines_scanned);
+  EXPECT_EQ(got.jump, want.jump);
+  EXPECT_EQ(got.crease, want.crease);
+  EXPECT_EQ(got.components, want.components);
+  EXPECT_EQ(got.small_components, want.small_components);
+  EXPECT_EQ(got.lines, want.lines);
+  EXPECT_EQ(got.line_pixels, want.line_pixels);
+  EXPECT_EQ(got.vertex_candidates, want.vertex_candidates);
+  EXPECT_EQ(got.vertices, want.vertices);
+  EXPECT_EQ(got.boxes, want.boxes);
+  EXPECT_EQ(got.chosen, want.chosen);
+}
+
+Detect3dResult detect_benchmark_scene(sim::SensorKind sensor) {
+  const sim::Scenario3d s = sim::simulate_scenario(sim::SceneKind::jumbled, sensor, 3);
+  return detect_boxes(s.cloud, build_model_database(s.models), sim::detection_config_for(s));
+}
+
+TEST(Detect3d, StageOutputsArePinnedOnTheBenchmarkSweep) {
+  expect_counts(stage_counts(detect_benchmark_scene(sim::SensorKind::sweep)),
+                {59771, 780, 0, 0, 552, 1197, 78, 221, 176, 29, 692, 7, 7, 4, 0});
+}
+
+TEST(Detect3d, StageOutputsArePinnedOnTheBenchmarkCameraCloud) {
+  expect_counts(stage_counts(detect_benchmark_scene(sim::SensorKind::camera)),
+                {284954, 1515, 18287, 6, 1120, 84199, 1348, 394, 375, 20, 10837, 1, 1, 0, -1});
 }
 
 TEST(Detect3d, AnEmptyPalletGivesNoBox) {
