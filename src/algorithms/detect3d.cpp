@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <stdexcept>
+#include <utility>
 
 #include "depal/algorithms/support_plane.hpp"
 
@@ -53,7 +54,7 @@ Detect3dResult detect_boxes(const OrganizedCloud& cloud, const ModelDatabase& db
                               : config.rays_cloud.transformed(out.T_detect_cloud);
   out.timing.rotate = ms_since(t0);
 
-  auto filtered = filter_range_image(rotated, config.filter);
+  auto filtered = filter_range_image(std::move(rotated), config.filter);
   out.valid_pixels = filtered.valid_out;
   out.mixed_removed = filtered.mixed_removed;
   out.spikes_removed = filtered.spikes_removed;

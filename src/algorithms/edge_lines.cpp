@@ -16,33 +16,36 @@ double micros_since(Clock::time_point t0) {
 }
 
 // Connected components of the valid edge pixels (neighbours within `radius` pixels); returns the
-// pixels of each component.
+// pixels of each component. The neighbour loop reads a byte mask of the valid edge pixels that
+// are not labelled yet instead of the flags, the labels and the cloud.
 std::vector<std::vector<int>> label_components(const OrganizedCloud& cloud, const EdgeMap& edges,
                                                int radius, std::vector<int>& label) {
   const int w = edges.width, h = edges.height;
   label.assign(edges.flags.size(), -1);
+  std::vector<char> open(edges.flags.size(), 0);
+  for (size_t i = 0; i < open.size(); ++i)
+    open[i] = edges.flags[i] && OrganizedCloud::valid(cloud.points_mm[i]) ? 1 : 0;
   std::vector<std::vector<int>> comps;
   std::vector<int> stack;
   for (int start = 0; start < w * h; ++start) {
-    if (!edges.flags[static_cast<size_t>(start)] || label[static_cast<size_t>(start)] >= 0)
-      continue;
-    if (!OrganizedCloud::valid(cloud.points_mm[static_cast<size_t>(start)])) continue;
+    if (!open[static_cast<size_t>(start)]) continue;
     const int id = static_cast<int>(comps.size());
     comps.emplace_back();
     stack.assign(1, start);
+    open[static_cast<size_t>(start)] = 0;
     label[static_cast<size_t>(start)] = id;
     while (!stack.empty()) {
       const int p = stack.back();
       stack.pop_back();
       comps.back().push_back(p);
       const int r = p / w, c = p % w;
-      for (int dr = -radius; dr <= radius; ++dr) {
-        for (int dc = -radius; dc <= radius; ++dc) {
-          const int rr = r + dr, cc = c + dc;
-          if (rr < 0 || cc < 0 || rr >= h || cc >= w) continue;
+      const int r0 = std::max(0, r - radius), r1 = std::min(h - 1, r + radius);
+      const int c0 = std::max(0, c - radius), c1 = std::min(w - 1, c + radius);
+      for (int rr = r0; rr <= r1; ++rr) {
+        for (int cc = c0; cc <= c1; ++cc) {
           const int q = rr * w + cc;
-          if (!edges.flags[static_cast<size_t>(q)] || label[static_cast<size_t>(q)] >= 0) continue;
-          if (!OrganizedCloud::valid(cloud.points_mm[static_cast<size_t>(q)])) continue;
+          if (!open[static_cast<size_t>(q)]) continue;
+          open[static_cast<size_t>(q)] = 0;
           label[static_cast<size_t>(q)] = id;
           stack.push_back(q);
         }
@@ -140,15 +143,17 @@ struct Extractor {
   std::vector<Vec3> pts;
   std::vector<std::pair<double, int>> along;  // (position along the line, index into remaining)
   std::vector<char> taken;
+  RobustLineWorkspace fit_ws;
 
   // Extracts lines from one component, longest support first, until nothing long remains.
+  // `remaining` and `pts` (its points, gathered once) shrink together.
   void component(const std::vector<int>& pixels, int id) {
     remaining = pixels;
+    pts.clear();
+    for (int p : remaining) pts.push_back(cloud.points_mm[static_cast<size_t>(p)]);
     for (int iter = 0; iter < config.max_lines_per_component; ++iter) {
       if (static_cast<int>(remaining.size()) < config.min_line_pixels) break;
-      pts.clear();
-      for (int p : remaining) pts.push_back(cloud.points_mm[static_cast<size_t>(p)]);
-      const auto fit = robust_fit_line3(pts, config.robust);
+      const auto fit = robust_fit_line3(pts, config.robust, fit_ws);
       if (!fit || static_cast<int>(fit->inliers.size()) < config.min_line_pixels) break;
       // Longest gap-free run of inliers along the line.
       along.clear();
@@ -173,9 +178,13 @@ struct Extractor {
       if (length >= config.min_length_mm) emit(best_first, best_last, id);
       // Remove the run's pixels whether kept or not, so the loop always makes progress.
       size_t keep = 0;
-      for (size_t i = 0; i < remaining.size(); ++i)
-        if (!taken[i]) remaining[keep++] = remaining[i];
+      for (size_t i = 0; i < remaining.size(); ++i) {
+        if (taken[i]) continue;
+        remaining[keep] = remaining[i];
+        pts[keep++] = pts[i];
+      }
       remaining.resize(keep);
+      pts.resize(keep);
     }
     out.unused_pixels += static_cast<int>(remaining.size());
   }
@@ -202,7 +211,7 @@ EdgeLineResult extract_edge_lines(const OrganizedCloud& cloud, const EdgeMap& ed
   out.components = static_cast<int>(comps.size());
   out.components_us = micros_since(t0);
   t0 = Clock::now();
-  Extractor ex{cloud, config, out, {}, {}, {}, {}};
+  Extractor ex{cloud, config, out, {}, {}, {}, {}, {}};
   for (size_t i = 0; i < comps.size(); ++i) {
     if (static_cast<int>(comps[i].size()) < config.min_component_pixels) {
       ++out.small_components;

@@ -57,25 +57,41 @@ std::optional<Vec3> chained_peak(const std::vector<Vec3>& samples, double bin,
   return mean / static_cast<double>(keep.size());
 }
 
+// Indices of the points within tol of the line. The squared distance settles all but the points
+// within rounding of the tolerance, which get the exact test (Line3::distance) as before.
 void collect_inliers(std::span<const Vec3> points, const Line3& line, double tol,
                      std::vector<int>& out) {
   out.clear();
-  for (size_t i = 0; i < points.size(); ++i)
-    if (line.distance(points[i]) <= tol) out.push_back(static_cast<int>(i));
+  const double t2 = tol * tol, lo = t2 * (1.0 - 1e-9), hi = t2 * (1.0 + 1e-9);
+  const Vec3 q = line.point, d = line.direction;
+  for (size_t i = 0; i < points.size(); ++i) {
+    const Vec3& p = points[i];
+    const double x = p.x() - q.x(), y = p.y() - q.y(), z = p.z() - q.z();
+    const double cx = y * d.z() - z * d.y(), cy = z * d.x() - x * d.z(), cz = x * d.y() - y * d.x();
+    const double sq = cx * cx + cy * cy + cz * cz;
+    if (sq <= lo || (sq < hi && line.distance(p) <= tol)) out.push_back(static_cast<int>(i));
+  }
 }
 
 }  // namespace
 
 std::optional<RobustLineFit> robust_fit_line3(std::span<const Vec3> points,
                                               const RobustLineConfig& config) {
+  RobustLineWorkspace ws;
+  return robust_fit_line3(points, config, ws);
+}
+
+std::optional<RobustLineFit> robust_fit_line3(std::span<const Vec3> points,
+                                              const RobustLineConfig& config,
+                                              RobustLineWorkspace& ws) {
   const size_t n = points.size();
   if (n < 2) return std::nullopt;
   const auto ls = fit_line3(points);
   if (!ls) return std::nullopt;
   const Vec3 reference = ls->direction;
   // Stage 1: directions of point pairs, oriented consistently with the least-squares direction.
-  std::vector<Vec3> samples;
-  samples.reserve(static_cast<size_t>(config.max_pairs));
+  std::vector<Vec3>& samples = ws.samples;
+  samples.clear();
   SplitMix rng{0x5eed0000ULL + n};
   const double min_d2 = config.min_pair_distance_mm * config.min_pair_distance_mm;
   for (int attempt = 0;
@@ -88,8 +104,7 @@ std::optional<RobustLineFit> robust_fit_line3(std::span<const Vec3> points,
     samples.push_back(u.dot(reference) < 0.0 ? Vec3(-u) : u);
   }
   if (samples.empty()) return std::nullopt;
-  std::vector<int> keep, hist;
-  const auto dir = chained_peak(samples, 2.0 / config.direction_bins, keep, hist);
+  const auto dir = chained_peak(samples, 2.0 / config.direction_bins, ws.keep, ws.hist);
   if (!dir || dir->norm() < 1e-9) return std::nullopt;
   RobustLineFit fit;
   fit.pairs = static_cast<int>(samples.size());
@@ -98,14 +113,14 @@ std::optional<RobustLineFit> robust_fit_line3(std::span<const Vec3> points,
   samples.resize(n);
   const Vec3& d = fit.accumulated.direction;
   for (size_t i = 0; i < n; ++i) samples[i] = points[i] - points[i].dot(d) * d;
-  const auto pos = chained_peak(samples, config.position_bin_mm, keep, hist);
+  const auto pos = chained_peak(samples, config.position_bin_mm, ws.keep, ws.hist);
   if (!pos) return std::nullopt;
   fit.accumulated.point = *pos;
   // Least-squares polish on the inliers, then the inliers of the polished line.
   collect_inliers(points, fit.accumulated, config.inlier_mm, fit.inliers);
   if (fit.inliers.size() < 2) return std::nullopt;
-  std::vector<Vec3> in;
-  in.reserve(fit.inliers.size());
+  std::vector<Vec3>& in = ws.inlier_points;
+  in.clear();
   for (int i : fit.inliers) in.push_back(points[static_cast<size_t>(i)]);
   const auto refit = fit_line3(in);
   fit.line = refit ? *refit : fit.accumulated;

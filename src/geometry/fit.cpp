@@ -34,6 +34,24 @@ std::optional<Line2> line_from_scatter(const Vec2& c, double sxx, double sxy, do
   return line;
 }
 
+/// Scatter matrix of the points about c: the six distinct sums of the symmetric matrix (the same
+/// sums, in the same order, as accumulating the full outer products).
+Mat3 scatter_about(std::span<const Vec3> points, const Vec3& c) {
+  double xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;
+  for (const auto& p : points) {
+    const double x = p.x() - c.x(), y = p.y() - c.y(), z = p.z() - c.z();
+    xx += x * x;
+    xy += x * y;
+    xz += x * z;
+    yy += y * y;
+    yz += y * z;
+    zz += z * z;
+  }
+  Mat3 S;
+  S << xx, xy, xz, xy, yy, yz, xz, yz, zz;
+  return S;
+}
+
 }  // namespace
 
 std::optional<Line2> fit_line2(std::span<const Vec2> points, std::span<const double> weights) {
@@ -81,8 +99,7 @@ std::optional<Line3> fit_line3(std::span<const Vec3> points) {
   Vec3 c = Vec3::Zero();
   for (const auto& p : points) c += p;
   c /= static_cast<double>(points.size());
-  Mat3 S = Mat3::Zero();
-  for (const auto& p : points) S += (p - c) * (p - c).transpose();
+  const Mat3 S = scatter_about(points, c);
   if (S.trace() <= 1e-18) return std::nullopt;
   Eigen::SelfAdjointEigenSolver<Mat3> es(S);
   Line3 line;
@@ -114,9 +131,7 @@ std::optional<Plane> fit_plane(std::span<const Vec3> points) {
   Vec3 c = Vec3::Zero();
   for (const auto& p : points) c += p;
   c /= static_cast<double>(points.size());
-  Mat3 S = Mat3::Zero();
-  for (const auto& p : points) S += (p - c) * (p - c).transpose();
-  Eigen::SelfAdjointEigenSolver<Mat3> es(S);
+  Eigen::SelfAdjointEigenSolver<Mat3> es(scatter_about(points, c));
   // Collinear (or coincident) points: the second eigenvalue vanishes too.
   if (es.eigenvalues()(1) <= 1e-12 * std::max(1.0, es.eigenvalues()(2))) return std::nullopt;
   Plane plane;

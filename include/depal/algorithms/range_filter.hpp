@@ -36,5 +36,7 @@ struct RangeFilterResult {
 
 /// Throws std::invalid_argument when the cloud's size does not match width * height.
 RangeFilterResult filter_range_image(const OrganizedCloud& cloud, const RangeFilterConfig& config);
+/// The same, filtering `cloud` in place (no copy of the image) and moving it into the result.
+RangeFilterResult filter_range_image(OrganizedCloud&& cloud, const RangeFilterConfig& config);
 
 }  // namespace depal::algo

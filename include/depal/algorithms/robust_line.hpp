@@ -30,9 +30,19 @@ struct RobustLineFit {
   int pairs = 0;             ///< pairs that entered the direction accumulators
 };
 
+/// Scratch buffers reused across fits (no allocation once grown); not shared between threads.
+struct RobustLineWorkspace {
+  std::vector<Vec3> samples;        ///< pair directions, then point offsets
+  std::vector<int> keep, hist;      ///< accumulator state
+  std::vector<Vec3> inlier_points;  ///< for the least-squares refit
+};
+
 /// Fits one line; nullopt when fewer than 2 inliers remain or no pair is long enough.
 /// Deterministic (the pair sampling is seeded by the point count).
 std::optional<RobustLineFit> robust_fit_line3(std::span<const Vec3> points,
                                               const RobustLineConfig& config);
+std::optional<RobustLineFit> robust_fit_line3(std::span<const Vec3> points,
+                                              const RobustLineConfig& config,
+                                              RobustLineWorkspace& workspace);
 
 }  // namespace depal::algo
