@@ -5,9 +5,9 @@ set -euo pipefail
 BUILD=${1:-build}
 DEPAL="$BUILD/bin/depal"
 OUT="$BUILD/demo"
-# The detectors of issues 2 and 3 plug in as --perception real; until both are in the build the
-# demo runs the cell on the simulator's ground truth (oracle perception).
-PERCEPTION=${DEPAL_DEMO_PERCEPTION:-oracle}
+# The detectors of issues 2 and 3 (--perception real); DEPAL_DEMO_PERCEPTION=oracle runs the cell
+# on the simulator's ground truth instead, for comparison.
+PERCEPTION=${DEPAL_DEMO_PERCEPTION:-real}
 mkdir -p "$OUT"
 "$DEPAL" simulate-pallet --mode layer2d --seed 7 --out "$OUT/layered.json"
 "$DEPAL" run --scene "$OUT/layered.json" --mode layer2d --perception "$PERCEPTION" \

@@ -12,6 +12,8 @@ namespace depal::cell {
 
 namespace {
 
+using algo::GraspCase;
+
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -21,9 +23,17 @@ Vec3 horizontal(const Vec3& v) {
 }
 
 std::string fmt(const char* f, double a, double b = 0.0, double c = 0.0) {
-  char buf[160];
+  char buf[200];
   std::snprintf(buf, sizeof buf, f, a, b, c);
   return buf;
+}
+
+const char* name(GraspCase c) {
+  return c == GraspCase::kA ? "A" : "B";
+}
+
+int index(GraspCase c) {
+  return c == GraspCase::kA ? 0 : 1;
 }
 
 }  // namespace
@@ -62,35 +72,59 @@ NextPick Layer2dFlow::intervention(std::string reason) {
   return HumanIntervention{std::move(reason)};
 }
 
-std::vector<Layer2dFlow::Candidate> Layer2dFlow::verify(const std::vector<LayerCorner>& corners,
-                                                        const Iso3& T_ps) {
+std::vector<Layer2dFlow::Candidate> Layer2dFlow::verify(const std::vector<algo::Corner>& corners,
+                                                        const std::vector<Vec2>& points_sensor) {
   const double L = cell_.box_size_mm.x(), W = cell_.box_size_mm.y();
   const Vec2 half = 0.5 * cell_.pallet_size_mm + Vec2::Constant(config_.footprint_margin_mm);
+  // Layers stand on the pallet top (z = 0): the scan plane cuts the layer whose top is here.
+  const double z_top = (std::floor(level_z_ / cell_.layer_height_mm) + 1.0) * cell_.layer_height_mm;
+  algo::GraspConfig gc;
+  gc.box_size_mm = cell_.box_size_mm;
+  gc.plane_to_top_mm = z_top - level_z_;
+  gc.pad_size_mm = cell_.gripper.cup_size_mm;
+  const Iso3 T_pt = motion_.T_pallet_tool();
+  const Iso3 T_ps = T_pt * cell_.T_tool_sensor;
+  const double m = config_.see_through_margin_mm;
   std::vector<Candidate> out;
-  for (const LayerCorner& k : corners) {
+  for (const algo::Corner& k : corners) {
     Candidate c;
-    c.corner = T_ps * Vec3(k.p_sensor.x(), k.p_sensor.y(), 0.0);
-    const Vec3 a = horizontal(T_ps.linear() * Vec3(k.side_a.x(), k.side_a.y(), 0.0));
-    const Vec3 b = horizontal(T_ps.linear() * Vec3(k.side_b.x(), k.side_b.y(), 0.0));
-    const bool a_is_long = k.seen_a_mm >= k.seen_b_mm;
-    c.x_c = a_is_long ? a : b;
-    c.y_c = a_is_long ? b : a;
-    c.seen_x = a_is_long ? k.seen_a_mm : k.seen_b_mm;
-    // Either orientation case must give a box on the pallet, else this is no box of the layer.
+    c.plan = algo::plan_grasp(k, gc);
+    c.T_pallet_tool_scan = T_pt;
+    const Iso3 T_pc = T_ps * c.plan.T_sensor_corner;
+    c.corner_pallet = T_pc.translation();
+    // Sensor-plane points into the corner frame's x_c, y_c (the scan plane is horizontal).
+    const Mat2 R_cs = c.plan.T_sensor_corner.linear().topLeftCorner<2, 2>().transpose();
+    std::string why;
     bool fits = false;
-    for (const auto& [ex, ey] : {std::pair{L, W}, std::pair{W, L}}) {
-      bool inside = true;
+    for (const GraspCase g : {GraspCase::kA, GraspCase::kB}) {
+      const double ex = g == GraspCase::kA ? W : L;  // footprint along x_c
+      const double ey = g == GraspCase::kA ? L : W;  // ... and along y_c
+      bool on_pallet = true;
       for (const double u : {0.0, ex})
         for (const double v : {0.0, ey}) {
-          const Vec3 p = c.corner + u * c.x_c + v * c.y_c;
-          inside = inside && std::abs(p.x()) <= half.x() && std::abs(p.y()) <= half.y();
+          const Vec3 p = T_pc * Vec3(u, v, 0.0);
+          on_pallet = on_pallet && std::abs(p.x()) <= half.x() && std::abs(p.y()) <= half.y();
         }
-      fits = fits || inside;
+      fits = fits || on_pallet;
+      // Physical evidence on the case: the box would hide these points.
+      int inside = 0;
+      for (const Vec2& p : points_sensor) {
+        const Vec2 q = R_cs * (p - k.position);
+        inside += q.x() > m && q.x() < ex - m && q.y() > m && q.y() < ey - m;
+      }
+      c.case_possible[static_cast<size_t>(index(g))] = inside < config_.see_through_points;
+      if (inside >= config_.see_through_points)
+        why += std::string(" case ") + name(g) +
+               fmt(": %.0f scan points inside its footprint;", static_cast<double>(inside));
     }
-    if (!fits) {
-      motion_.note(StepKind::kRefuse, fmt("corner at (%.0f, %.0f) mm: no box of the layer size "
-                                          "fits on the pallet there",
-                                          c.corner.x(), c.corner.y()));
+    // Boxes may overhang the pallet a little (footprint_margin_mm), not a whole box side: a
+    // corner where neither case fits on the pallet is no corner of a box of this layer.
+    if (!fits) why += " the box would overhang the pallet in either case;";
+    if (!fits || (!c.case_possible[0] && !c.case_possible[1])) {
+      motion_.note(StepKind::kRefuse,
+                   fmt("corner at (%.0f, %.0f) mm refused, no box of the layer size stands there:",
+                       c.corner_pallet.x(), c.corner_pallet.y()) +
+                       why);
       continue;
     }
     out.push_back(c);
@@ -98,67 +132,87 @@ std::vector<Layer2dFlow::Candidate> Layer2dFlow::verify(const std::vector<LayerC
   // Nearest to the sensor first: the corner whose box hides the others.
   const Vec3 s = T_ps.translation();
   std::sort(out.begin(), out.end(), [&](const Candidate& p, const Candidate& q) {
-    return (p.corner - s).head<2>().norm() < (q.corner - s).head<2>().norm();
+    return (p.corner_pallet - s).head<2>().norm() < (q.corner_pallet - s).head<2>().norm();
   });
   return out;
 }
 
-NextPick Layer2dFlow::grasp(const Candidate& c) {
-  const double L = cell_.box_size_mm.x(), W = cell_.box_size_mm.y();
-  // Layers stand on the pallet top (z = 0): the scan plane cuts the layer whose top is here.
-  const double z_top = (std::floor(level_z_ / cell_.layer_height_mm) + 1.0) * cell_.layer_height_mm;
+std::optional<NextPick> Layer2dFlow::grasp(const Candidate& c) {
+  const algo::GraspPlan& plan = c.plan;
+  // Eq. 2 at the scan pose: ^P X = ^P T_T * ^T T_S * ^S T_C * ^C X.
+  const auto in_pallet = [&](GraspCase g) {
+    return Vec3(c.T_pallet_tool_scan * algo::grasp_in_tool(cell_.T_tool_sensor, plan, g));
+  };
+  const Iso3 T_ps = c.T_pallet_tool_scan * cell_.T_tool_sensor;
+  const Vec3 x_c = horizontal(T_ps.linear() * plan.T_sensor_corner.linear().col(0));
+  const Vec3 y_c = horizontal(T_ps.linear() * plan.T_sensor_corner.linear().col(1));
   const Vec3 up = Vec3::UnitZ() * cell_.approach_mm;
-  const Vec3 corner_top(c.corner.x(), c.corner.y(), z_top);
-  bool case_b = true;
-  if (L - W < 1e-6) {
+  const auto refuse = [&](const std::string& why) -> std::optional<NextPick> {
+    motion_.note(
+        StepKind::kRefuse,
+        fmt("corner at (%.0f, %.0f) mm refused: ", c.corner_pallet.x(), c.corner_pallet.y()) + why);
+    return std::nullopt;
+  };
+  GraspCase gcase = GraspCase::kB;
+  if (c.case_possible[0] != c.case_possible[1]) {
+    gcase = c.case_possible[0] ? GraspCase::kA : GraspCase::kB;
+    motion_.note(StepKind::kTest, std::string("the scan rules out case ") +
+                                      name(gcase == GraspCase::kA ? GraspCase::kB : GraspCase::kA) +
+                                      ": case " + name(gcase) + " without a test");
+  } else if ((plan.grasp_a_sensor - plan.grasp_b_sensor).norm() < 1.0) {
     motion_.note(StepKind::kTest, "square boxes: no orientation test needed");
-  } else if (c.seen_x > W + config_.side_evidence_mm) {
-    motion_.note(StepKind::kTest, fmt("side seen over %.0f mm > W = %.0f mm: it is the L side, "
-                                      "case B without a test",
-                                      c.seen_x, W));
+  } else if (!plan.test_possible) {
+    return refuse(fmt("L - W = %.0f mm is too small for the %.0f mm cup to tell case A from B",
+                      plan.length_mm - plan.width_mm, cell_.gripper.cup_size_mm));
   } else {
-    // Paper: touch the top where the cup lies on the box only in case B. The cup centred on
-    // the case-A edge (x_c = W) straddles that edge in case A and lies on the face in case B.
-    const Vec3 test = corner_top + W * c.x_c + 0.5 * W * c.y_c;
-    const double yaw = std::atan2(c.x_c.y(), c.x_c.x());
+    // Paper: touch the top where the cup lies on the box only in case B (plan.test_sensor).
+    const Vec3 test = T_ps * plan.test_sensor;
+    const double yaw = std::atan2(x_c.y(), x_c.x());
     if (!motion_.move_tool(tool_down_pose(test + up, yaw), "orientation test: above") ||
         !motion_.move_tool(tool_down_pose(test, yaw), "orientation test: touch"))
-      return intervention("orientation-test pose refused (see the refusal above)");
+      return refuse("orientation-test pose refused (see the refusal above)");
     robot_.dwell(cell_.gripper.touch_s);
     const double vac = gripper_.vacuum_kpa();
-    case_b = vac >= cell_.gripper.vacuum_threshold_kpa;
-    motion_.note(StepKind::kTest, fmt("vacuum %.1f kPa vs threshold %.1f kPa: ", vac,
-                                      cell_.gripper.vacuum_threshold_kpa) +
-                                      (case_b ? "sealed, case B (L along the first side)"
-                                              : "leaking, case A (W along the first side)"));
+    const std::optional<GraspCase> seen = algo::orientation_from_vacuum(
+        vac, algo::VacuumTestConfig{cell_.gripper.vacuum_threshold_kpa, config_.leaking_max_kpa});
+    const std::string reading = fmt("vacuum %.1f kPa (sealed >= %.1f, leaking <= %.1f kPa): ", vac,
+                                    cell_.gripper.vacuum_threshold_kpa, config_.leaking_max_kpa);
     if (!motion_.move_tool(tool_down_pose(test + up, yaw), "orientation test: retreat"))
-      return intervention("orientation-test retreat refused");
+      return refuse("orientation-test retreat refused");
+    if (!seen) return refuse(reading + "no decision");
+    gcase = *seen;
+    motion_.note(StepKind::kTest,
+                 reading + (gcase == GraspCase::kB ? "sealed, case B (L along the first side)"
+                                                   : "leaking, case A (W along the first side)"));
+    if (!c.case_possible[static_cast<size_t>(index(gcase))])
+      return refuse(std::string("the vacuum test says case ") + name(gcase) +
+                    " but the scan rules it out");
   }
-  const Vec3 long_axis = case_b ? c.x_c : c.y_c;
-  const Vec3 G = case_b ? corner_top + 0.5 * L * c.x_c + 0.5 * W * c.y_c
-                        : corner_top + 0.5 * W * c.x_c + 0.5 * L * c.y_c;
+  const Vec3 G = in_pallet(gcase);
+  const Vec3 long_axis = gcase == GraspCase::kB ? x_c : y_c;
   double yaw = std::atan2(long_axis.y(), long_axis.x());
   if (yaw > 0.5 * kPi) yaw -= kPi;  // a rectangle's yaw is defined mod pi: keep the wrist calm
   if (yaw <= -0.5 * kPi) yaw += kPi;
   const Iso3 T_pallet_grasp = tool_down_pose(G, yaw);
   for (const Iso3& T : {T_pallet_grasp, tool_down_pose(G + up, yaw)}) {
     const std::string why = motion_.refusal(T);
-    if (!why.empty()) {
-      motion_.note(StepKind::kRefuse, "grasp refused: " + why);
-      return intervention("grasp outside the workspace: " + why);
-    }
+    if (!why.empty()) return refuse("grasp " + why);
   }
   const std::uint64_t id = next_id_++;
   outstanding_ = id;
+  const Iso3 T_base_grasp = motion_.to_base(T_pallet_grasp);
+  const Vec3 flange = (T_base_grasp * cell_.T_flange_tool.inverse()).translation();
   FlowStep s;
   s.kind = StepKind::kChoice;
   s.clock_s = robot_.clock_s();
-  s.T_base_tool = motion_.to_base(T_pallet_grasp);
-  s.detail = fmt("grasp %.0f: top centre (%.1f, %.1f) mm", static_cast<double>(id), G.x(), G.y()) +
-             fmt(", yaw %.1f deg, case ", rad2deg(yaw)) + (case_b ? "B" : "A");
-  s.points_pallet = {c.corner, G};
+  s.T_base_tool = T_base_grasp;
+  s.detail =
+      fmt("grasp %.0f: top centre (%.1f, %.1f) mm", static_cast<double>(id), G.x(), G.y()) +
+      fmt(", yaw %.1f deg, case ", rad2deg(yaw)) + name(gcase) +
+      fmt("; flange at (%.1f, %.1f, %.1f) mm (base frame)", flange.x(), flange.y(), flange.z());
+  s.points_pallet = {c.corner_pallet, G};
   log_.add(std::move(s));
-  return Grasp{id, motion_.to_base(T_pallet_grasp)};
+  return Grasp{id, T_base_grasp};
 }
 
 NextPick Layer2dFlow::next_pick() {
@@ -172,6 +226,7 @@ NextPick Layer2dFlow::next_pick() {
                         " grasps in a row failed: check the box and the gripper");
   }
   const int views = 1 + static_cast<int>(cell_.review_moves.size());
+  std::vector<Vec2> points_sensor;
   while (true) {
     if (level_z_ < 0.0) {
       empty_ = true;
@@ -179,9 +234,10 @@ NextPick Layer2dFlow::next_pick() {
       return PalletEmpty{};
     }
     bool descend = false;
+    int refused = 0;
     for (int view = 0; view < views && !descend; ++view) {
       if (view > 0)
-        motion_.note(StepKind::kReview, "no corner found: re-view move " + std::to_string(view));
+        motion_.note(StepKind::kReview, "no verified corner: re-view move " + std::to_string(view));
       if (!motion_.move_sensor(scan_pose(level_z_, view),
                                view == 0 ? "layer scan pose" : "re-view pose")) {
         if (view == 0) return intervention("layer scan pose refused (see the refusal above)");
@@ -192,9 +248,11 @@ NextPick Layer2dFlow::next_pick() {
       const Iso3 T_ps = motion_.T_pallet_sensor();
       const Vec2 half = 0.5 * cell_.pallet_size_mm + Vec2::Constant(config_.area_margin_mm);
       int in_area = 0;
+      points_sensor.clear();
       for (const Beam& b : scan.beams) {
         if (!b.valid()) continue;
         const Vec2 q = b.point_sensor();
+        points_sensor.push_back(q);
         const Vec3 p = T_ps * Vec3(q.x(), q.y(), 0.0);
         in_area += std::abs(p.x()) <= half.x() && std::abs(p.y()) <= half.y();
       }
@@ -206,9 +264,9 @@ NextPick Layer2dFlow::next_pick() {
         continue;
       }
       const auto t0 = std::chrono::steady_clock::now();
-      const std::vector<LayerCorner> corners = detector_(scan);
+      const std::vector<algo::Corner> corners = detector_(scan);
       const double perception_s = seconds_since(t0);
-      auto candidates = verify(corners, T_ps);
+      const std::vector<Candidate> candidates = verify(corners, points_sensor);
       FlowStep d;
       d.kind = StepKind::kDetect;
       d.clock_s = robot_.clock_s();
@@ -217,13 +275,17 @@ NextPick Layer2dFlow::next_pick() {
       d.perception_s = perception_s;
       d.detail = fmt("%.0f corners detected, %.0f verified", static_cast<double>(corners.size()),
                      static_cast<double>(candidates.size()));
-      for (const auto& c : candidates) d.points_pallet.push_back(c.corner);
+      for (const auto& c : candidates) d.points_pallet.push_back(c.corner_pallet);
       log_.add(std::move(d));
-      if (!candidates.empty()) return grasp(candidates.front());
+      refused += static_cast<int>(corners.size());
+      for (const Candidate& c : candidates)
+        if (std::optional<NextPick> n = grasp(c)) return *n;
     }
     if (!descend)
-      return intervention(fmt("no box corner found at z = %.0f mm after %.0f re-view moves",
-                              level_z_, static_cast<double>(views - 1)));
+      return intervention(
+          fmt("no verified box corner at z = %.0f mm after %.0f re-view moves "
+              "(%.0f corners refused)",
+              level_z_, static_cast<double>(views - 1), static_cast<double>(refused)));
     motion_.note(StepKind::kDescend,
                  fmt("no points at z = %.0f mm: layer empty, down by L_h = %.0f mm", level_z_,
                      cell_.layer_height_mm));

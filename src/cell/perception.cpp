@@ -8,6 +8,20 @@
 
 namespace depal::cell {
 
+LayerDetector make_layer_detector(const algo::LayerScanConfig& config) {
+  struct State {
+    algo::LayerScanConfig config;
+    algo::ScanLineWorkspace workspace;
+    algo::LayerScanResult result;
+  };
+  auto state = std::make_shared<State>();
+  state->config = config;
+  return [state](const PolarScan& scan) {
+    algo::analyse_layer_scan(scan, state->config, state->workspace, state->result);
+    return state->result.corners;
+  };
+}
+
 SweepDetector make_sweep_detector(const std::vector<algo::BoxModel>& models) {
   if (models.empty()) throw std::invalid_argument("3D detector: no box models");
   auto db = std::make_shared<const algo::ModelDatabase>(algo::build_model_database(models));

@@ -16,11 +16,7 @@ sim::Perception make_perception(const std::string& name,
   const std::vector<algo::BoxModel> known =
       models.empty() ? sim::SceneGenConfig::default_models() : models;
   p.sweep = [known](sim::SimCell&) { return cell::make_sweep_detector(known); };
-  p.layer = [](sim::SimCell&) -> cell::LayerDetector {
-    throw std::invalid_argument(
-        "--perception real --mode layer2d: the 2D corner detector (issue 2) is not in this build "
-        "yet; use --perception oracle");
-  };
+  p.layer = [](sim::SimCell&) { return cell::make_layer_detector(); };
   return p;
 }
 

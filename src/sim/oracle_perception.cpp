@@ -5,12 +5,11 @@
 
 namespace depal::sim {
 
-cell::LayerDetector oracle_layer_detector(const Scene& scene, const SimLineScanner& scanner,
-                                          bool full_sides) {
-  return [&scene, &scanner, full_sides](const PolarScan&) {
+cell::LayerDetector oracle_layer_detector(const Scene& scene, const SimLineScanner& scanner) {
+  return [&scene, &scanner](const PolarScan&) {
     const Iso3 T_ps = scanner.T_pallet_sensor();
     const Vec3 s = T_ps.translation();
-    std::vector<cell::LayerCorner> out;
+    std::vector<algo::Corner> out;
     for (size_t i = 0; i < scene.boxes.size(); ++i) {
       const SceneBox& b = scene.boxes[i];
       if (!b.present) continue;
@@ -28,15 +27,15 @@ cell::LayerDetector oracle_layer_detector(const Scene& scene, const SimLineScann
           const auto hit = raycast(scene, s, (k - s).normalized(), 1e6);
           if (!hit || hit->what != static_cast<int>(i) || hit->distance_mm < (k - s).norm() - 2.0)
             continue;
-          cell::LayerCorner lc;
-          lc.p_sensor = (T_ps.inverse() * k).head<2>();
-          lc.side_a = (T_ps.linear().transpose() * -ax).head<2>().normalized();
-          lc.side_b = (T_ps.linear().transpose() * -ay).head<2>().normalized();
-          if (full_sides) {
-            lc.seen_a_mm = 2.0 * h.x();
-            lc.seen_b_mm = 2.0 * h.y();
-          }
-          out.push_back(lc);
+          algo::Corner corner;
+          corner.position = (T_ps.inverse() * k).head<2>();
+          const Vec3 a_sensor = T_ps.linear().transpose() * -ax;
+          const Vec3 b_sensor = T_ps.linear().transpose() * -ay;
+          corner.side_rad = {std::atan2(a_sensor.y(), a_sensor.x()),
+                             std::atan2(b_sensor.y(), b_sensor.x())};
+          corner.side_length_mm = {2.0 * h.x(), 2.0 * h.y()};
+          corner.magnitude_rad = 0.5 * kPi;
+          out.push_back(corner);
         }
     }
     return out;

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include "depal/cell/layer_flow.hpp"
+#include "depal/cell/perception.hpp"
 #include "depal/geometry/pose.hpp"
 #include "depal/sim/oracle_perception.hpp"
 #include "depal/sim/unload.hpp"
@@ -32,7 +33,7 @@ struct CellRig : sim::SimCell {
 TEST(Layer2dFlow, FirstScanHeightIsEquationOne) {
   CellRig run(sim::Scene{});
   Layer2dFlow flow(run.config, {}, run.robot, run.gripper, run.scanner,
-                   [](const PolarScan&) { return std::vector<LayerCorner>{}; });
+                   [](const PolarScan&) { return std::vector<algo::Corner>{}; });
   // T_h = Hh_max + H_p - L_h / 2 above the ground = 750 + 1000 - 75; pallet frame: minus H_p.
   EXPECT_DOUBLE_EQ(flow.first_scan_height() + run.config.base_height_mm, 750.0 + 1000.0 - 75.0);
   const Iso3 T = flow.scan_pose(500.0, 0);
@@ -45,7 +46,7 @@ TEST(Layer2dFlow, FirstScanHeightIsEquationOne) {
 TEST(Layer2dFlow, EmptyPalletDescendsLayerByLayerThenStops) {
   CellRig run(sim::Scene{});
   Layer2dFlow flow(run.config, {}, run.robot, run.gripper, run.scanner,
-                   [](const PolarScan&) { return std::vector<LayerCorner>{}; });
+                   [](const PolarScan&) { return std::vector<algo::Corner>{}; });
   EXPECT_TRUE(std::holds_alternative<PalletEmpty>(flow.next_pick()));
   int descents = 0;
   for (const auto& s : flow.log().steps()) descents += s.kind == StepKind::kDescend;
@@ -57,7 +58,7 @@ TEST(Layer2dFlow, EmptyPalletDescendsLayerByLayerThenStops) {
 TEST(Layer2dFlow, NoCornerMeansTwoReviewMovesThenIntervention) {
   CellRig run(layered(1));
   Layer2dFlow flow(run.config, {}, run.robot, run.gripper, run.scanner,
-                   [](const PolarScan&) { return std::vector<LayerCorner>{}; });
+                   [](const PolarScan&) { return std::vector<algo::Corner>{}; });
   const NextPick n = flow.next_pick();
   ASSERT_TRUE(std::holds_alternative<HumanIntervention>(n));
   EXPECT_NE(std::get<HumanIntervention>(n).reason.find("after 2 re-view moves"), std::string::npos);
@@ -128,17 +129,113 @@ TEST(Layer2dFlow, LayersAtAnArbitraryYaw) {
   }
 }
 
-TEST(Layer2dFlow, SideLengthEvidenceSkipsTheTest) {
-  CellRig run(layered(1));
-  Layer2dFlow flow(run.config, {}, run.robot, run.gripper, run.scanner,
-                   sim::oracle_layer_detector(run.scene, run.scanner, true));
-  const auto result = sim::unload(flow, flow.log(), run.config, run.robot, run.gripper, run.scene);
-  EXPECT_EQ(result.picked, 6);
-  for (const auto& p : result.picks) EXPECT_LT(p.grasp_offset_mm, 1.0);
-  for (const auto& s : flow.log().steps())
-    if (s.kind == StepKind::kTest) {
-      EXPECT_NE(s.detail.find("without a test"), std::string::npos);
+// The real 2D detector (algo::analyse_layer_scan) on the LMS200 model with its noise: the same
+// pallets unload with grasps on the top-face centre within a few mm.
+TEST(Layer2dFlow, RealDetectorUnloadsTightLayers) {
+  for (const bool turned : {false, true}) {
+    CellRig run(layered(2));
+    if (turned)
+      for (auto& b : run.scene.boxes)
+        b.box.T_world_box.linear() = rot_z(deg2rad(90.0)) * b.box.T_world_box.linear();
+    if (turned) {  // 4 boxes per layer, W along x, 2 mm gaps (below the sensor's resolution)
+      run.scene.boxes.resize(8);
+      for (size_t i = 0; i < 8; ++i)
+        run.scene.boxes[i].box.T_world_box.translation() =
+            Vec3(-378.0 + 252.0 * (i % 4), -100.0, 75.0 + 150.0 * (i / 4));
     }
+    Layer2dFlow flow(run.config, {}, run.robot, run.gripper, run.scanner, make_layer_detector());
+    const auto r = sim::unload(flow, flow.log(), run.config, run.robot, run.gripper, run.scene);
+    EXPECT_TRUE(r.pallet_empty);
+    EXPECT_EQ(r.picked, turned ? 8 : 12);
+    EXPECT_EQ(r.failed, 0);
+    EXPECT_EQ(r.interventions, 0) << (r.intervention_reasons.empty() ? ""
+                                                                     : r.intervention_reasons[0]);
+    for (const auto& p : r.picks) {
+      EXPECT_LT(p.grasp_offset_mm, 8.0);
+      EXPECT_LT(p.grasp_yaw_error_deg, 2.0);
+    }
+  }
+}
+
+// A side seen longer than W may be two W sides of a row (gaps below the resolution): the flow
+// does not take the case from it but tests. The corner claims its first side is 2W + 2 long
+// while it is a W side (case A).
+TEST(Layer2dFlow, SeenSideLengthsDoNotSettleTheCase) {
+  sim::Scene s;
+  sim::SceneBox b;
+  b.box.size_mm = Vec3(350, 250, 150);
+  b.box.T_world_box = make_pose(Vec3(-300, 0, 75), Quat(Eigen::AngleAxisd(kPi / 2, Vec3::UnitZ())));
+  s.boxes.push_back(b);
+  CellRig run(s);
+  auto truth = sim::oracle_layer_detector(run.scene, run.scanner);
+  Layer2dFlow flow(run.config, {}, run.robot, run.gripper, run.scanner, [&](const PolarScan& scan) {
+    auto corners = truth(scan);
+    for (auto& k : corners)
+      for (int i = 0; i < 2; ++i)
+        if (k.side_length_mm[static_cast<size_t>(i)] < 300.0)
+          k.side_length_mm[static_cast<size_t>(i)] = 502.0;
+    return corners;
+  });
+  const auto r = sim::unload(flow, flow.log(), run.config, run.robot, run.gripper, run.scene);
+  ASSERT_EQ(r.picked, 1);
+  EXPECT_LT(r.picks[0].grasp_offset_mm, 1.0);
+  int vacuum_tests = 0;
+  for (const auto& st : flow.log().steps())
+    vacuum_tests += st.kind == StepKind::kTest && st.detail.find("vacuum") != std::string::npos;
+  EXPECT_EQ(vacuum_tests, 1);
+}
+
+// The scan itself refutes a case when it sees points where that case's box would stand, and a
+// corner whose box fits in neither case is refused (never sent to the robot).
+TEST(Layer2dFlow, ScanPointsInsideAFootprintRuleOutItsCase) {
+  struct FixedScanner : LineScanner {
+    PolarScan scan_;
+    PolarScan scan() override { return scan_; }
+    double scan_time_s() const override { return 0.013; }
+  };
+  CellRig run(sim::Scene{});
+  FixedScanner scanner;
+  // Points in the sensor frame along a ray at 0 deg, 100..400 mm beyond a corner at (600, 0) whose
+  // sides run at +-45 deg: inside the 350 x 250 footprint only where x_c reaches L (case B).
+  auto beam = [](const Vec2& p) { return Beam{std::atan2(p.y(), p.x()), p.norm()}; };
+  const Vec2 k(600.0, 0.0);
+  const Vec2 xc = Vec2(1, 1).normalized(), yc = Vec2(1, -1).normalized();
+  for (int i = 0; i < 5; ++i)
+    scanner.scan_.beams.push_back(beam(k + (280.0 + 5 * i) * xc + 100 * yc));
+  algo::Corner corner;
+  corner.position = k;
+  corner.side_rad = {std::atan2(xc.y(), xc.x()), std::atan2(yc.y(), yc.x())};
+  Layer2dFlow flow(run.config, {}, run.robot, run.gripper, scanner,
+                   [&](const PolarScan&) { return std::vector<algo::Corner>{corner}; });
+  const NextPick n = flow.next_pick();
+  ASSERT_TRUE(std::holds_alternative<Grasp>(n));
+  bool ruled_out = false;
+  for (const auto& st : flow.log().steps())
+    ruled_out = ruled_out || st.detail.find("rules out case") != std::string::npos;
+  EXPECT_TRUE(ruled_out);
+  const Iso3 T_ps = flow.scan_pose(flow.scan_height(), 0);
+  const Iso3 T = run.config.T_base_pallet.inverse() * std::get<Grasp>(n).T_base_tool;
+  // Case A: x_c = W, y_c = L; G = corner + (W/2) x_c + (L/2) y_c, at the layer top.
+  const Vec2 g = k + 125.0 * xc + 175.0 * yc;
+  const Vec3 G = T_ps * Vec3(g.x(), g.y(), 75.0);
+  EXPECT_LT((T.translation() - G).norm(), 1e-6);
+  flow.report_result(std::get<Grasp>(n).id, true, 70.0);
+  // Points inside both footprints: refused, and nothing else to do: intervention.
+  for (int i = 0; i < 5; ++i)
+    scanner.scan_.beams.push_back(beam(k + (100.0 + 5 * i) * xc + 100 * yc));
+  const NextPick m = flow.next_pick();
+  ASSERT_TRUE(std::holds_alternative<HumanIntervention>(m));
+  EXPECT_NE(std::get<HumanIntervention>(m).reason.find("no verified box corner"),
+            std::string::npos);
+  int refusals = 0, detections = 0;
+  for (const auto& st : flow.log().steps()) {
+    if (st.kind == StepKind::kResult) refusals = detections = 0;  // count the second call only
+    detections += st.kind == StepKind::kDetect;
+    refusals +=
+        st.kind == StepKind::kRefuse && st.detail.find("inside its footprint") != std::string::npos;
+  }
+  EXPECT_GE(detections, 1);
+  EXPECT_EQ(refusals, detections);  // every view that saw the corner refused it
 }
 
 TEST(Layer2dFlow, ProtocolMisuseThrows) {

@@ -2,6 +2,7 @@
 
 #include "depal/cell/perception.hpp"
 #include "depal/geometry/pose.hpp"
+#include "depal/sim/oracle_perception.hpp"
 #include "depal/sim/scenes3d.hpp"
 #include "depal/sim/sim_cell.hpp"
 
@@ -27,6 +28,37 @@ TEST(SweepDetector, FindsASingleBoxAtItsPoseInTheCellsSweep) {
   const Iso3 T = c.T_base_pallet.inverse() * std::get<Grasp>(n).T_base_tool;
   EXPECT_LT((T.translation() - Vec3(60, -40, b.box.size_mm.z())).norm(), 5.0);
   EXPECT_THROW(make_sweep_detector({}), std::invalid_argument);
+}
+
+// The 2D adapter on the cell's own LMS200 scan: the corners of a lone box, where the ground truth
+// has them (robust method: a few mm with 10 mm quantisation and 5 mm noise).
+TEST(LayerDetector, FindsTheBoxCornersOfTheCellsScan) {
+  sim::Scene scene;
+  sim::SceneBox b;
+  b.box.size_mm = Vec3(420, 270, 160);
+  b.box.T_world_box = make_pose(Vec3(-120, -60, 80), Quat(Eigen::AngleAxisd(0.15, Vec3::UnitZ())));
+  scene.boxes.push_back(b);
+  const CellConfig c = CellConfig::paper_setup();
+  sim::SimCell cell(c, scene, sim::CellTruth::from(c));
+  Iso3 T_pallet_sensor = Iso3::Identity();
+  T_pallet_sensor.linear() = rot_z(deg2rad(45.0));
+  T_pallet_sensor.translation() = Vec3(-760, -510, 80);
+  ASSERT_TRUE(
+      cell.robot.move_linear(c.T_base_pallet * T_pallet_sensor * c.T_tool_sensor.inverse()).ok);
+  const auto truth = sim::oracle_layer_detector(cell.scene, cell.line_scanner)(PolarScan{});
+  ASSERT_EQ(truth.size(), 1u);
+  LayerDetector detect = make_layer_detector();
+  for (int k = 0; k < 3; ++k) {  // the detector's buffers are reused between scans
+    const auto corners = detect(cell.line_scanner.scan());
+    ASSERT_EQ(corners.size(), 1u);
+    EXPECT_LT((corners[0].position - truth[0].position).norm(), 6.0);
+    for (const double side : corners[0].side_rad) {
+      double best = kPi;
+      for (const double t : truth[0].side_rad)
+        best = std::min(best, std::abs(std::remainder(side - t, 2.0 * kPi)));
+      EXPECT_LT(rad2deg(best), 1.5);
+    }
+  }
 }
 
 }  // namespace

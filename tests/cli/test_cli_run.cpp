@@ -49,6 +49,25 @@ TEST(CliRun, UnloadsASimulatedLayeredPalletWithReport) {
   fs::remove_all(d);
 }
 
+// Real perception is the default: the 2D detector on the simulated LMS200 scans.
+TEST(CliRun, LayerModeWithTheRealDetectorByDefault) {
+  const fs::path d = scratch_dir("cli_run_layer_real");
+  const std::string scene = (d / "SCENE.json").string();
+  ASSERT_EQ(run_shell(cli_path() + " simulate-pallet --mode layer2d --seed 5 --out " + scene +
+                      " > /dev/null"),
+            0);
+  const size_t boxes = nlohmann::json::parse(read_text(scene)).at("boxes").size();
+  ASSERT_EQ(run_shell(cli_path() + " run --scene " + scene + " --mode layer2d --json > " +
+                      (d / "out.json").string()),
+            0);
+  const auto j = nlohmann::json::parse(read_text(d / "out.json"));
+  EXPECT_EQ(j.at("picked").get<size_t>(), boxes);
+  EXPECT_EQ(j.at("interventions").get<int>(), 0);
+  EXPECT_TRUE(j.at("left").empty());
+  for (const auto& p : j.at("picks")) EXPECT_LT(p.at("grasp_offset_mm").get<double>(), 15.0);
+  fs::remove_all(d);
+}
+
 TEST(CliRun, SweepModeUnloadsAMixedPallet) {
   const fs::path d = scratch_dir("cli_run_sweep");
   const std::string scene = (d / "SCENE.json").string();

@@ -130,7 +130,7 @@ struct SimulatedPallet {
   }
   ~SimulatedPallet() { fs::remove_all(dir); }
   std::vector<std::string> serve_args() const {
-    return {"--scene", scene.string(), "--mode", "layer2d", "--perception", "oracle"};
+    return {"--scene", scene.string(), "--mode", "layer2d"};  // real perception (default)
   }
 };
 
@@ -150,7 +150,7 @@ TEST(CliServe, UnloadsASimulatedPalletThroughTheSocket) {
   SimulatedPallet pallet("unload", 5);
   int rc = 0;
   const auto run = nlohmann::json::parse(
-      run_capture(cli_path() + " run --json --mode layer2d --perception oracle --scene " +
+      run_capture(cli_path() + " run --json --mode layer2d --scene " +
                       pallet.scene.string(),
                   &rc));
   ASSERT_EQ(rc, 0);

@@ -32,13 +32,13 @@ TEST(OraclePerception, SeesOnlyConvexCornersInLineOfSight) {
   T_pallet_sensor.translation() = Vec3(-900, -400, 75);
   ASSERT_TRUE(
       c.robot.move_linear(cfg.T_base_pallet * T_pallet_sensor * cfg.T_tool_sensor.inverse()).ok);
-  const auto seen = oracle_layer_detector(c.scene, c.line_scanner, true)(PolarScan{});
+  const auto seen = oracle_layer_detector(c.scene, c.line_scanner)(PolarScan{});
   ASSERT_EQ(seen.size(), 2u);  // box 0's and box 1's (-x, -y) corners, both in line of sight
   const Vec3 k =
-      c.line_scanner.T_pallet_sensor() * Vec3(seen[0].p_sensor.x(), seen[0].p_sensor.y(), 0);
+      c.line_scanner.T_pallet_sensor() * Vec3(seen[0].position.x(), seen[0].position.y(), 0);
   EXPECT_NEAR(k.x(), -450, 1e-6);
   EXPECT_NEAR(k.y(), -100, 1e-6);
-  EXPECT_NEAR(seen[0].seen_a_mm + seen[0].seen_b_mm, 500, 1e-9);
+  EXPECT_NEAR(seen[0].side_length_mm[0] + seen[0].side_length_mm[1], 500, 1e-9);
   // Above the boxes: nothing.
   T_pallet_sensor.translation().z() = 400;
   ASSERT_TRUE(

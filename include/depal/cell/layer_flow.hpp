@@ -4,10 +4,20 @@
 // area, detect corners, test the orientation by vacuum (case A/B), grasp; re-scan after every
 // pick; two predefined re-view moves when no corner is found, then a human-intervention request;
 // the layer is empty when no points appear, the pallet when the scan height falls below H_p.
+//
+// The grasp of a corner is algo::plan_grasp (corner frame ^S T_C, case A/B points, test point)
+// taken through the frame chain of the scan pose: ^P X_G = ^P T_T * ^T T_S * ^S T_C * ^C X_G
+// (eq. 2, then the tool pose at the scan in the pallet frame, from the robot's pose and
+// T_base_pallet). Verification before any motion: a box of the layer size must fit on the pallet
+// at the corner in one of the cases, and the scan must not see through the box's footprint in
+// the case taken.
 
+#include <array>
 #include <functional>
 #include <vector>
 
+#include "depal/algorithms/corners.hpp"
+#include "depal/algorithms/grasp2d.hpp"
 #include "depal/cell/cell_config.hpp"
 #include "depal/cell/cell_motion.hpp"
 #include "depal/cell/devices.hpp"
@@ -16,25 +26,28 @@
 
 namespace depal::cell {
 
-/// A verified 90-degree box corner from one scan line, in the sensor frame (scan plane x, y).
-struct LayerCorner {
-  Vec2 p_sensor = Vec2::Zero();  ///< corner point (mm)
-  Vec2 side_a = Vec2::UnitX();   ///< unit direction from the corner along one side
-  Vec2 side_b = Vec2::UnitY();   ///< ... along the other side
-  double seen_a_mm = 0.0;        ///< length of side a seen in the scan (0 = unknown)
-  double seen_b_mm = 0.0;
-};
-
-/// The 2D perception: corners of one scan (issue 2's detector, adapted).
-using LayerDetector = std::function<std::vector<LayerCorner>(const PolarScan&)>;
+/// The 2D perception: convex 90-degree box corners of one scan line, in the sensor frame (the
+/// real detector: cell::make_layer_detector; ground truth: sim::oracle_layer_detector). The flow
+/// uses each corner's position and side directions; seen side lengths are not used (see
+/// Layer2dFlowConfig).
+using LayerDetector = std::function<std::vector<algo::Corner>(const PolarScan&)>;
 
 struct Layer2dFlowConfig {
   double area_margin_mm = 30.0;  ///< scanning area = pallet footprint grown by this
-  /// A box footprint (either case) may overhang the pallet by at most this before it is refused.
+  /// A box footprint may overhang the pallet by at most this (mm); a corner where neither case
+  /// fits is refused.
   double footprint_margin_mm = 40.0;
-  /// A side seen longer than W + this is the L side: case B without the vacuum test.
-  double side_evidence_mm = 25.0;
+  /// A case is refuted when at least see_through_points scan points lie inside its box
+  /// footprint shrunk by see_through_margin_mm (mm): the box would hide them.
+  double see_through_margin_mm = 30.0;
+  int see_through_points = 3;
+  /// Vacuum test reading (kPa below ambient) at or below this = leaking = case A; sealed (case B)
+  /// is at or above the gripper's vacuum_threshold_kpa; in between the corner is refused.
+  double leaking_max_kpa = 15.0;
   int max_failures_per_spot = 2;  ///< failed grasps in a row before asking for help
+  // The seen side lengths never settle the case (algo::GraspPlan::known_case is not used): with
+  // the gaps of a tight layer (1-3 mm, below the LMS200's 10 mm resolution) a side runs on over
+  // the neighbours in its row, so a side seen longer than W may be two W sides.
 };
 
 class Layer2dFlow : public PickService {
@@ -55,12 +68,17 @@ class Layer2dFlow : public PickService {
   double scan_height() const { return level_z_; }
 
  private:
+  /// A detected corner with its grasp plan and the cases the scan and the pallet allow.
   struct Candidate {
-    Vec3 corner, x_c, y_c;  ///< pallet frame; x_c is the side hypothesised to be L (case B)
-    double seen_x = 0.0;
+    algo::GraspPlan plan;
+    Iso3 T_pallet_tool_scan = Iso3::Identity();  ///< tool pose at the scan (pallet frame), eq. 2
+    Vec3 corner_pallet;
+    std::array<bool, 2> case_possible{};  ///< [A, B]: not refuted by the scan
   };
-  std::vector<Candidate> verify(const std::vector<LayerCorner>& corners, const Iso3& T_ps);
-  NextPick grasp(const Candidate& c);
+  std::vector<Candidate> verify(const std::vector<algo::Corner>& corners,
+                                const std::vector<Vec2>& points_sensor);
+  /// A Grasp, or nullopt when this candidate was refused (logged with the reason).
+  std::optional<NextPick> grasp(const Candidate& c);
   NextPick intervention(std::string reason);
 
   CellConfig cell_;

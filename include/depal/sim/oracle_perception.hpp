@@ -10,11 +10,9 @@
 
 namespace depal::sim {
 
-/// Corners at the true sensor pose of `scanner`, expressed in the sensor frame. With full_sides
-/// the corners also report each side's true full length (a detector that saw both sides whole);
-/// otherwise the lengths are unknown (0) and the flow must run the vacuum test.
-cell::LayerDetector oracle_layer_detector(const Scene& scene, const SimLineScanner& scanner,
-                                          bool full_sides = false);
+/// Corners at the true sensor pose of `scanner`, expressed in the sensor frame, exact, with each
+/// side's full length (a detector that saw both sides whole).
+cell::LayerDetector oracle_layer_detector(const Scene& scene, const SimLineScanner& scanner);
 
 /// Every box labelled in at least min_pixels valid pixels, at its true pose (verified).
 cell::SweepDetector oracle_sweep_detector(const Scene& scene, int min_pixels = 200);
