@@ -27,8 +27,14 @@ SweepDetector make_sweep_detector(const std::vector<algo::BoxModel>& models) {
   auto db = std::make_shared<const algo::ModelDatabase>(algo::build_model_database(models));
   auto names = std::make_shared<std::vector<std::string>>();
   for (const auto& m : models) names->push_back(m.name);
-  return [db, names](const OrganizedCloud& cloud) {
-    const algo::Detect3dResult r = algo::detect_boxes(cloud, *db, algo::Detect3dConfig::sweep());
+  return [db, names](const OrganizedCloud& cloud, const SweepView& view) {
+    // The rays of this sweep: from the sensor's path, in the scan plane through each point (not
+    // the parallel default, which puts every viewpoint straight above and so misjudges what the
+    // sensor could see beside tall boxes and which joints its scan lines cross).
+    algo::Detect3dConfig config = algo::Detect3dConfig::sweep();
+    config.rays_cloud =
+        algo::SensorRays::swept(view.T_pallet_sensor_start.translation(), view.motion());
+    const algo::Detect3dResult r = algo::detect_boxes(cloud, *db, config);
     std::vector<BoxDetection> out;
     for (const algo::DetectedBox& b : r.boxes) {
       BoxDetection d;
@@ -36,6 +42,8 @@ SweepDetector make_sweep_detector(const std::vector<algo::BoxModel>& models) {
       d.size_mm = b.box.size_mm;
       d.model = (*names)[static_cast<size_t>(b.model)];
       d.verified = true;  // recognise_boxes returns verified boxes only
+      d.free = b.free;
+      if (!b.free) d.not_free_reason = b.reason;
       d.score = b.coverage;
       out.push_back(std::move(d));
     }

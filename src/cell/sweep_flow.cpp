@@ -54,23 +54,29 @@ Sweep3dFlow::Sweep3dFlow(const CellConfig& cell, const Sweep3dFlowConfig& config
       detector_(std::move(detector)),
       motion_(cell_, robot_, log_) {
   cell_.validate();
+  if (config_.view_angles_deg.empty())
+    throw std::invalid_argument("sweep3d flow: no view directions (view_angles_deg is empty)");
+}
+
+Vec3 Sweep3dFlow::view_motion(int view) const {
+  const double a = deg2rad(config_.view_angles_deg.at(static_cast<size_t>(view)));
+  return Vec3(std::cos(a), std::sin(a), 0.0);
 }
 
 Iso3 Sweep3dFlow::sweep_start(int view) const {
-  const bool across = view % 2 == 1;  // odd views sweep across the pallet (along y)
-  const Vec3 motion = across ? Vec3::UnitY() : Vec3::UnitX();
-  const double half = 0.5 * (across ? cell_.pallet_size_mm.y() : cell_.pallet_size_mm.x());
+  const Vec3 motion = view_motion(view);
   Iso3 T = Iso3::Identity();
   T.linear().col(0) = -Vec3::UnitZ();  // beam at 0 deg looks straight down
   T.linear().col(2) = motion;
   T.linear().col(1) = T.linear().col(2).cross(T.linear().col(0));
-  T.translation() = -(half + config_.sweep_margin_mm) * motion;
+  T.translation() = -0.5 * sweep_length(view) * motion;
   T.translation().z() = cell_.sweep_height_mm;
   return T;
 }
 
 double Sweep3dFlow::sweep_length(int view) const {
-  return (view % 2 == 1 ? cell_.pallet_size_mm.y() : cell_.pallet_size_mm.x()) +
+  const Vec3 m = view_motion(view);
+  return std::abs(m.x()) * cell_.pallet_size_mm.x() + std::abs(m.y()) * cell_.pallet_size_mm.y() +
          2.0 * config_.sweep_margin_mm;
 }
 
@@ -99,7 +105,7 @@ bool Sweep3dFlow::sweep_and_detect(int view) {
                fmt("sweep of %.0f lines: %.0f points above the pallet", cloud.height, load_points_),
                load_points_);
   const auto t0 = std::chrono::steady_clock::now();
-  std::vector<BoxDetection> all = detector_(cloud);
+  std::vector<BoxDetection> all = detector_(cloud, SweepView{start, length});
   const double perception_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   detections_.clear();
@@ -127,7 +133,9 @@ Sweep3dFlow::Choice Sweep3dFlow::choose() {
     const TopFace f = top_face(d.T_pallet_box, d.size_mm);
     const double tilt = std::acos(std::clamp(f.normal.z(), -1.0, 1.0));
     std::string why;
-    if (rad2deg(tilt) > config_.max_face_tilt_deg)
+    if (!d.free)
+      why = "the detector sees something above it: " + d.not_free_reason;
+    else if (rad2deg(tilt) > config_.max_face_tilt_deg)
       why = fmt("top face tilted %.1f deg > %.1f deg", rad2deg(tilt), config_.max_face_tilt_deg);
     else if (f.short_mm < cell_.gripper.cup_size_mm)
       why = fmt("top face %.0f mm narrower than the %.0f mm cup", f.short_mm,
@@ -181,16 +189,30 @@ NextPick Sweep3dFlow::next_pick() {
     return intervention(std::to_string(config_.max_failures_in_a_row) +
                         " grasps in a row failed: check the boxes and the gripper");
   }
-  // Sweep (unless the image is still valid); when load shows but nothing is verified, sweep
-  // again across the pallet (the other edge directions in the rows), then ask for help.
-  for (int view = 0; !image_valid_ || detections_.empty(); ++view) {
-    if (view > config_.review_sweeps)
+  // The re-used image first, if any; else (or when nothing in it is graspable) sweep, and while
+  // load shows but no box is verified and graspable, sweep again in the other directions, then
+  // ask for help.
+  Choice c;
+  if (image_valid_ && !detections_.empty()) c = choose();
+  const int views = static_cast<int>(config_.view_angles_deg.size());
+  int verified_sweeps = 0;
+  for (int n = 0; c.index < 0; ++n) {
+    if (n >= views) {
+      image_valid_ = false;
       return intervention(
-          fmt("%.0f points above the pallet but no verified box after %.0f "
-              "re-view sweeps",
-              load_points_, config_.review_sweeps));
-    if (view > 0)
-      motion_.note(StepKind::kReview, "no verified box: re-view sweep " + std::to_string(view));
+          verified_sweeps > 0
+              ? fmt("verified boxes but none graspable in %.0f sweeps (every view direction; "
+                    "see the refusals above)",
+                    views)
+              : fmt("%.0f points above the pallet but no verified box in %.0f sweeps (every "
+                    "view direction)",
+                    load_points_, views));
+    }
+    const int view = (first_view_ + n) % views;
+    if (n > 0)
+      motion_.note(StepKind::kReview,
+                   fmt("no graspable verified box: re-view sweep %.0f at %.0f deg", n,
+                       config_.view_angles_deg[static_cast<size_t>(view)]));
     if (!sweep_and_detect(view)) return intervention("sweep poses refused (see the refusal above)");
     if (detections_.empty() && load_points_ < config_.occupied_min_points) {
       empty_ = true;
@@ -198,11 +220,10 @@ NextPick Sweep3dFlow::next_pick() {
       motion_.note(StepKind::kEmpty, "no points above the pallet: pallet empty");
       return PalletEmpty{};
     }
-  }
-  const Choice c = choose();
-  if (c.index < 0) {
-    image_valid_ = false;
-    return intervention("no detected box is graspable (see the refusals above)");
+    if (detections_.empty()) continue;
+    ++verified_sweeps;
+    c = choose();
+    if (c.index >= 0) first_view_ = view;
   }
   outstanding_ = next_id_++;
   outstanding_index_ = c.index;

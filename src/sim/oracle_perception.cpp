@@ -43,7 +43,7 @@ cell::LayerDetector oracle_layer_detector(const Scene& scene, const SimLineScann
 }
 
 cell::SweepDetector oracle_sweep_detector(const Scene& scene, int min_pixels) {
-  return [&scene, min_pixels](const OrganizedCloud& cloud) {
+  return [&scene, min_pixels](const OrganizedCloud& cloud, const cell::SweepView&) {
     std::map<int, int> pixels;
     for (size_t i = 0; i < cloud.label.size(); ++i)
       if (cloud.label[i] > 0 && OrganizedCloud::valid(cloud.points_mm[i]))
@@ -52,7 +52,13 @@ cell::SweepDetector oracle_sweep_detector(const Scene& scene, int min_pixels) {
     for (const auto& [index, n] : pixels) {
       if (n < min_pixels) continue;
       const SceneBox& b = scene.boxes[static_cast<size_t>(index)];
-      out.push_back({b.box.T_world_box, b.box.size_mm, b.model, true, 1.0});
+      cell::BoxDetection d;
+      d.T_pallet_box = b.box.T_world_box;
+      d.size_mm = b.box.size_mm;
+      d.model = b.model;
+      d.verified = true;
+      d.score = 1.0;
+      out.push_back(std::move(d));
     }
     return out;
   };

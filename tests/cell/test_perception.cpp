@@ -9,24 +9,32 @@
 namespace depal::cell {
 namespace {
 
-TEST(SweepDetector, FindsASingleBoxAtItsPoseInTheCellsSweep) {
+// A lone box on the pallet is found by the cell's sweeps at its pose, through the detector's
+// swept-ray model of the sweep that took the image. The carton along x: a carton top (400 x 300)
+// could also be two touching trays whose joint runs across the paper's sweep, where no scan line
+// crosses it; the sweep across the pallet sees that there is none.
+TEST(SweepDetector, FindsALoneBoxAtItsPoseInTheCellsSweeps) {
   const auto models = sim::SceneGenConfig::default_models();
-  sim::Scene scene;
-  sim::SceneBox b;
-  // The tray: a lone carton's top (400 x 300) could also be two touching trays whose joint the
-  // parallel-ray default cannot rule out, so the detector refuses it by design (docs/detect3d.md).
-  b.box.size_mm = models[1].size_mm;
-  b.box.T_world_box = make_pose(Vec3(60, -40, 0.5 * b.box.size_mm.z()),
-                                Quat(Eigen::AngleAxisd(0.4, Vec3::UnitZ())));
-  b.model = models[1].name;
-  scene.boxes.push_back(b);
   const CellConfig c = CellConfig::paper_setup();
-  sim::SimCell cell(c, scene, sim::CellTruth::from(c));
-  Sweep3dFlow flow(c, {}, cell.robot, cell.sweep_scanner, make_sweep_detector(models));
-  const NextPick n = flow.next_pick();
-  ASSERT_TRUE(std::holds_alternative<Grasp>(n));
-  const Iso3 T = c.T_base_pallet.inverse() * std::get<Grasp>(n).T_base_tool;
-  EXPECT_LT((T.translation() - Vec3(60, -40, b.box.size_mm.z())).norm(), 5.0);
+  for (const auto& [model, yaw] : {std::pair{1, 0.2}, std::pair{0, 0.0}}) {
+    sim::Scene scene;
+    sim::SceneBox b;
+    b.box.size_mm = models[static_cast<size_t>(model)].size_mm;
+    b.box.T_world_box = make_pose(Vec3(60, -40, 0.5 * b.box.size_mm.z()),
+                                  Quat(Eigen::AngleAxisd(yaw, Vec3::UnitZ())));
+    b.model = models[static_cast<size_t>(model)].name;
+    scene.boxes.push_back(b);
+    sim::SimCell cell(c, scene, sim::CellTruth::from(c));
+    Sweep3dFlow flow(c, {}, cell.robot, cell.sweep_scanner, make_sweep_detector(models));
+    const NextPick n = flow.next_pick();
+    ASSERT_TRUE(std::holds_alternative<Grasp>(n)) << b.model;
+    const Iso3 T = c.T_base_pallet.inverse() * std::get<Grasp>(n).T_base_tool;
+    // The bar: 5 mm on average, 15 mm at most.
+    EXPECT_LT((T.translation() - Vec3(60, -40, b.box.size_mm.z())).norm(), 10.0) << b.model;
+  }
+}
+
+TEST(SweepDetector, RefusesNoModels) {
   EXPECT_THROW(make_sweep_detector({}), std::invalid_argument);
 }
 

@@ -19,6 +19,13 @@ CellConfig rig_config(const sim::Scene& s) {
   return c;
 }
 
+sim::Scene jumbled_pile(int boxes, std::uint64_t seed) {
+  sim::SceneGenConfig gen;
+  gen.pallet_size_mm = Vec2(1100, 600);
+  gen.jumbled_box_count = boxes;
+  return sim::generate_scene(sim::SceneKind::jumbled, gen, seed);
+}
+
 struct CellRig : sim::SimCell {
   explicit CellRig(const sim::Scene& s)
       : SimCell(rig_config(s), s, sim::CellTruth::from(rig_config(s))) {}
@@ -42,11 +49,8 @@ TEST(Sweep3dFlow, EmptyPalletIsEmpty) {
 }
 
 TEST(Sweep3dFlow, UnloadsJumbledPilesTopDown) {
-  sim::SceneGenConfig gen;
-  gen.pallet_size_mm = Vec2(1100, 600);
-  gen.jumbled_box_count = 8;
   for (std::uint64_t seed : {1u, 2u}) {
-    CellRig rig(sim::generate_scene(sim::SceneKind::jumbled, gen, seed));
+    CellRig rig(jumbled_pile(8, seed));
     const int boxes = static_cast<int>(rig.scene.boxes.size());
     Sweep3dFlow flow(rig.config, {}, rig.robot, rig.scanner, sim::oracle_sweep_detector(rig.scene));
     const auto r = sim::unload(flow, flow.log(), rig.config, rig.robot, rig.gripper, rig.scene);
@@ -91,18 +95,83 @@ TEST(Sweep3dFlow, ResweepsAfterLiftingABoxThatMayHaveHiddenOthers) {
 }
 
 TEST(Sweep3dFlow, UnverifiedDetectionsAreNeverActedOn) {
-  sim::SceneGenConfig gen;
-  gen.pallet_size_mm = Vec2(1100, 600);
-  gen.jumbled_box_count = 3;
-  CellRig rig(sim::generate_scene(sim::SceneKind::jumbled, gen, 5));
-  Sweep3dFlow flow(rig.config, {}, rig.robot, rig.scanner, [&](const OrganizedCloud& c) {
-    auto d = sim::oracle_sweep_detector(rig.scene)(c);
-    for (auto& b : d) b.verified = false;
-    return d;
-  });
+  CellRig rig(jumbled_pile(3, 5));
+  Sweep3dFlow flow(rig.config, {}, rig.robot, rig.scanner,
+                   [&](const OrganizedCloud& c, const SweepView& v) {
+                     auto d = sim::oracle_sweep_detector(rig.scene)(c, v);
+                     for (auto& b : d) b.verified = false;
+                     return d;
+                   });
   const NextPick n = flow.next_pick();
   ASSERT_TRUE(std::holds_alternative<HumanIntervention>(n));
   EXPECT_NE(std::get<HumanIntervention>(n).reason.find("no verified box"), std::string::npos);
+}
+
+// Each sweep hands the detector the view it was taken from (the commanded start pose through
+// the mount), and the flow tries every view direction before asking for help.
+TEST(Sweep3dFlow, TriesEveryViewDirectionAndPassesEachSweepsGeometry) {
+  CellRig rig(jumbled_pile(3, 5));
+  std::vector<SweepView> seen;
+  Sweep3dFlow flow(rig.config, {}, rig.robot, rig.scanner,
+                   [&](const OrganizedCloud&, const SweepView& v) {
+                     seen.push_back(v);
+                     return std::vector<BoxDetection>{};
+                   });
+  const NextPick n = flow.next_pick();
+  ASSERT_TRUE(std::holds_alternative<HumanIntervention>(n));
+  EXPECT_NE(std::get<HumanIntervention>(n).reason.find("no verified box in 4 sweeps"),
+            std::string::npos);
+  const std::vector<double> angles = Sweep3dFlowConfig{}.view_angles_deg;
+  ASSERT_EQ(seen.size(), angles.size());
+  for (size_t k = 0; k < seen.size(); ++k) {
+    const Iso3 start = flow.sweep_start(static_cast<int>(k));
+    EXPECT_TRUE(seen[k].T_pallet_sensor_start.isApprox(start, 1e-9)) << k;
+    EXPECT_DOUBLE_EQ(seen[k].length_mm, flow.sweep_length(static_cast<int>(k)));
+    const double a = deg2rad(angles[k]);
+    EXPECT_LT((seen[k].motion() - Vec3(std::cos(a), std::sin(a), 0)).norm(), 1e-9) << k;
+    // The path runs over the pallet centre and covers the pallet along the motion.
+    EXPECT_LT(std::abs(start.translation().head<2>().dot(Vec2(-std::sin(a), std::cos(a)))), 1e-9);
+    const Vec3 mid = start.translation() + 0.5 * seen[k].length_mm * seen[k].motion();
+    EXPECT_LT(mid.head<2>().norm(), 1e-9);
+  }
+  int reviews = 0;
+  for (const auto& st : flow.log().steps()) reviews += st.kind == StepKind::kReview;
+  EXPECT_EQ(reviews, 3);
+}
+
+// Boxes that only one view direction verifies are picked from that view, and the next cycle
+// starts with it; a box the detector sees covered is never grasped.
+TEST(Sweep3dFlow, PicksFromTheViewThatVerifiesAndNeverGraspsACoveredBox) {
+  CellRig rig(jumbled_pile(4, 3));
+  std::vector<double> view_y;
+  bool covered = false;
+  Sweep3dFlow flow(rig.config, {}, rig.robot, rig.scanner,
+                   [&](const OrganizedCloud& c, const SweepView& v) {
+                     view_y.push_back(v.motion().y());
+                     auto d = sim::oracle_sweep_detector(rig.scene)(c, v);
+                     if (std::abs(v.motion().y() - 1.0) > 1e-9) d.clear();  // only across
+                     for (auto& b : d) {
+                       b.free = !covered;
+                       b.not_free_reason = "points above it";
+                     }
+                     return d;
+                   });
+  const NextPick first = flow.next_pick();
+  ASSERT_TRUE(std::holds_alternative<Grasp>(first));
+  ASSERT_EQ(view_y.size(), 2u);  // along x (nothing), then across
+  EXPECT_NEAR(view_y[1], 1.0, 1e-9);
+  flow.report_result(std::get<Grasp>(first).id, false, 0.0);  // failed: re-sweep
+  covered = true;
+  view_y.clear();
+  const NextPick second = flow.next_pick();
+  ASSERT_TRUE(std::holds_alternative<HumanIntervention>(second));
+  EXPECT_NE(std::get<HumanIntervention>(second).reason.find("none graspable"), std::string::npos);
+  ASSERT_EQ(view_y.size(), 4u);
+  EXPECT_NEAR(view_y[0], 1.0, 1e-9);  // the view that verified last goes first
+  bool said = false;
+  for (const auto& st : flow.log().steps())
+    said = said || st.detail.find("sees something above it") != std::string::npos;
+  EXPECT_TRUE(said);
 }
 
 }  // namespace

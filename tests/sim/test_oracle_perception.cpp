@@ -55,7 +55,7 @@ TEST(OraclePerception, SweepSeesLabelledBoxesOnly) {
   for (int i = 0; i < 250; ++i) cloud.label[static_cast<size_t>(i)] = 2;    // box 1
   for (int i = 250; i < 300; ++i) cloud.label[static_cast<size_t>(i)] = 1;  // box 0: too few
   const Scene s = two_boxes_in_a_row();
-  const auto d = oracle_sweep_detector(s)(cloud);
+  const auto d = oracle_sweep_detector(s)(cloud, cell::SweepView{});
   ASSERT_EQ(d.size(), 1u);
   EXPECT_TRUE(d[0].verified);
   EXPECT_TRUE(d[0].T_pallet_box.isApprox(s.boxes[1].box.T_world_box));

@@ -21,8 +21,9 @@ LayerDetector make_layer_detector(
         algo::LayerScanConfig::for_method(algo::SegmentationMethod::kRobust));
 
 /// The paper 000 pipeline with the swept-LMS settings (algo::Detect3dConfig::sweep()) over the
-/// given models; every box it returns has passed its verification. The cloud is in the pallet
-/// frame (z up), as the SweepScanner delivers it.
+/// given models, its rays those of the sweep that took the image (SensorRays::swept from the
+/// view's start along its motion); every box it returns has passed its verification. The cloud
+/// is in the pallet frame (z up), as the SweepScanner delivers it.
 SweepDetector make_sweep_detector(const std::vector<algo::BoxModel>& models);
 
 }  // namespace depal::cell

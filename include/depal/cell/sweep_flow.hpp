@@ -24,10 +24,25 @@ struct BoxDetection {
   Vec3 size_mm = Vec3::Zero();           ///< full edge lengths along the box axes
   std::string model;
   bool verified = false;  ///< passed the detector's verification: only these are acted on
+  /// The detector saw nothing above the grasp face (no occluding points in front of it); a
+  /// covered box is never grasped, whatever else lies on it.
+  bool free = true;
+  std::string not_free_reason;  ///< the detector's why, when !free
   double score = 0.0;
 };
 
-using SweepDetector = std::function<std::vector<BoxDetection>(const OrganizedCloud& cloud_pallet)>;
+/// The sweep an image came from, as the cell believes it (pallet frame, the commanded poses
+/// through the calibrated mount): the sensor pose at the first scan line, from which the sensor
+/// moved length_mm along its z axis. The detector's ray tests need it: the ray to a point starts
+/// on this path, in the scan plane through the point.
+struct SweepView {
+  Iso3 T_pallet_sensor_start = Iso3::Identity();
+  double length_mm = 0.0;
+  Vec3 motion() const { return T_pallet_sensor_start.linear().col(2); }
+};
+
+using SweepDetector = std::function<std::vector<BoxDetection>(const OrganizedCloud& cloud_pallet,
+                                                              const SweepView& view)>;
 
 struct Sweep3dFlowConfig {
   double max_face_tilt_deg = 15.0;  ///< top faces tilted more are not grasped
@@ -42,7 +57,12 @@ struct Sweep3dFlowConfig {
   int occupied_min_points = 20;    ///< ... and fewer of them than this is an empty pallet
   double sweep_margin_mm = 100.0;  ///< the sweep starts/ends this far beyond the pallet ends
   int max_failures_in_a_row = 2;
-  int review_sweeps = 1;  ///< extra sweeps when load shows but no box is verified
+  /// Sweep directions (deg from the pallet's +x, in its x-y plane, through its centre) tried in
+  /// turn while load shows but no box is verified, before asking for help: the paper's sweep
+  /// along the length, then across it and along the two diagonals. The detector sees a box
+  /// differently from each (which sides its scan lines cross, where the occlusion shadows fall).
+  /// After a pick the view that last found boxes goes first.
+  std::vector<double> view_angles_deg{0.0, 90.0, 45.0, -45.0};
 };
 
 class Sweep3dFlow : public PickService {
@@ -54,9 +74,11 @@ class Sweep3dFlow : public PickService {
   void report_result(std::uint64_t id, bool ok, std::optional<double> vacuum_kpa) override;
   PickCounters status() const override { return counters_; }
   const FlowLog& log() const { return log_; }
-  /// Sensor pose (pallet frame) at the start of sweep `view`: x_s down, z_s along +x (even
-  /// views, the paper's sweep along the length) or +y (odd views: re-view sweeps across).
+  /// Sensor pose (pallet frame) at the start of sweep `view` (index into view_angles_deg):
+  /// x_s down, z_s (the motion) at the view's angle, the path over the pallet centre, starting
+  /// sweep_margin_mm before the pallet's extent along the motion.
   Iso3 sweep_start(int view = 0) const;
+  /// The pallet's extent along the view's motion plus the margins at both ends.
   double sweep_length(int view = 0) const;
 
  private:
@@ -64,6 +86,7 @@ class Sweep3dFlow : public PickService {
     int index = -1;
     Iso3 T_pallet_grasp = Iso3::Identity();
   };
+  Vec3 view_motion(int view) const;
   bool sweep_and_detect(int view);
   Choice choose();
   NextPick intervention(std::string reason);
@@ -84,6 +107,7 @@ class Sweep3dFlow : public PickService {
   std::optional<std::uint64_t> outstanding_;
   int outstanding_index_ = -1;
   int failures_in_a_row_ = 0;
+  int first_view_ = 0;  ///< the view whose sweep last found verified boxes
 };
 
 /// Top-face centre, outward normal and the long horizontal axis of a detected box (pallet frame)
