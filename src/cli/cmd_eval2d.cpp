@@ -31,14 +31,22 @@ void print_table(const sim::CornerEvalResult& paper, const sim::CornerEvalResult
   row("MS-GT corner distance (mm)", paper.distance_mm, robust.distance_mm);
   std::printf("%-34s %17.2f   %17.2f\n", "max corner distance (mm)", paper.max_distance_mm,
               robust.max_distance_mm);
-  std::printf("%-34s %16.2f%%   %16.2f%%\n", "recall", 100.0 * paper.recall(), 100.0 * robust.recall());
-  std::printf("%-34s %16.2f%%   %16.2f%%\n", "false corners (of reported)", 100.0 * paper.false_rate(),
-              100.0 * robust.false_rate());
-  std::printf("%-34s %8d/%-8d   %8d/%-8d\n", "found / truth corners", paper.matched,
+  std::printf("%-34s %16.2f%%   %16.2f%%\n", "recall", 100.0 * paper.recall(),
+              100.0 * robust.recall());
+  std::printf("%-34s %16.2f%%   %16.2f%%\n", "false corners (of reported)",
+              100.0 * paper.false_rate(), 100.0 * robust.false_rate());
+  const auto count = [&](const char* name, int p, int r) {
+    std::printf("%-34s %17d   %17d\n", name, p, r);
+  };
+  std::printf("%-34s %8d/%-8d   %8d/%-8d\n", "found / counted truth corners", paper.matched,
               paper.truth_corners, robust.matched, robust.truth_corners);
-  std::printf("%-34s %17d   %17d\n", "false / reported corners", paper.false_corners, robust.false_corners);
-  std::printf("%-34s %17d   %17d\n", "don't-care truth corners", paper.dont_care, robust.dont_care);
-  std::printf("%-34s %17d   %17d\n", "reported, matching don't-care", paper.ignored, robust.ignored);
+  count("false / reported corners", paper.false_corners, robust.false_corners);
+  count("  of which on a short-side corner", paper.false_short_side, robust.false_short_side);
+  count("excluded: short side (not corners)", paper.short_side, robust.short_side);
+  count("excluded: side < min beams", paper.few_beams, robust.few_beams);
+  count("excluded: boundary band", paper.boundary_band, robust.boundary_band);
+  count("reported on side < min beams", paper.ignored_few_beams, robust.ignored_few_beams);
+  count("reported on boundary band", paper.ignored_boundary_band, robust.ignored_boundary_band);
 }
 
 const bool registered = register_command(
@@ -55,11 +63,11 @@ const bool registered = register_command(
         set.seed = opt->seed;
         set.count = opt->count;
         const auto paper_cfg = algo::LayerScanConfig::for_method(algo::SegmentationMethod::kPaper);
-        const auto robust_cfg = algo::LayerScanConfig::for_method(algo::SegmentationMethod::kRobust);
+        const auto robust_cfg =
+            algo::LayerScanConfig::for_method(algo::SegmentationMethod::kRobust);
         sim::CornerEvalConfig strict;
         strict.boundary_band_mm = 0.0;
         strict.min_beams = 0;
-        strict.max_incidence_deg = 90.0;
         sim::CornerEvaluator paper, robust, paper_strict(strict), robust_strict(strict);
         algo::ScanLineWorkspace ws;
         algo::LayerScanResult rp, rr;
@@ -73,19 +81,22 @@ const bool registered = register_command(
           robust_strict.add(s.corners, rr.corners);
         }
         if (opt->json) {
-          std::cout << io::eval2d_json(set, sim::CornerEvalConfig{}, paper.result(), robust.result(),
-                                       paper_strict.result(), robust_strict.result())
+          std::cout << io::eval2d_json(set, sim::CornerEvalConfig{}, paper.result(),
+                                       robust.result(), paper_strict.result(),
+                                       robust_strict.result())
                            .dump(2)
                     << "\n";
         } else {
+          const sim::CornerEvalConfig e;
           std::printf(
-              "eval2d: %d simulated LMS200 layer scans (seed %llu); don't care: shorter side within "
-              "%.0f mm of %.0f mm, a side hit by < %d beams or seen at > %.0f deg incidence\n",
-              set.count, static_cast<unsigned long long>(set.seed),
-              sim::CornerEvalConfig{}.boundary_band_mm, sim::CornerEvalConfig{}.min_seen_mm,
-              sim::CornerEvalConfig{}.min_beams, sim::CornerEvalConfig{}.max_incidence_deg);
+              "eval2d: %d simulated LMS200 layer scans (seed %llu); counted: truth corners with "
+              "both sides seen >= %.0f mm + %.0f mm by >= %d observing beams each; don't care: a "
+              "side within %.0f mm of %.0f mm or observed by < %d beams\n",
+              set.count, static_cast<unsigned long long>(set.seed), e.min_seen_mm,
+              e.boundary_band_mm, e.min_beams, e.boundary_band_mm, e.min_seen_mm, e.min_beams);
           print_table(paper.result(), robust.result());
-          std::printf("\nstrict (no don't-care corners):\n");
+          std::printf(
+              "\nstrict (no don't-care corners: every corner with both sides seen >= 60 mm):\n");
           print_table(paper_strict.result(), robust_strict.result());
         }
         return kExitOk;

@@ -10,8 +10,12 @@ namespace {
 
 using nlohmann::json;
 
-json xy(const Vec2& p) { return json::array({p.x(), p.y()}); }
-json xyz(const Vec3& p) { return json::array({p.x(), p.y(), p.z()}); }
+json xy(const Vec2& p) {
+  return json::array({p.x(), p.y()});
+}
+json xyz(const Vec3& p) {
+  return json::array({p.x(), p.y(), p.z()});
+}
 
 json stat_json(const sim::ErrorStat& s) {
   return {{"mean", s.mean}, {"std", s.stddev}, {"count", s.count}};
@@ -23,8 +27,15 @@ json eval_json(const sim::CornerEvalResult& r) {
           {"reported_corners", r.detected},
           {"found", r.matched},
           {"false_corners", r.false_corners},
-          {"ignored", r.ignored},
-          {"dont_care_truth", r.dont_care},
+          {"false_short_side", r.false_short_side},
+          {"ignored", r.ignored()},
+          {"dont_care_truth", r.dont_care()},
+          {"excluded_truth",
+           {{"short_side", r.short_side},
+            {"few_beams", r.few_beams},
+            {"boundary_band", r.boundary_band}}},
+          {"ignored_detections",
+           {{"few_beams", r.ignored_few_beams}, {"boundary_band", r.ignored_boundary_band}}},
           {"recall", r.recall()},
           {"false_rate", r.false_rate()},
           {"magnitude_error_deg", stat_json(r.magnitude_deg)},
@@ -60,16 +71,17 @@ json scan2d_result_json(const algo::LayerScanResult& r, algo::SegmentationMethod
   for (const auto& c : r.corners) corners.push_back(corner_json(c));
   json segments = json::array();
   for (const auto& s : r.segmentation.segments) {
-    segments.push_back({{"first_beam", r.beam_index[static_cast<size_t>(s.first)]},
-                        {"last_beam", r.beam_index[static_cast<size_t>(s.last)]},
-                        {"start_mm", xy(s.start)},
-                        {"end_mm", xy(s.end)},
-                        {"normal", xy(s.line.normal)},
-                        {"offset_mm", s.line.offset},
-                        {"direction_deg", rad2deg(std::atan2(s.line.direction.y(), s.line.direction.x()))},
-                        {"length_mm", s.length_mm()},
-                        {"support", s.support},
-                        {"rms_mm", s.line.rms}});
+    segments.push_back(
+        {{"first_beam", r.beam_index[static_cast<size_t>(s.first)]},
+         {"last_beam", r.beam_index[static_cast<size_t>(s.last)]},
+         {"start_mm", xy(s.start)},
+         {"end_mm", xy(s.end)},
+         {"normal", xy(s.line.normal)},
+         {"offset_mm", s.line.offset},
+         {"direction_deg", rad2deg(std::atan2(s.line.direction.y(), s.line.direction.x()))},
+         {"length_mm", s.length_mm()},
+         {"support", s.support},
+         {"rms_mm", s.line.rms}});
   }
   const auto& t = r.segmentation.timing;
   json out = {{"method", method_name(method)},
@@ -88,13 +100,14 @@ json scan2d_result_json(const algo::LayerScanResult& r, algo::SegmentationMethod
   if (grasps) {
     json g = json::array();
     for (const auto& p : *grasps) {
-      json plan = {{"grasp_a_mm", xyz(p.grasp_a_sensor)},
-                   {"grasp_b_mm", xyz(p.grasp_b_sensor)},
-                   {"test_mm", xyz(p.test_sensor)},
-                   {"test_possible", p.test_possible},
-                   {"case", p.known_case ? (*p.known_case == algo::GraspCase::kA ? "A" : "B") : "unknown"},
-                   {"case_reason", p.case_reason},
-                   {"T_sensor_corner", to_row_major(p.T_sensor_corner)}};
+      json plan = {
+          {"grasp_a_mm", xyz(p.grasp_a_sensor)},
+          {"grasp_b_mm", xyz(p.grasp_b_sensor)},
+          {"test_mm", xyz(p.test_sensor)},
+          {"test_possible", p.test_possible},
+          {"case", p.known_case ? (*p.known_case == algo::GraspCase::kA ? "A" : "B") : "unknown"},
+          {"case_reason", p.case_reason},
+          {"T_sensor_corner", to_row_major(p.T_sensor_corner)}};
       g.push_back(plan);
     }
     out["grasps"] = g;
@@ -109,6 +122,7 @@ json layer_sample_json(const sim::LayerScanSample& s, const std::string& scan_fi
                        {"y_mm", c.position_sensor.y()},
                        {"sides_deg", json::array({rad2deg(c.side_rad[0]), rad2deg(c.side_rad[1])})},
                        {"magnitude_deg", 90.0},
+                       {"visible_mm", json::array({c.visible_mm[0], c.visible_mm[1]})},
                        {"seen_mm", json::array({c.seen_mm[0], c.seen_mm[1]})},
                        {"beams", json::array({c.beams[0], c.beams[1]})},
                        {"box", c.box}});
@@ -139,7 +153,6 @@ json eval2d_json(const sim::LayerScanSetConfig& set, const sim::CornerEvalConfig
           {"min_seen_mm", eval.min_seen_mm},
           {"boundary_band_mm", eval.boundary_band_mm},
           {"min_beams", eval.min_beams},
-          {"max_incidence_deg", eval.max_incidence_deg},
           {"paper", eval_json(paper)},
           {"robust", eval_json(robust)},
           {"strict", {{"paper", eval_json(paper_strict)}, {"robust", eval_json(robust_strict)}}}};

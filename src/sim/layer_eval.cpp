@@ -28,34 +28,40 @@ double orientation_error(const TruthCorner& t, const algo::Corner& d) {
   return 0.5 * std::min(straight, crossed);
 }
 
-/// Largest incidence (rad) of the two sides: the angle between a side's normal and the beam
-/// from the sensor (origin) to the middle of its seen part.
-double max_incidence(const TruthCorner& t) {
-  double worst = 0.0;
-  for (size_t s = 0; s < 2; ++s) {
-    const Vec2 d(std::cos(t.side_rad[s]), std::sin(t.side_rad[s]));
-    const Vec2 mid = t.position_sensor + 0.5 * t.seen_mm[s] * d;
-    const double sin_inc = std::abs(d.dot(mid.normalized()));  // beam . side = sin(incidence)
-    worst = std::max(worst, std::asin(std::min(1.0, sin_inc)));
-  }
-  return worst;
-}
-
 }  // namespace
+
+TruthClass CornerEvaluator::classify(const TruthCorner& t) const {
+  const double lo = config_.min_seen_mm - config_.boundary_band_mm;
+  const double hi = config_.min_seen_mm + config_.boundary_band_mm;
+  if (std::min(t.visible_mm[0], t.visible_mm[1]) < lo) return TruthClass::kShortSide;
+  if (t.min_beams() < config_.min_beams) return TruthClass::kFewBeams;
+  if (t.min_seen_mm() < lo) return TruthClass::kShortSide;
+  if (t.min_seen_mm() < hi) return TruthClass::kBoundaryBand;
+  return TruthClass::kCounted;
+}
 
 void CornerEvaluator::add(const std::vector<TruthCorner>& truth,
                           const std::vector<algo::Corner>& detected) {
   ++counts_.scans;
   counts_.detected += static_cast<int>(detected.size());
-  const double lo = config_.min_seen_mm - config_.boundary_band_mm;
-  const double hi = config_.min_seen_mm + config_.boundary_band_mm;
-  const auto required = [&](const TruthCorner& t) {
-    return t.min_seen_mm() >= hi && t.min_beams() >= config_.min_beams &&
-           max_incidence(t) <= deg2rad(config_.max_incidence_deg);
-  };
+  std::vector<TruthClass> cls;
+  cls.reserve(truth.size());
   for (const auto& t : truth) {
-    if (required(t)) ++counts_.truth_corners;
-    else if (t.min_seen_mm() >= lo) ++counts_.dont_care;
+    cls.push_back(classify(t));
+    switch (cls.back()) {
+      case TruthClass::kShortSide:
+        ++counts_.short_side;
+        break;
+      case TruthClass::kFewBeams:
+        ++counts_.few_beams;
+        break;
+      case TruthClass::kBoundaryBand:
+        ++counts_.boundary_band;
+        break;
+      case TruthClass::kCounted:
+        ++counts_.truth_corners;
+        break;
+    }
   }
   // Greedy one-to-one matching, closest pairs first.
   std::vector<std::pair<double, std::pair<size_t, size_t>>> pairs;
@@ -70,15 +76,21 @@ void CornerEvaluator::add(const std::vector<TruthCorner>& truth,
     const auto [i, j] = ij;
     if (det_used[i] || truth_used[j]) continue;
     det_used[i] = truth_used[j] = true;
+    switch (cls[j]) {
+      case TruthClass::kShortSide:  // a real corner, but not one with both sides seen
+        ++counts_.false_corners;
+        ++counts_.false_short_side;
+        continue;
+      case TruthClass::kFewBeams:
+        ++counts_.ignored_few_beams;
+        continue;
+      case TruthClass::kBoundaryBand:
+        ++counts_.ignored_boundary_band;
+        continue;
+      case TruthClass::kCounted:
+        break;
+    }
     const TruthCorner& t = truth[j];
-    if (t.min_seen_mm() < lo) {
-      ++counts_.false_corners;  // a real corner, but not one with both sides seen long enough
-      continue;
-    }
-    if (!required(t)) {
-      ++counts_.ignored;
-      continue;
-    }
     ++counts_.matched;
     const algo::Corner& c = detected[i];
     magnitude_.push_back(std::abs(rad2deg(c.magnitude_rad) - 90.0));

@@ -170,18 +170,36 @@ Iso3 layer_sensor_pose(const Pallet& pallet, int corner, double distance_mm, dou
 }
 
 std::vector<TruthCorner> visible_corners(const Scene& scene, int first_box, int end_box,
-                                         const Iso3& T_world_sensor, const LmsConfig& lms) {
+                                         const Iso3& T_world_sensor, const LmsConfig& lms,
+                                         const PolarScan* returns) {
+  if (returns && returns->beams.size() != static_cast<size_t>(lms.beam_count))
+    throw std::invalid_argument("visible_corners: the scan's beam count differs from lms");
   std::vector<TruthCorner> out;
   const Iso3 T_sensor_world = T_world_sensor.inverse();
   const Vec3 origin = T_world_sensor.translation();
   const double z = origin.z();
-  // Where the beams' central rays end (box index and point), for counting beams per side.
+  // Observing beams (box index and central-ray end point): a return, and every footprint
+  // sub-ray that hits something hits the same box, so the range measures that box alone.
   std::vector<std::pair<int, Vec3>> beam_hits;
+  const int k = lms.footprint_samples;
   for (int i = 0; i < lms.beam_count; ++i) {
+    if (returns && !returns->beams[static_cast<size_t>(i)].valid()) continue;
     const double a = deg2rad(lms.start_angle_deg + i * lms.step_deg);
-    const Vec3 dir = T_world_sensor.linear() * Vec3(std::cos(a), std::sin(a), 0.0);
+    const auto ray = [&](double off) -> Vec3 {
+      return T_world_sensor.linear() * Vec3(std::cos(a + off), std::sin(a + off), 0.0);
+    };
+    const Vec3 dir = ray(0.0);
     const auto hit = raycast(scene, origin, dir, lms.max_range_mm);
-    if (hit && hit->distance_mm >= lms.min_range_mm)
+    if (!hit || hit->distance_mm < lms.min_range_mm) continue;
+    int hits = 0;
+    bool clean = true;
+    for (int sub = 0; sub < k && clean; ++sub) {
+      const auto h = raycast(scene, origin, ray(lms.footprint_offset_rad(sub)), lms.max_range_mm);
+      if (!h) continue;
+      ++hits;
+      clean = h->what == hit->what;
+    }
+    if (clean && hits >= lms.min_return_fraction * k)
       beam_hits.emplace_back(hit->what, origin + hit->distance_mm * dir);
   }
   for (int bi = first_box; bi < end_box; ++bi) {
@@ -191,8 +209,8 @@ std::vector<TruthCorner> visible_corners(const Scene& scene, int first_box, int 
     const Vec3 c = box.centre(), h = box.half();
     if (std::abs(z - c.z()) >= h.z()) continue;  // the scan plane misses this box
     const Vec3 ex = box.T_world_box.linear().col(0), ey = box.T_world_box.linear().col(1);
-    for (int k = 0; k < 4; ++k) {
-      const double sx = (k & 1) ? 1.0 : -1.0, sy = (k & 2) ? 1.0 : -1.0;
+    for (int corner = 0; corner < 4; ++corner) {
+      const double sx = (corner & 1) ? 1.0 : -1.0, sy = (corner & 2) ? 1.0 : -1.0;
       Vec3 q = c + sx * h.x() * ex + sy * h.y() * ey;
       q.z() = z;
       const Vec3 to_sensor = origin - q;
@@ -204,24 +222,24 @@ std::vector<TruthCorner> visible_corners(const Scene& scene, int first_box, int 
       tc.position_sensor = (T_sensor_world * q).head<2>();
       const std::array<Vec3, 2> dirs{-sx * ex, -sy * ey};
       const std::array<double, 2> lengths{2.0 * h.x(), 2.0 * h.y()};
-      for (int s = 0; s < 2; ++s) {
-        const Vec3 d_sensor = T_sensor_world.linear() * dirs[static_cast<size_t>(s)];
-        tc.side_rad[static_cast<size_t>(s)] = std::atan2(d_sensor.y(), d_sensor.x());
-        double seen = 0.0;
+      for (size_t s = 0; s < 2; ++s) {
+        const Vec3& dir = dirs[s];
+        const Vec3 d_sensor = T_sensor_world.linear() * dir;
+        tc.side_rad[s] = std::atan2(d_sensor.y(), d_sensor.x());
+        double visible = 0.0;
         // 1 mm steps, stopping at the first occluded or out-of-view point.
-        for (double t = 1.0; t <= lengths[static_cast<size_t>(s)]; t += 1.0) {
-          if (!side_point_visible(scene, origin, q + t * dirs[static_cast<size_t>(s)],
-                                  T_sensor_world, lms))
-            break;
-          seen = t;
+        for (double t = 1.0; t <= lengths[s]; t += 1.0) {
+          if (!side_point_visible(scene, origin, q + t * dir, T_sensor_world, lms)) break;
+          visible = t;
         }
-        tc.seen_mm[static_cast<size_t>(s)] = seen;
-        const Vec3& dir = dirs[static_cast<size_t>(s)];
+        tc.visible_mm[s] = visible;
         for (const auto& [what, p] : beam_hits) {
           const Vec3 v = p - q;
           const double along = v.dot(dir);
-          if (what == bi && along >= 0.0 && along <= seen && (v - along * dir).norm() < 0.5)
-            ++tc.beams[static_cast<size_t>(s)];
+          if (what != bi || along < 0.0 || along > visible || (v - along * dir).norm() >= 0.5)
+            continue;
+          ++tc.beams[s];
+          tc.seen_mm[s] = std::max(tc.seen_mm[s], along);
         }
       }
       out.push_back(tc);
@@ -287,7 +305,8 @@ LayerScanSample simulate_layer_scan(const LayerScanSetConfig& config, int index)
   lms.seed = s.seed;
   LmsScanner scanner(lms);
   s.scan = scanner.scan(s.scene, s.T_world_sensor);
-  s.corners = visible_corners(s.scene, s.top_layer_first, s.top_layer_end, s.T_world_sensor, lms);
+  s.corners =
+      visible_corners(s.scene, s.top_layer_first, s.top_layer_end, s.T_world_sensor, lms, &s.scan);
   return s;
 }
 

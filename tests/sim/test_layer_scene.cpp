@@ -69,22 +69,39 @@ TEST(LayerScene, SensorPoseOfThePaper) {
   EXPECT_NEAR(T.linear().col(2).z(), 1.0, 1e-12);
 }
 
-TEST(LayerScene, VisibleCornersOfOneBoxAndOcclusion) {
+/// A 300 x 200 x 150 box at the origin, and a sensor 600 mm outside its (+x, +y) corner on the
+/// bisector, looking at it, in the box's mid plane.
+Scene one_box() {
   Scene s;
   SceneBox b;
   b.box.size_mm = Vec3(300, 200, 150);
   b.box.T_world_box.translation() = Vec3(0, 0, 75);
   s.boxes.push_back(b);
+  return s;
+}
+
+Iso3 facing_one_box() {
   Iso3 T = Iso3::Identity();
   T.linear() = rot_z(deg2rad(-135.0));
   T.translation() = Vec3(150, 100, 75) + 600.0 * Vec3(1, 1, 0).normalized();
+  return T;
+}
+
+TEST(LayerScene, VisibleCornersOfOneBoxAndOcclusion) {
+  Scene s = one_box();
+  const Iso3 T = facing_one_box();
   const LmsConfig lms;
   auto corners = visible_corners(s, 0, 1, T, lms);
   ASSERT_EQ(corners.size(), 1u);  // only the convex corner facing the sensor
   const TruthCorner& c = corners[0];
   EXPECT_NEAR((c.position_sensor - Vec2(600, 0)).norm(), 0.0, 1e-9);
-  EXPECT_NEAR(std::max(c.seen_mm[0], c.seen_mm[1]), 300.0, 1.0);
-  EXPECT_NEAR(std::min(c.seen_mm[0], c.seen_mm[1]), 200.0, 1.0);
+  EXPECT_NEAR(std::max(c.visible_mm[0], c.visible_mm[1]), 300.0, 1.0);
+  EXPECT_NEAR(std::min(c.visible_mm[0], c.visible_mm[1]), 200.0, 1.0);
+  // Seen up to the last observing beam: within one beam spacing (< 5 mm here) of the end.
+  for (size_t k = 0; k < 2; ++k) {
+    EXPECT_LE(c.seen_mm[k], c.visible_mm[k]);
+    EXPECT_GT(c.seen_mm[k], c.visible_mm[k] - 5.0);
+  }
   EXPECT_GT(c.min_beams(), 30);
   const double a = rad2deg(c.side_rad[0]), d = rad2deg(c.side_rad[1]);
   EXPECT_NEAR(std::abs(a), 45.0, 1e-9);
@@ -98,6 +115,42 @@ TEST(LayerScene, VisibleCornersOfOneBoxAndOcclusion) {
   corners = visible_corners(s, 0, 1, T, lms);
   ASSERT_EQ(corners.size(), 1u);
   EXPECT_LT(std::max(corners[0].seen_mm[0], corners[0].seen_mm[1]), 220.0);
+}
+
+TEST(LayerScene, SeenSidesCountOnlyCleanReturns) {
+  Scene s = one_box();
+  const Iso3 T = facing_one_box();
+  LmsConfig lms;
+  lms.beam_divergence_deg = 1.0;  // a footprint of 4 beam steps: the last beams straddle the end
+  const auto alone = visible_corners(s, 0, 1, T, lms);
+  ASSERT_EQ(alone.size(), 1u);
+  // A wall behind the box: the beams straddling the box's outline are mixed pixels and observe
+  // nothing, so each side is seen shorter, by about two beam spacings (< 20 mm here).
+  SceneBox wall;
+  wall.box.size_mm = Vec3(50, 3000, 400);
+  wall.box.T_world_box.linear() = rot_z(deg2rad(45.0));
+  wall.box.T_world_box.translation() = Vec3(-400, -400, 75);
+  s.boxes.push_back(wall);
+  const auto walled = visible_corners(s, 0, 1, T, lms);
+  ASSERT_EQ(walled.size(), 1u);
+  for (size_t k = 0; k < 2; ++k) {
+    EXPECT_DOUBLE_EQ(walled[0].visible_mm[k], alone[0].visible_mm[k]);
+    EXPECT_LT(walled[0].seen_mm[k], alone[0].seen_mm[k]);
+    EXPECT_GT(walled[0].seen_mm[k], alone[0].seen_mm[k] - 20.0);
+    EXPECT_LT(walled[0].beams[k], alone[0].beams[k]);
+  }
+  // Beams without a return observe nothing.
+  LmsScanner scanner(lms);
+  PolarScan scan = scanner.scan(s, T);
+  const auto with_scan = visible_corners(s, 0, 1, T, lms, &scan);
+  EXPECT_EQ(with_scan[0].beams, walled[0].beams);
+  for (auto& beam : scan.beams) beam.range_mm = std::nan("");
+  const auto dark = visible_corners(s, 0, 1, T, lms, &scan);
+  ASSERT_EQ(dark.size(), 1u);
+  EXPECT_EQ(dark[0].min_beams(), 0);
+  EXPECT_EQ(dark[0].min_seen_mm(), 0.0);
+  scan.beams.pop_back();
+  EXPECT_THROW(visible_corners(s, 0, 1, T, lms, &scan), std::invalid_argument);
 }
 
 TEST(LayerScene, NeverThePapersBoxSizes) {

@@ -25,10 +25,10 @@ struct LayeredPalletConfig {
   Vec3 box_size_mm{320.0, 240.0, 120.0};  ///< L, W, H of every box (full edge lengths)
   int layers = 3;                         ///< number of layers (>= 1)
   LayerPattern pattern = LayerPattern::kGrid;
-  double gap_min_mm = 2.0;   ///< gap between neighbouring grid boxes, drawn per layer
+  double gap_min_mm = 2.0;  ///< gap between neighbouring grid boxes, drawn per layer
   double gap_max_mm = 25.0;
-  double yaw_jitter_deg = 2.0;     ///< per-box yaw noise around the layer yaw (kGrid)
-  double position_jitter_mm = 3.0; ///< per-box position noise (kGrid)
+  double yaw_jitter_deg = 2.0;      ///< per-box yaw noise around the layer yaw (kGrid)
+  double position_jitter_mm = 3.0;  ///< per-box position noise (kGrid)
   /// Fraction of the top layer's boxes removed at random (a partly unloaded layer), in [0, 1).
   double top_removed_fraction = 0.3;
   int scattered_boxes = 6;  ///< boxes attempted per layer with kScattered
@@ -47,11 +47,17 @@ Scene make_layered_pallet(const LayeredPalletConfig& config, std::uint64_t seed,
 struct TruthCorner {
   Vec2 position_sensor = Vec2::Zero();  ///< mm, sensor frame
   std::array<double, 2> side_rad{};     ///< directions (atan2, sensor frame) along each side
-  std::array<double, 2> seen_mm{};      ///< unoccluded length of each side from the corner
-  /// Central rays of the scanner's beams that hit each side within its seen length: a side at
-  /// grazing incidence can be "seen" over a long length by very few beams.
+  /// Unoccluded length of each side from the corner inside the field of view and range (ideal
+  /// geometry: central rays sampled every 1 mm along the side, up to the first hidden point).
+  std::array<double, 2> visible_mm{};
+  /// Length of each side from the corner that the scanner observes: up to the farthest
+  /// observing beam (see `beams`) within visible_mm; 0 when no beam observes the side. This is
+  /// the "seen" of the corner contract (both sides seen over at least 60 mm).
+  std::array<double, 2> seen_mm{};
+  /// Beams observing each side: the central ray hits the side within visible_mm, the beam
+  /// returned, and every footprint sub-ray that hits something hits this box (no mixed pixel).
   std::array<int, 2> beams{};
-  int box = -1;                         ///< index into Scene::boxes
+  int box = -1;  ///< index into Scene::boxes
   double min_seen_mm() const { return std::min(seen_mm[0], seen_mm[1]); }
   int min_beams() const { return std::min(beams[0], beams[1]); }
 };
@@ -64,9 +70,12 @@ Iso3 layer_sensor_pose(const Pallet& pallet, int corner, double distance_mm, dou
 
 /// Truth corners of the boxes [first_box, end_box) cut by the scan plane, seen from
 /// T_world_sensor within the scanner's field of view and range; occlusion by every present box
-/// is taken into account (sides sampled every 1 mm along the ideal central rays).
+/// is taken into account. `returns`: the scan actually taken there (a beam without a return
+/// observes nothing, e.g. a dropout); nullptr = every beam whose footprint returns energy
+/// (LmsConfig::min_return_fraction) and whose range is within limits returns.
 std::vector<TruthCorner> visible_corners(const Scene& scene, int first_box, int end_box,
-                                         const Iso3& T_world_sensor, const LmsConfig& lms);
+                                         const Iso3& T_world_sensor, const LmsConfig& lms,
+                                         const PolarScan* returns = nullptr);
 
 /// One simulated layer scan with everything used to make it.
 struct LayerScanSample {
@@ -88,13 +97,13 @@ struct LayerScanSetConfig {
   std::uint64_t seed = 1;
   int count = 500;
   LmsConfig lms = LmsConfig::lms200_paper();
-  Vec2 length_range_mm{220.0, 480.0};  ///< box L drawn uniformly (W and H relative to it)
+  Vec2 length_range_mm{220.0, 480.0};    ///< box L drawn uniformly (W and H relative to it)
   Vec2 distance_range_mm{250.0, 450.0};  ///< sensor distance from the pallet corner
   double yaw_offset_max_deg = 10.0;      ///< sensor yaw around the bisector
   /// Per-box yaw noise of grid layers (std dev, deg) drawn per sample in [0, this]: from neat
   /// layers to sloppy ones.
   double yaw_jitter_max_deg = 1.5;
-  double scattered_fraction = 0.25;      ///< share of samples with LayerPattern::kScattered
+  double scattered_fraction = 0.25;  ///< share of samples with LayerPattern::kScattered
   /// Share of samples with a wall behind the pallet (0.2-1.5 m behind it): its returns make
   /// mixed pixels at the layer's outline.
   double wall_fraction = 0.8;

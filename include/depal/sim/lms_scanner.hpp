@@ -30,6 +30,9 @@ struct LmsConfig {
   double dropout_probability = 0.0;  ///< independent chance that a beam gives no return
   std::uint64_t seed = 1;
 
+  /// Angle (rad) of footprint sub-ray `sub` (0 .. footprint_samples - 1) from the beam's axis.
+  double footprint_offset_rad(int sub) const;
+
   /// LMS200 of paper 001: 0.25 deg over 100 deg, 10 mm resolution, 5 mm random error.
   static LmsConfig lms200_paper();
   /// Throws std::invalid_argument naming the first bad field.
