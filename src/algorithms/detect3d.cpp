@@ -28,15 +28,37 @@ Detect3dConfig Detect3dConfig::sweep() {
 Detect3dConfig Detect3dConfig::camera() {
   Detect3dConfig c;
   c.rays_cloud = SensorRays::central(Vec3::Zero());
-  c.edges.scan.resolution_mm = 2.0;
-  c.edges.scan.random_error_mm = 4.0;
+  // Kinect-like noise (sim::CameraConfig defaults; real Kinect / Xtion figures are alike): the
+  // disparity step is 3.2 mm at 1 m (12.7 mm at 2 m), the 1-sigma error 0.5 mm + 1.4 mm at 1 m,
+  // both growing with the square of the range. A chord between two quantised, noisy end points
+  // is off by up to ~R + E, so the split threshold is at least 2 (R + E) (as for the layer scans).
+  c.edges.scan.resolution_mm = 0.0;
+  c.edges.scan.random_error_mm = 0.5;
+  c.edges.noise.resolution_per_m2 = 3.2;
+  c.edges.noise.random_error_per_m2 = 1.425;
+  c.edges.scan.split_floor_errors = 2.0;
   c.filter.jump_mm = 25.0;
+  // Image tests at a camera's noise (2 m: 12.7 mm disparity steps, 6 mm sigma): two pixels of
+  // one plane differ by up to ~40 mm, a plane fit has ~7 mm rms.
+  c.recognition.evidence.side_step_mm = 45.0;
+  c.recognition.evidence.surface_tolerance_mm = 25.0;
+  c.recognition.max_plane_rms_mm = 12.0;
   c.lines.link_radius_px = 2;
   return c;
 }
 
-Detect3dResult detect_boxes(const OrganizedCloud& cloud, const ModelDatabase& db,
-                            const Detect3dConfig& config) {
+namespace {
+
+// The sensor's rays in the detection frame.
+SensorRays detection_rays(const Detect3dConfig& config, const Iso3& T_detect_cloud) {
+  return config.rays_cloud.kind == SensorRays::Kind::kParallel
+             ? SensorRays::parallel(-Vec3::UnitZ())
+             : config.rays_cloud.transformed(T_detect_cloud);
+}
+
+}  // namespace
+
+Detect3dResult detect_features(const OrganizedCloud& cloud, const Detect3dConfig& config) {
   const auto t_total = Clock::now();
   if (!(config.up_cloud.norm() > 1e-9) || !config.up_cloud.allFinite())
     throw std::invalid_argument("detect: the up vector must be finite and non-zero");
@@ -49,9 +71,6 @@ Detect3dResult detect_boxes(const OrganizedCloud& cloud, const ModelDatabase& db
   rotated.points_mm.resize(cloud.points_mm.size());
   const Mat3 R = out.T_detect_cloud.linear();
   for (size_t i = 0; i < cloud.points_mm.size(); ++i) rotated.points_mm[i] = R * cloud.points_mm[i];
-  const SensorRays rays = config.rays_cloud.kind == SensorRays::Kind::kParallel
-                              ? SensorRays::parallel(-Vec3::UnitZ())
-                              : config.rays_cloud.transformed(out.T_detect_cloud);
   out.timing.rotate = ms_since(t0);
 
   auto filtered = filter_range_image(std::move(rotated), config.filter);
@@ -63,7 +82,7 @@ Detect3dResult detect_boxes(const OrganizedCloud& cloud, const ModelDatabase& db
   out.cloud_detect = std::move(filtered.cloud);
 
   RangeEdgeConfig ec = config.edges;
-  ec.rays = rays;
+  ec.rays = detection_rays(config, out.T_detect_cloud);
   auto edges = detect_range_edges(out.cloud_detect, ec);
   out.lines_scanned = edges.lines_scanned;
   out.jump_pixels = edges.jump_pixels;
@@ -83,7 +102,15 @@ Detect3dResult detect_boxes(const OrganizedCloud& cloud, const ModelDatabase& db
   out.vertex_candidates = vertices.candidates;
   out.timing.vertices = vertices.time_us / 1000.0;
   out.vertices = std::move(vertices.vertices);
+  out.timing.total = ms_since(t_total);
+  return out;
+}
 
+Detect3dResult detect_boxes(const OrganizedCloud& cloud, const ModelDatabase& db,
+                            const Detect3dConfig& config) {
+  const auto t_total = Clock::now();
+  Detect3dResult out = detect_features(cloud, config);
+  const SensorRays rays = detection_rays(config, out.T_detect_cloud);
   out.recognition = recognise_boxes(out.cloud_detect, out.vertices, db, rays, config.recognition);
   out.timing.recognition = out.recognition.time_us / 1000.0;
   out.boxes = std::move(out.recognition.boxes);

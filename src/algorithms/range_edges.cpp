@@ -1,6 +1,7 @@
 #include "depal/algorithms/range_edges.hpp"
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <chrono>
 #include <stdexcept>
 
@@ -19,6 +20,7 @@ struct LineScratch {
   std::vector<int> pixel;    // profile point -> pixel index
   std::vector<Vec3> points;  // 3D points of the line's valid pixels
   std::vector<Vec2> profile;
+  std::vector<double> ranges;  // per point: distance from its ray origin (range-dependent noise)
   ScanLineWorkspace workspace;
   ScanLineResult result;
 };
@@ -29,6 +31,7 @@ struct LineScanner {
   ScanLineConfig scan_config;  // config.scan with the depth axis of (position, depth) profiles
   RangeEdgeResult& out;
   LineScratch s;
+  double min_jump = 0.0;  // jump strength that makes an edge on the current line (mm)
 
   // Scans the line of pixels start, start + stride, ... (count pixels); flags jump / crease.
   void scan(int start, int stride, int count, std::uint8_t jump_flag, std::uint8_t crease_flag) {
@@ -66,6 +69,8 @@ struct LineScanner {
       const Vec3 d = s.points[static_cast<size_t>(i)] - centroid;
       s.profile[static_cast<size_t>(i)] = Vec2(along.dot(d), depth.dot(d));
     }
+    min_jump = config.min_jump_mm;
+    if (config.noise.range_dependent()) set_noise_for_range();
     segment_scan_line(s.profile, scan_config, s.workspace, s.result);
     ++out.lines_scanned;
     out.segments += static_cast<int>(s.result.segments.size());
@@ -77,7 +82,7 @@ struct LineScanner {
       const Vec2& pb = s.profile[static_cast<size_t>(b.first)];
       int mark = -1;
       std::uint8_t flag = 0;
-      if (std::abs(pa.y() - pb.y()) >= config.min_jump_mm && e.jump_mm >= config.min_jump_mm) {
+      if (std::abs(pa.y() - pb.y()) >= min_jump && e.jump_mm >= min_jump) {
         // Only the near side of a jump is an object boundary; the far side is a shadow edge.
         mark = pa.y() < pb.y() ? a.last : b.first;
         flag = jump_flag;
@@ -92,11 +97,27 @@ struct LineScanner {
     mark_narrow_gaps(n, jump_flag);
   }
 
+  // Noise settings of a depth camera at the profile's range (RangeNoise).
+  void set_noise_for_range() {
+    s.ranges.clear();
+    for (const Vec3& p : s.points) s.ranges.push_back((p - config.rays.origin_for(p)).norm());
+    const double q = std::clamp(config.noise.range_quantile, 0.0, 1.0);
+    const auto k = static_cast<long>(q * static_cast<double>(s.ranges.size() - 1));
+    std::nth_element(s.ranges.begin(), s.ranges.begin() + k, s.ranges.end());
+    const double r_m = s.ranges[static_cast<size_t>(k)] / 1000.0;
+    scan_config.resolution_mm =
+        config.scan.resolution_mm + config.noise.resolution_per_m2 * r_m * r_m;
+    scan_config.random_error_mm =
+        config.scan.random_error_mm + config.noise.random_error_per_m2 * r_m * r_m;
+    min_jump = std::max(min_jump, config.noise.jump_errors *
+                                      (scan_config.resolution_mm + scan_config.random_error_mm));
+  }
+
   // A gap narrower than a few pixels between two surfaces at about the same depth (touching
   // boxes, a neat layer's joints) is a run of deep points too short for a segment: the
   // segmentation drops it and merges both sides. Both flanks are near sides of a jump.
   void mark_narrow_gaps(int n, std::uint8_t jump_flag) {
-    const double jump = config.min_jump_mm;
+    const double jump = min_jump;
     for (int i = 1; i + 1 < n; ++i) {
       const double left = s.profile[static_cast<size_t>(i - 1)].y();
       if (s.profile[static_cast<size_t>(i)].y() - left < jump) continue;
@@ -131,7 +152,7 @@ RangeEdgeResult detect_range_edges(const OrganizedCloud& cloud, const RangeEdgeC
   out.map.flags.assign(cloud.points_mm.size(), 0);
   ScanLineConfig scan_config = config.scan;
   scan_config.depth = DepthAxis::kY;
-  LineScanner scanner{cloud, config, scan_config, out, {}};
+  LineScanner scanner{cloud, config, scan_config, out, {}, config.min_jump_mm};
   auto t0 = Clock::now();
   for (int r = 0; r < cloud.height; ++r)
     scanner.scan(r * cloud.width, 1, cloud.width, kRowJump, kRowCrease);

@@ -58,8 +58,13 @@ struct Detect3dResult {
   Detect3dTimings timing;
 };
 
+/// The feature stages only (rotate, filter, edges, lines, vertices): `boxes` and `recognition`
+/// stay empty. For measuring the features on clouds without box models (real data).
 /// Throws std::invalid_argument for a cloud whose size does not match width x height or a zero
 /// up vector.
+Detect3dResult detect_features(const OrganizedCloud& cloud, const Detect3dConfig& config);
+
+/// detect_features, then recognition and the grasp choice. Throws like detect_features.
 Detect3dResult detect_boxes(const OrganizedCloud& cloud, const ModelDatabase& db,
                             const Detect3dConfig& config);
 

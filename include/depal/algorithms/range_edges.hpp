@@ -29,8 +29,27 @@ struct EdgeMap {
   bool edge(int row, int col) const { return flags[static_cast<size_t>(row * width + col)] != 0; }
 };
 
+/// Range-dependent noise of a depth camera: its disparity quantisation step and its random error
+/// both grow with the square of the range. Per row / column profile the segmentation uses
+/// resolution_mm = scan.resolution_mm + resolution_per_m2 * r^2 and random_error_mm =
+/// scan.random_error_mm + random_error_per_m2 * r^2, r = the distance (m) from the ray origin to
+/// the profile's point at range_quantile of its ranges. Zeros (the default) = constant noise (a
+/// line scanner).
+struct RangeNoise {
+  double resolution_per_m2 = 0.0;    ///< mm per m^2 (Kinect: depth step ~2.9 mm at 1 m)
+  double random_error_per_m2 = 0.0;  ///< mm per m^2 (Kinect: 1-sigma ~1.4 mm at 1 m)
+  /// Which range of the profile sets its noise (0.5 = median; higher is conservative for the
+  /// far end of a profile).
+  double range_quantile = 0.5;
+  /// A jump edge must also exceed jump_errors * (resolution_mm + random_error_mm) at the
+  /// profile's range (the noise of two quantised depths; min_jump_mm alone is a floor).
+  double jump_errors = 3.0;
+  bool range_dependent() const { return resolution_per_m2 > 0.0 || random_error_per_m2 > 0.0; }
+};
+
 struct RangeEdgeConfig {
   ScanLineConfig scan;        ///< segmentation settings (the sensor's resolution and random error)
+  RangeNoise noise;           ///< added range-dependent noise (cameras); zero for line scanners
   double min_jump_mm = 25.0;  ///< jump strength (along the depth axis) that makes an edge, mm
   double min_crease_deg = 30.0;  ///< crease strength that makes an edge, degrees
   int min_line_points = 8;       ///< rows/columns with fewer valid pixels are skipped
