@@ -49,6 +49,26 @@ void BM_ColaA_DecodeScan(benchmark::State& state) {
 }
 BENCHMARK(BM_ColaA_DecodeScan);
 
+// A hostile stream of false frame starts with plausible lengths, fed to the streaming framer in
+// socket-sized chunks: the time per byte must not grow with the stream (linear, "BigO" ~ N).
+void BM_ColaB_FramerHostile(benchmark::State& state) {
+  const std::vector<std::uint8_t> block = {0x02, 0x02, 0x02, 0x02, 0x00, 0x00, 0x10, 0x00};
+  std::vector<std::uint8_t> stream;
+  while (stream.size() < static_cast<std::size_t>(state.range(0)))
+    stream.insert(stream.end(), block.begin(), block.end());
+  for (auto _ : state) {
+    ColaBFramer framer;
+    for (std::size_t at = 0; at < stream.size(); at += 1500) {
+      framer.append(std::span(stream).subspan(at, std::min<std::size_t>(1500, stream.size() - at)));
+      while (framer.next()) {
+      }
+    }
+    benchmark::DoNotOptimize(framer.damaged());
+  }
+  state.SetComplexityN(state.range(0));
+}
+BENCHMARK(BM_ColaB_FramerHostile)->Range(1 << 14, 1 << 20)->Complexity();
+
 void BM_Lms2xx_DecodeB0(benchmark::State& state) {
   Lms2xxScan s;
   for (int i = 0; i < 401; ++i) s.values.push_back(static_cast<std::uint16_t>(500 + 7 * i));

@@ -392,7 +392,18 @@ bool is_magic_b(std::span<const std::uint8_t> b, std::size_t at) {
          b[at + 3] == kStx;
 }
 
-Frame find_frame_b(std::span<const std::uint8_t> b, std::size_t from) {
+// XOR prefix of a byte buffer: prefix[i] = b[0] ^ ... ^ b[i-1], so the checksum of any candidate
+// frame costs O(1). Without it a hostile stream of false frame starts with large plausible lengths
+// costs a full payload XOR per start, quadratic in the input.
+void extend_xor_prefix(std::vector<std::uint8_t>& prefix, std::span<const std::uint8_t> bytes) {
+  if (prefix.empty()) prefix.push_back(0);
+  prefix.reserve(prefix.size() + bytes.size());
+  for (std::uint8_t v : bytes) prefix.push_back(prefix.back() ^ v);
+}
+
+// `prefix` is the XOR prefix of `b` (size b.size() + 1).
+Frame find_frame_b(std::span<const std::uint8_t> b, std::span<const std::uint8_t> prefix,
+                   std::size_t from) {
   Frame f;
   std::size_t p = from;
   while (p < b.size() && !is_magic_b(b, p)) ++p;
@@ -415,8 +426,7 @@ Frame find_frame_b(std::span<const std::uint8_t> b, std::size_t from) {
     return f;
   }
   f.payload = b.subspan(p + 8, len);
-  std::uint8_t x = 0;
-  for (std::uint8_t v : f.payload) x ^= v;
+  const std::uint8_t x = prefix[p + 8] ^ prefix[p + 8 + len];
   const std::size_t end = p + 9 + len;
   if (x != b[p + 8 + len]) {
     f.kind = FrameKind::kDamaged;
@@ -539,30 +549,42 @@ std::optional<TelegramHead> split_telegram(std::span<const std::uint8_t> payload
 
 void ColaBFramer::append(std::span<const std::uint8_t> bytes) {
   buf_.insert(buf_.end(), bytes.begin(), bytes.end());
+  extend_xor_prefix(prefix_, bytes);
+}
+
+void ColaBFramer::consume(std::size_t n) {
+  head_ += n;
+  // Compact only once the consumed part dominates: amortised O(1) per byte, where erasing the
+  // front on every frame made a stream of damaged one-byte frames quadratic.
+  if (head_ < 4096 || 2 * head_ < buf_.size()) return;
+  buf_.erase(buf_.begin(), buf_.begin() + static_cast<std::ptrdiff_t>(head_));
+  head_ = 0;
+  prefix_.clear();
+  extend_xor_prefix(prefix_, buf_);
 }
 
 std::optional<std::vector<std::uint8_t>> ColaBFramer::next() {
   while (true) {
-    const Frame f = find_frame_b(buf_, 0);
+    const Frame f = find_frame_b(buf_, prefix_, head_);
     if (f.kind == FrameKind::kNone) {
       // Keep a possible partial magic at the end.
-      const std::size_t keep = std::min<std::size_t>(buf_.size(), 3);
-      garbage_bytes_ += buf_.size() - keep;
-      buf_.erase(buf_.begin(), buf_.end() - static_cast<std::ptrdiff_t>(keep));
+      const std::size_t keep = std::min<std::size_t>(buf_.size() - head_, 3);
+      garbage_bytes_ += buf_.size() - head_ - keep;
+      consume(buf_.size() - head_ - keep);
       return std::nullopt;
     }
-    garbage_bytes_ += f.begin;
+    garbage_bytes_ += f.begin - head_;
     if (f.kind == FrameKind::kIncomplete) {
-      buf_.erase(buf_.begin(), buf_.begin() + static_cast<std::ptrdiff_t>(f.begin));
+      consume(f.begin - head_);
       return std::nullopt;
     }
     if (f.kind == FrameKind::kDamaged) {
       ++damaged_;
-      buf_.erase(buf_.begin(), buf_.begin() + static_cast<std::ptrdiff_t>(f.begin + f.size));
+      consume(f.begin + f.size - head_);
       continue;
     }
     std::vector<std::uint8_t> payload(f.payload.begin(), f.payload.end());
-    buf_.erase(buf_.begin(), buf_.begin() + static_cast<std::ptrdiff_t>(f.begin + f.size));
+    consume(f.begin + f.size - head_);
     return payload;
   }
 }
@@ -585,7 +607,12 @@ std::optional<LmdScanData> parse_lmd_fields_a(std::span<const std::uint8_t> fiel
 }
 
 ColaDecodeResult decode_cola_b(std::span<const std::uint8_t> bytes) {
-  return decode_stream(bytes, find_frame_b, parse_lmd_fields_b);
+  std::vector<std::uint8_t> prefix;
+  extend_xor_prefix(prefix, bytes);
+  const auto find = [&prefix](std::span<const std::uint8_t> b, std::size_t from) {
+    return find_frame_b(b, prefix, from);
+  };
+  return decode_stream(bytes, find, parse_lmd_fields_b);
 }
 
 ColaDecodeResult decode_cola_a(std::span<const std::uint8_t> bytes) {

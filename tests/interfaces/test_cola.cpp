@@ -552,5 +552,32 @@ TEST(ColaB, FramerReassemblesArbitraryChunks) {
   EXPECT_EQ(framer.buffered(), 0u);
 }
 
+// False frame starts whose length field is plausible and whose payload is present: each one
+// fails its checksum. The good frames after them must still come out, in the offline decoder and
+// in the streaming framer alike, and every false start counts as damaged exactly once.
+TEST(ColaBFramer, HostileFalseStartsThenGoodFrames) {
+  const Bytes false_start = {0x02, 0x02, 0x02, 0x02, 0x00, 0x00, 0x10, 0x00};  // length 4096
+  Bytes stream;
+  for (int k = 0; k < 3000; ++k)
+    stream.insert(stream.end(), false_start.begin(), false_start.end());
+  stream.insert(stream.end(), 4096 + 1, 0x55);  // so that the last starts' payloads are complete
+  const Bytes good = three_frames();
+  stream.insert(stream.end(), good.begin(), good.end());
+
+  const ColaDecodeResult offline = decode_cola_b(stream);
+  ASSERT_EQ(offline.scans.size(), 3u);
+  EXPECT_EQ(offline.skipped.size(), 3000u);
+
+  ColaBFramer framer;
+  std::size_t frames = 0;
+  for (std::size_t at = 0; at < stream.size(); at += 1500) {
+    framer.append(std::span(stream).subspan(at, std::min<std::size_t>(1500, stream.size() - at)));
+    while (framer.next()) ++frames;
+  }
+  EXPECT_EQ(frames, 3u);
+  EXPECT_EQ(framer.damaged(), 3000u);  // one magic per block, each failing its checksum
+  EXPECT_EQ(framer.buffered(), 0u);
+}
+
 }  // namespace
 }  // namespace depal::io::sick

@@ -122,7 +122,8 @@ struct TelegramHead {
 std::optional<TelegramHead> split_telegram(std::span<const std::uint8_t> payload);
 
 /// Incremental CoLa-B framing for a socket: append what arrives, take complete payloads.
-/// Damaged frames (bad checksum, implausible length) are dropped and counted.
+/// Damaged frames (bad checksum, implausible length) are dropped and counted. Linear time in the
+/// bytes appended, also for hostile streams full of false frame starts.
 class ColaBFramer {
  public:
   void append(std::span<const std::uint8_t> bytes);
@@ -130,10 +131,14 @@ class ColaBFramer {
   std::optional<std::vector<std::uint8_t>> next();
   std::size_t damaged() const { return damaged_; }
   std::size_t garbage_bytes() const { return garbage_bytes_; }
-  std::size_t buffered() const { return buf_.size(); }
+  std::size_t buffered() const { return buf_.size() - head_; }
 
  private:
-  std::vector<std::uint8_t> buf_;
+  void consume(std::size_t n);
+
+  std::vector<std::uint8_t> buf_;  // bytes [head_, end) are not consumed yet
+  std::size_t head_ = 0;
+  std::vector<std::uint8_t> prefix_{0};  // XOR prefix of buf_ (size buf_.size() + 1)
   std::size_t damaged_ = 0;
   std::size_t garbage_bytes_ = 0;
 };

@@ -18,8 +18,12 @@ std::optional<long long> parse_int(std::string_view s);
 
 /// Reads a whole file; throws InputError when it cannot be opened.
 std::string read_file(const std::string& path);
-/// Writes via a temporary file in the same folder and rename(), so readers never see a partial
-/// file and a crash loses nothing that was already saved. Creates parent folders.
+/// Writes via a uniquely named temporary file in the same folder and rename(), so readers never
+/// see a partial file and a killed process loses nothing that was already saved (the old or the
+/// new content survives, never a mix). No fsync: bulk outputs write thousands of files, and the
+/// state that must survive a power cut (the robot server's pick log) lives in SQLite. Creates
+/// parent folders; on failure removes the temporary and throws std::runtime_error naming the file
+/// and the system's reason.
 void write_file_atomic(const std::string& path, std::string_view content);
 
 }  // namespace depal::io
