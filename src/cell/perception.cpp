@@ -3,9 +3,6 @@
 #include <memory>
 #include <stdexcept>
 
-#include "depal/algorithms/detect3d.hpp"
-#include "depal/algorithms/model_db.hpp"
-
 namespace depal::cell {
 
 LayerDetector make_layer_detector(const algo::LayerScanConfig& config) {
@@ -22,12 +19,13 @@ LayerDetector make_layer_detector(const algo::LayerScanConfig& config) {
   };
 }
 
-SweepDetector make_sweep_detector(const std::vector<algo::BoxModel>& models) {
+SweepDetector make_sweep_detector(const std::vector<algo::BoxModel>& models,
+                                  SweepObserver observer) {
   if (models.empty()) throw std::invalid_argument("3D detector: no box models");
   auto db = std::make_shared<const algo::ModelDatabase>(algo::build_model_database(models));
   auto names = std::make_shared<std::vector<std::string>>();
   for (const auto& m : models) names->push_back(m.name);
-  return [db, names](const OrganizedCloud& cloud, const SweepView& view) {
+  return [db, names, observer](const OrganizedCloud& cloud, const SweepView& view) {
     // The rays of this sweep: from the sensor's path, in the scan plane through each point (not
     // the parallel default, which puts every viewpoint straight above and so misjudges what the
     // sensor could see beside tall boxes and which joints its scan lines cross).
@@ -35,6 +33,7 @@ SweepDetector make_sweep_detector(const std::vector<algo::BoxModel>& models) {
     config.rays_cloud =
         algo::SensorRays::swept(view.T_pallet_sensor_start.translation(), view.motion());
     const algo::Detect3dResult r = algo::detect_boxes(cloud, *db, config);
+    if (observer) observer(r, view, db);
     std::vector<BoxDetection> out;
     for (const algo::DetectedBox& b : r.boxes) {
       BoxDetection d;

@@ -33,6 +33,8 @@ nlohmann::json calibration_json(const sim::CalibrationEval& c) {
 int print_pallets(const EvalCellOptions& o, const sim::PalletEval& e) {
   nlohmann::json reasons = nlohmann::json::object();
   for (const auto& [why, n] : e.intervention_reasons) reasons[why] = n;
+  nlohmann::json left_reasons = nlohmann::json::object();
+  for (const auto& [why, n] : e.left_reasons) left_reasons[why] = n;
   const nlohmann::json j = {{"mode", o.mode},
                             {"perception", o.perception},
                             {"pallets", e.pallets},
@@ -41,6 +43,8 @@ int print_pallets(const EvalCellOptions& o, const sim::PalletEval& e) {
                             {"picked", e.picked},
                             {"failed", e.failed},
                             {"left", e.left},
+                            {"left_reasons", left_reasons},
+                            {"left_boxes", e.left_details},
                             {"held_down_attempts", e.held_down_attempts},
                             {"off_face_grasps", e.off_face_grasps},
                             {"grasp_offset_mean_mm", e.offset_mean_mm},
@@ -66,6 +70,11 @@ int print_pallets(const EvalCellOptions& o, const sim::PalletEval& e) {
       e.pallets, e.failed, e.left, e.held_down_attempts, e.off_face_grasps, e.offset_mean_mm,
       e.offset_max_mm, e.yaw_error_mean_deg, e.yaw_error_max_deg, e.interventions);
   for (const auto& [why, n] : e.intervention_reasons) std::printf("    %dx %s\n", n, why.c_str());
+  if (!e.left_details.empty()) {
+    std::printf("  boxes left, by reason:\n");
+    for (const auto& [why, n] : e.left_reasons) std::printf("    %dx %s\n", n, why.c_str());
+    for (const std::string& d : e.left_details) std::printf("      %s\n", d.c_str());
+  }
   std::printf(
       "  %.0f picks per hour, cycle %.2f s per pick, perception %.3f ms per pick (%.3f%% "
       "of the time)\n",

@@ -15,7 +15,12 @@ sim::Perception make_perception(const std::string& name,
   sim::Perception p;
   const std::vector<algo::BoxModel> known =
       models.empty() ? sim::SceneGenConfig::default_models() : models;
-  p.sweep = [known](sim::SimCell&) { return cell::make_sweep_detector(known); };
+  p.sweep = [known](sim::SimCell& c) {
+    return cell::make_sweep_detector(
+        known,
+        [&c](const algo::Detect3dResult& r, const cell::SweepView& v,
+             const std::shared_ptr<const algo::ModelDatabase>& db) { c.record_sweep(r, v, db); });
+  };
   p.layer = [](sim::SimCell&) { return cell::make_layer_detector(); };
   return p;
 }

@@ -2,12 +2,15 @@
 
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <variant>
 
 #include "depal/algorithms/calibration.hpp"
 #include "depal/geometry/pose.hpp"
 #include "depal/sim/calibration_rig.hpp"
+#include "depal/sim/eval3d.hpp"
+#include "depal/sim/truth3d.hpp"
 
 namespace depal::sim {
 
@@ -49,7 +52,75 @@ struct Stats {
   double std() const { return n > 1 ? std::sqrt(std::max(0.0, sum2 / n - mean() * mean())) : 0.0; }
 };
 
+/// How far the detector got with a box (higher = further), by LeftBox::reason.
+int progress(const std::string& reason) {
+  if (reason == "verified_not_grasped") return 6;
+  if (reason == "verified_off_pose") return 5;
+  if (reason.rfind("rejected_", 0) == 0) return 4;
+  if (reason == "no_hypothesis") return 3;
+  if (reason == "no_vertex") return 2;
+  return 1;
+}
+
 }  // namespace
+
+std::vector<LeftBox> explain_left_boxes(const SimCell& cell) {
+  const Scene& scene = cell.scene;
+  // Ground truth (what each sweep could see of every box) per recorded sweep.
+  std::vector<std::vector<BoxTruth>> truths;
+  for (const SweepRecord& r : cell.sweeps_of_scene) {
+    SweepConfig sc;
+    sc.start_world = r.view.T_pallet_sensor_start.translation();
+    sc.direction_world = r.view.motion();
+    sc.length_mm = r.view.length_mm;
+    sc.line_spacing_mm = cell.config.sweep_step_mm;
+    const SweepSensor sensor(sc);
+    truths.push_back(compute_truth(scene, [&](const Vec3& p) { return sensor.viewpoint(p); }));
+  }
+  std::vector<LeftBox> out;
+  for (size_t i = 0; i < scene.boxes.size(); ++i) {
+    if (!scene.boxes[i].present) continue;
+    LeftBox left;
+    left.index = static_cast<int>(i);
+    const std::vector<int> above = scene.boxes_on_top_of(static_cast<int>(i));
+    if (!above.empty()) {
+      left.reason = "under_another_box";
+      left.detail = "box " + std::to_string(above.front()) + " lies on it";
+      out.push_back(std::move(left));
+      continue;
+    }
+    left.reason = "no_detector_record";
+    for (size_t k = 0; k < cell.sweeps_of_scene.size(); ++k) {
+      const SweepRecord& r = cell.sweeps_of_scene[k];
+      const BoxTruth* truth = nullptr;
+      for (const BoxTruth& t : truths[k])
+        if (t.index == left.index) truth = &t;
+      if (!truth) continue;
+      std::string reason, detail;
+      for (const algo::DetectedBox& d : r.result.boxes) {
+        const DetectionError e = detection_error(d, *truth);
+        if (e.centre_mm <= MatchConfig{}.max_centre_error_mm &&
+            e.rotation_deg <= MatchConfig{}.max_rotation_error_deg) {
+          reason = "verified_not_grasped";
+          detail = d.reason;
+        }
+      }
+      if (reason.empty()) {
+        reason = miss_reason(*truth, r.result, *r.db, MatchConfig{}, &detail);
+        if (detail.rfind(reason + ": ", 0) == 0) detail.erase(0, reason.size() + 2);
+      }
+      if (left.reason != "no_detector_record" && progress(reason) <= progress(left.reason))
+        continue;
+      const Vec3 m = r.view.motion();
+      char view[64];
+      std::snprintf(view, sizeof view, " (sweep at %.0f deg)", rad2deg(std::atan2(m.y(), m.x())));
+      left.reason = reason;
+      left.detail = detail + view;
+    }
+    out.push_back(std::move(left));
+  }
+  return out;
+}
 
 PalletEval evaluate_pallets(PalletMode mode, int count, std::uint64_t seed,
                             const Perception& perception) {
@@ -59,8 +130,15 @@ PalletEval evaluate_pallets(PalletMode mode, int count, std::uint64_t seed,
   for (int i = 0; i < count; ++i) {
     const Scene scene = random_pallet(mode, seed + static_cast<std::uint64_t>(i));
     const cell::CellConfig c = fit_cell_to_scene(cell::CellConfig::paper_setup(), scene, mode);
+    SimRun finished;
     const UnloadResult r = run_pallet(mode, c, scene, CellTruth::from(c), perception,
-                                      seed + static_cast<std::uint64_t>(i));
+                                      seed + static_cast<std::uint64_t>(i), &finished);
+    for (const LeftBox& l : explain_left_boxes(*finished.cell)) {
+      ++e.left_reasons[l.reason];
+      e.left_details.push_back("seed " + std::to_string(seed + static_cast<std::uint64_t>(i)) +
+                               " box " + std::to_string(l.index) + ": " + l.reason + ": " +
+                               l.detail);
+    }
     ++e.pallets;
     e.boxes += static_cast<int>(scene.boxes.size());
     e.picked += r.picked;

@@ -194,4 +194,16 @@ SimCell::SimCell(const cell::CellConfig& config_in, Scene scene_in, const CellTr
       sweep_scanner(seeded(SweepConfig::default_lms(), seed + 7919), truth, config.T_tool_sensor,
                     robot, scene) {}
 
+void SimCell::record_sweep(const algo::Detect3dResult& result, const cell::SweepView& view,
+                           const std::shared_ptr<const algo::ModelDatabase>& db) {
+  int present = 0;
+  for (const SceneBox& b : scene.boxes) present += b.present;
+  if (present != recorded_present_) sweeps_of_scene.clear();  // a box was lifted since
+  recorded_present_ = present;
+  SweepRecord r{view, result, db};
+  r.result.cloud_detect = OrganizedCloud{};
+  r.result.edges = algo::EdgeMap{};
+  sweeps_of_scene.push_back(std::move(r));
+}
+
 }  // namespace depal::sim

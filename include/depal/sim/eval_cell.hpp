@@ -12,6 +12,20 @@
 
 namespace depal::sim {
 
+/// Why a box is still on the pallet, from the final scene and the detector's results of the
+/// sweeps of that scene (SimCell::sweeps_of_scene).
+struct LeftBox {
+  int index = -1;  ///< into Scene::boxes
+  /// "under_another_box"; "verified_not_grasped" (the detector verified it, the cell refused
+  /// it); else sim::miss_reason's "no_edge_lines", "no_vertex", "no_hypothesis",
+  /// "rejected_<test>", "verified_off_pose" for the view in which it got furthest;
+  /// "no_detector_record" when the perception reports no results (oracle).
+  std::string reason;
+  std::string detail;  ///< one line: the box, the view, the evidence
+};
+
+std::vector<LeftBox> explain_left_boxes(const SimCell& cell);
+
 struct PalletEval {
   int pallets = 0, boxes = 0, picked = 0, failed = 0, left = 0;
   int pallets_cleared = 0;     ///< pallets with every box unloaded
@@ -21,6 +35,8 @@ struct PalletEval {
   double yaw_error_mean_deg = 0.0, yaw_error_max_deg = 0.0;
   int interventions = 0;
   std::map<std::string, int> intervention_reasons;  ///< by kind (numbers shown as N)
+  std::map<std::string, int> left_reasons;          ///< boxes left, by LeftBox::reason
+  std::vector<std::string> left_details;            ///< "seed S box I: reason: detail" each
   double picks_per_hour = 0.0;  ///< over all pallets: picks / (robot + perception time)
   double cycle_mean_s = 0.0;    ///< mean cycle time per pick
   double perception_per_pick_ms = 0.0;

@@ -3,10 +3,15 @@
 // outside its workspace, a vacuum gripper whose reading depends on how much of the cup lies on a
 // box face, and the LMS line scanner carried by the tool. They act on a Scene (pallet frame).
 
+#include <memory>
 #include <optional>
+#include <vector>
 
+#include "depal/algorithms/detect3d.hpp"
+#include "depal/algorithms/model_db.hpp"
 #include "depal/cell/cell_config.hpp"
 #include "depal/cell/devices.hpp"
+#include "depal/cell/sweep_flow.hpp"
 #include "depal/sim/lms_scanner.hpp"
 #include "depal/sim/scene.hpp"
 #include "depal/sim/sweep.hpp"
@@ -98,6 +103,13 @@ class SimSweepScanner : public cell::SweepScanner {
   int sweeps_ = 0;
 };
 
+/// One sweep's detector result, kept for diagnostics (why a box was not unloaded).
+struct SweepRecord {
+  cell::SweepView view;
+  algo::Detect3dResult result;  ///< without the filtered image and the edge map (memory)
+  std::shared_ptr<const algo::ModelDatabase> db;
+};
+
 /// A whole simulated cell around one scene: what `depal run`, the evaluations and the tests use.
 /// The robot starts above the place pose. Not copyable (the devices refer to each other).
 struct SimCell {
@@ -113,6 +125,14 @@ struct SimCell {
   SimGripper gripper;
   SimLineScanner line_scanner;    ///< LMS200 of paper 001 (0.25 deg, 10 mm, 5 mm)
   SimSweepScanner sweep_scanner;  ///< the sweep LMS of paper 000 (SweepConfig::default_lms)
+  /// The detector's results of the sweeps taken of the scene as it is now (since the last box
+  /// was lifted), when the perception reports them (record_sweep).
+  std::vector<SweepRecord> sweeps_of_scene;
+  void record_sweep(const algo::Detect3dResult& result, const cell::SweepView& view,
+                    const std::shared_ptr<const algo::ModelDatabase>& db);
+
+ private:
+  int recorded_present_ = -1;  ///< boxes present when sweeps_of_scene was taken
 };
 
 }  // namespace depal::sim
