@@ -58,13 +58,25 @@ double uniform(std::mt19937_64& rng, double lo, double hi) {
   return std::uniform_real_distribution<double>(lo, hi)(rng);
 }
 
-std::vector<Footprint> grid_layer(const LayeredPalletConfig& c, std::mt19937_64& rng) {
+std::vector<Footprint> grid_layer(const LayeredPalletConfig& c, int layer, std::mt19937_64& rng) {
   const Vec2 half(0.5 * c.box_size_mm.x(), 0.5 * c.box_size_mm.y());
-  const double yaw = uniform(rng, 0.0, kPi);
+  const double drawn = uniform(rng, 0.0, kPi);
+  const double yaw =
+      c.layer_yaws_deg.empty()
+          ? drawn
+          : deg2rad(c.layer_yaws_deg[static_cast<size_t>(layer) % c.layer_yaws_deg.size()]);
   const double gap = uniform(rng, c.gap_min_mm, c.gap_max_mm);
   const Vec2 pitch = 2.0 * half + Vec2::Constant(gap);
-  const Vec2 offset(uniform(rng, 0.0, pitch.x()), uniform(rng, 0.0, pitch.y()));
+  Vec2 offset(uniform(rng, 0.0, pitch.x()), uniform(rng, 0.0, pitch.y()));
   const Mat2 R = Eigen::Rotation2Dd(yaw).toRotationMatrix();
+  if (c.anchor_grid) {
+    // The lattice through the box whose footprint touches the pallet's (-x, -y) corner, kept
+    // clear of the edges by the position jitter.
+    const Footprint f{Vec2::Zero(), yaw, half};
+    const Vec2 reach_xy(f.radius_along(Vec2::UnitX()), f.radius_along(Vec2::UnitY()));
+    offset = R.transpose() * (-0.5 * c.pallet.size_mm + reach_xy +
+                              Vec2::Constant(3.0 * c.position_jitter_mm + 1.0));
+  }
   const double reach = 0.5 * c.pallet.size_mm.norm();
   const int nx = static_cast<int>(std::ceil(reach / pitch.x())) + 1;
   const int ny = static_cast<int>(std::ceil(reach / pitch.y())) + 1;
@@ -97,6 +109,13 @@ std::vector<Footprint> scattered_layer(const LayeredPalletConfig& c, std::mt1993
     out.push_back(f);
   }
   return out;
+}
+
+bool centre_on(const Footprint& f, const std::vector<Footprint>& below) {
+  return std::any_of(below.begin(), below.end(), [&](const Footprint& b) {
+    const Vec2 d = f.centre - b.centre;
+    return std::abs(d.dot(b.axis_x())) <= b.half.x() && std::abs(d.dot(b.axis_y())) <= b.half.y();
+  });
 }
 
 bool side_point_visible(const Scene& scene, const Vec3& origin, const Vec3& q,
@@ -133,9 +152,12 @@ Scene make_layered_pallet(const LayeredPalletConfig& config, std::uint64_t seed,
   Scene scene;
   scene.pallet = config.pallet;
   const double h = config.box_size_mm.z();
+  std::vector<Footprint> below;
   for (int layer = 0; layer < config.layers; ++layer) {
-    auto fps = config.pattern == LayerPattern::kGrid ? grid_layer(config, rng)
+    auto fps = config.pattern == LayerPattern::kGrid ? grid_layer(config, layer, rng)
                                                      : scattered_layer(config, rng);
+    if (config.require_support && layer > 0)
+      std::erase_if(fps, [&](const Footprint& f) { return !centre_on(f, below); });
     const bool top = layer + 1 == config.layers;
     if (top) {
       if (top_layer_first) *top_layer_first = static_cast<int>(scene.boxes.size());
@@ -143,6 +165,7 @@ Scene make_layered_pallet(const LayeredPalletConfig& config, std::uint64_t seed,
       const auto remove = static_cast<size_t>(config.top_removed_fraction * fps.size());
       fps.resize(std::max<size_t>(std::min<size_t>(1, fps.size()), fps.size() - remove));
     }
+    below = fps;
     for (const Footprint& f : fps) {
       SceneBox b;
       b.box.size_mm = config.box_size_mm;

@@ -4,6 +4,7 @@
 #include <random>
 #include <stdexcept>
 
+#include "depal/sim/layer_scene.hpp"
 #include "depal/sim/scenes3d.hpp"
 
 namespace depal::sim {
@@ -24,12 +25,31 @@ Scene random_pallet(PalletMode mode, std::uint64_t seed) {
     gen.jumbled_box_count = 6 + static_cast<int>(u(rng) * 7.0);
     return generate_scene(SceneKind::jumbled, gen, seed);
   }
-  const double L = std::round(300.0 + 150.0 * u(rng));
-  const double W = std::round(180.0 + (L - 80.0 - 180.0) * u(rng));
-  const double H = std::round(120.0 + 130.0 * u(rng));
-  gen.models = {{"box", Vec3(L, W, H)}};
-  gen.layers = 2 + static_cast<int>(u(rng) * 3.0);
-  return generate_scene(SceneKind::tight, gen, seed);
+  // The 2D layer generator (layer_scene.hpp) with general box sizes and layer patterns.
+  LayeredPalletConfig pc;
+  pc.pallet.size_mm = gen.pallet_size_mm;
+  pc.pallet.base_height_mm = gen.pallet_base_height_mm;
+  do {
+    const double L = std::round(260.0 + 200.0 * u(rng));
+    const double W = std::round(170.0 + (L - 80.0 - 170.0) * u(rng));
+    pc.box_size_mm = Vec3(L, W, std::round(110.0 + 150.0 * u(rng)));
+  } while (is_paper_box_size(pc.box_size_mm));
+  pc.layers = 2 + static_cast<int>(u(rng) * 3.0);
+  const double pattern = u(rng);
+  pc.pattern = pattern < 0.15 ? LayerPattern::kScattered : LayerPattern::kGrid;
+  if (pattern >= 0.15 && pattern < 0.6) {
+    // Layers square to the pallet, crossed or not (a palletiser's patterns).
+    for (int k = 0; k < pc.layers; ++k) pc.layer_yaws_deg.push_back(u(rng) < 0.5 ? 0.0 : 90.0);
+  }  // else: every grid layer at its own arbitrary yaw (paper 001)
+  pc.gap_min_mm = 1.0 + 2.0 * u(rng);
+  pc.gap_max_mm = pc.gap_min_mm + 6.0 * u(rng);
+  pc.yaw_jitter_deg = 0.8 * u(rng);
+  pc.position_jitter_mm = 1.5 * u(rng);
+  pc.top_removed_fraction = 0.5 * u(rng);
+  pc.scattered_boxes = 4 + static_cast<int>(u(rng) * 4.0);
+  pc.require_support = true;
+  pc.anchor_grid = true;
+  return make_layered_pallet(pc, rng());
 }
 
 cell::CellConfig fit_cell_to_scene(cell::CellConfig c, const Scene& scene, PalletMode mode) {

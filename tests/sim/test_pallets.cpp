@@ -1,6 +1,11 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <map>
+
 #include "depal/geometry/box_overlap.hpp"
+#include "depal/geometry/pose.hpp"
 #include "depal/sim/pallets.hpp"
 
 namespace depal::sim {
@@ -21,6 +26,42 @@ TEST(Pallets, LayeredPalletsAreOneSizeNotThePapersAndFitTheCell) {
   }
   EXPECT_EQ(random_pallet(PalletMode::layer2d, 5).boxes.size(),
             random_pallet(PalletMode::layer2d, 5).boxes.size());
+}
+
+// Layer patterns of the 2D generator: layers square to the pallet, layers at an arbitrary yaw
+// and scattered boxes each at its own yaw; every box above the first layer stands on one below.
+TEST(Pallets, LayeredPalletsHaveGeneralPatternsAndStableStacks) {
+  int square = 0, turned = 0, scattered = 0;
+  for (std::uint64_t seed = 1; seed <= 40; ++seed) {
+    const Scene s = random_pallet(PalletMode::layer2d, seed);
+    const double h = s.boxes[0].box.size_mm.z();
+    std::map<long, std::vector<double>> yaws;  // per layer, yaw mod 90 deg
+    for (const SceneBox& b : s.boxes) {
+      const Vec3 x = b.box.T_world_box.linear().col(0);
+      const long layer = std::lround(b.box.centre().z() / h - 0.5);
+      yaws[layer].push_back(std::fmod(rad2deg(std::atan2(x.y(), x.x())) + 360.0, 90.0));
+      if (layer == 0) continue;
+      bool on = false;  // the centre of mass lies on the top face of a box of the layer below
+      for (const SceneBox& o : s.boxes) {
+        if (std::lround(o.box.centre().z() / h - 0.5) != layer - 1) continue;
+        const Vec3 q = o.box.T_world_box.inverse() * b.box.centre();
+        on = on || (std::abs(q.x()) <= 0.5 * o.box.size_mm.x() &&
+                    std::abs(q.y()) <= 0.5 * o.box.size_mm.y());
+      }
+      EXPECT_TRUE(on) << "seed " << seed;
+    }
+    for (const auto& [layer, y] : yaws) {
+      const auto [lo, hi] = std::minmax_element(y.begin(), y.end());
+      const double spread = std::min(*hi - *lo, 90.0 - (*hi - *lo));
+      const double off_square = std::min(*lo, 90.0 - *lo);
+      scattered += spread > 10.0;
+      square += spread <= 10.0 && off_square < 3.0;
+      turned += spread <= 10.0 && off_square > 5.0;
+    }
+  }
+  EXPECT_GT(square, 10);
+  EXPECT_GT(turned, 10);
+  EXPECT_GT(scattered, 3);
 }
 
 TEST(Pallets, MixedPalletsMixSizes) {

@@ -32,6 +32,15 @@ struct LayeredPalletConfig {
   /// Fraction of the top layer's boxes removed at random (a partly unloaded layer), in [0, 1).
   double top_removed_fraction = 0.3;
   int scattered_boxes = 6;  ///< boxes attempted per layer with kScattered
+  /// kGrid: the yaw (deg, pallet frame) of layer k is layer_yaws_deg[k % size]; empty = drawn at
+  /// random in [0, 180) (the draw is made either way, so a sample's other draws do not change).
+  std::vector<double> layer_yaws_deg;
+  /// Boxes above the first layer stand only where their centre of mass lies on the top face of a
+  /// box of the layer below (a stable stack); false = any footprint on the pallet.
+  bool require_support = false;
+  /// kGrid: the lattice starts at the pallet's (-x, -y) corner (a palletiser's pattern); false =
+  /// lattice offset at random (the offset is drawn either way).
+  bool anchor_grid = false;
   /// Throws std::invalid_argument naming the first bad field.
   void validate() const;
 };

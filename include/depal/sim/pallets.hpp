@@ -14,9 +14,12 @@ enum class PalletMode { layer2d, sweep3d };
 /// "layer2d" or "sweep3d"; anything else throws std::invalid_argument.
 PalletMode parse_pallet_mode(const std::string& name);
 
-/// layer2d: 2-4 tightly packed layers (1-3 mm gaps) of one box type on a 1100 x 600 mm pallet,
-/// each layer turned by 0 or 90 deg, the top layer partly picked; the box size is drawn per seed
-/// (L 300-450, W 180..L-80, H 120-250 mm: never the papers' 350 x 250 x 150).
+/// layer2d: 2-4 layers of one box type on a 1100 x 600 mm pallet from the 2D layer generator
+/// (make_layered_pallet): 15 % scattered layers (every box at its own yaw), 45 % grid layers
+/// square to the pallet (0 or 90 deg per layer), 40 % grid layers each at an arbitrary yaw; gaps
+/// 1-9 mm, yaw jitter < 0.8 deg, every box above the first layer stands on one below, the top
+/// layer partly picked. Box size drawn per seed: L 260-460, W 170..L-80, H 110-260 mm, never a
+/// size of the papers (is_paper_box_size).
 /// sweep3d: a jumbled pile of the two mixed types of the 3D generator (400 x 300 x 180 and
 /// 300 x 200 x 120 mm), some stacked, some tilted, on the same pallet.
 Scene random_pallet(PalletMode mode, std::uint64_t seed);
