@@ -44,6 +44,7 @@ Detect3dConfig Detect3dConfig::camera() {
   c.recognition.evidence.surface_tolerance_mm = 25.0;
   c.recognition.max_plane_rms_mm = 12.0;
   c.lines.link_radius_px = 2;
+  c.vertex_pixel_window_px = 15;
   return c;
 }
 
@@ -100,8 +101,14 @@ Detect3dResult detect_features(const OrganizedCloud& cloud, const Detect3dConfig
 
   auto vertices = detect_vertices(out.lines, config.vertices);
   out.vertex_candidates = vertices.candidates;
-  out.timing.vertices = vertices.time_us / 1000.0;
   out.vertices = std::move(vertices.vertices);
+  if (config.vertex_pixel_window_px > 0) {
+    for (SceneVertex& v : out.vertices)
+      if (const auto px = pixel_nearest_ray(out.cloud_detect, ec.rays, v.position, v.pixel,
+                                            config.vertex_pixel_window_px))
+        v.pixel = *px;
+  }
+  out.timing.vertices = vertices.time_us / 1000.0;
   out.timing.total = ms_since(t_total);
   return out;
 }

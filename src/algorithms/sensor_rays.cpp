@@ -1,5 +1,7 @@
 #include "depal/algorithms/sensor_rays.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 namespace depal::algo {
@@ -47,6 +49,27 @@ SensorRays SensorRays::transformed(const Iso3& T) const {
   r.point = T * point;
   r.direction = T.linear() * direction;
   return r;
+}
+
+std::optional<Vec2> pixel_nearest_ray(const OrganizedCloud& cloud, const SensorRays& rays,
+                                      const Vec3& p, const Vec2& guess, int window_px) {
+  if (!guess.allFinite()) return std::nullopt;
+  const int x0 = static_cast<int>(std::lround(guess.x())),
+            y0 = static_cast<int>(std::lround(guess.y()));
+  std::optional<Vec2> best;
+  double best_d2 = 0.0;
+  for (int y = std::max(0, y0 - window_px); y <= std::min(cloud.height - 1, y0 + window_px); ++y) {
+    for (int x = std::max(0, x0 - window_px); x <= std::min(cloud.width - 1, x0 + window_px); ++x) {
+      const Vec3& q = cloud.at(y, x);
+      if (!OrganizedCloud::valid(q)) continue;
+      const Vec3 ray = q - rays.origin_for(q);
+      const double n2 = ray.squaredNorm();
+      if (n2 < 1e-12) continue;
+      const double d2 = (p - q).cross(ray).squaredNorm() / n2;  // p to the pixel's ray line
+      if (!best || d2 < best_d2) best = Vec2(x, y), best_d2 = d2;
+    }
+  }
+  return best;
 }
 
 std::optional<Vec3> row_direction(const OrganizedCloud& cloud, double max_step_mm) {

@@ -11,10 +11,12 @@
 
 #include "command.hpp"
 #include "depal/interfaces/detect_json.hpp"
+#include "depal/interfaces/error.hpp"
 #include "depal/interfaces/models_json.hpp"
 #include "depal/interfaces/pcd.hpp"
 #include "depal/interfaces/text.hpp"
 #include "depal/interfaces/up_option.hpp"
+#include "depal/sim/label_boundary.hpp"
 
 namespace depal::cli {
 
@@ -28,6 +30,7 @@ struct Options {
   std::string up;
   std::string sensor = "sweep";
   bool png = false;
+  bool mosd_labels = false;
   int repeat = 1;
 };
 
@@ -62,6 +65,15 @@ nlohmann::json detect_one(const std::string& path, const algo::ModelDatabase& db
   j["height"] = cloud.height;
   j["up"] = {frame.up.x(), frame.up.y(), frame.up.z()};
   j["sensor"] = o.sensor;
+  if (o.mosd_labels) {
+    if (cloud.label.empty())
+      throw io::InputError(path, 0, "--mosd-labels: the PCD has no label field");
+    const sim::LabelBoundaryScore s = sim::score_vertices_on_labels(cloud, result.vertices, 3.0);
+    j["label_boundary"] = {
+        {"vertices", s.vertices}, {"near", s.near}, {"fraction", s.fraction()}, {"radius_px", 3}};
+    std::cerr << path << ": " << s.near << " of " << s.vertices
+              << " vertices within 3 px of a label boundary\n";
+  }
   if (o.repeat > 1) {
     std::sort(times.begin(), times.end());
     j["timing_ms"] = {
@@ -117,6 +129,8 @@ const bool registered = register_command(
                      "sweep: parallel rays along -up; camera: rays from the PCD VIEWPOINT")
           ->check(CLI::IsMember({"sweep", "camera"}));
       app.add_flag("--png", o->png, "Also write an overlay PNG per cloud (needs --out-dir)");
+      app.add_flag("--mosd-labels", o->mosd_labels,
+                   "Score the vertices against the PCD's mOSD labels (label_boundary in the JSON)");
       app.add_option("--repeat", o->repeat, "Run N times and report timing_ms {median, min, max}");
       return [o] { return run_detect(*o); };
     });

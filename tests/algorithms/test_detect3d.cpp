@@ -169,7 +169,7 @@ TEST(Detect3d, StageOutputsArePinnedOnTheBenchmarkSweep) {
 
 TEST(Detect3d, StageOutputsArePinnedOnTheBenchmarkCameraCloud) {
   expect_counts(stage_counts(detect_benchmark_scene(sim::SensorKind::camera)),
-                {284954, 1515, 18287, 6, 1120, 84199, 1348, 394, 375, 20, 10837, 1, 1, 0, -1});
+                {284954, 1515, 18287, 6, 1120, 2043, 2064, 807, 747, 44, 1717, 15, 15, 2, 0});
 }
 
 TEST(Detect3d, AnEmptyPalletGivesNoBox) {

@@ -100,5 +100,31 @@ TEST_F(CliDetect, Eval3dPrintsRecallAndPrecisionPerSceneKind) {
   EXPECT_EQ(run("eval3d --count 0"), 2);
 }
 
+// --mosd-labels scores the vertices against the labels of a mOSD cloud; a cloud without a label
+// field is bad input (exit 2, the file named).
+TEST_F(CliDetect, MosdLabelsScoreTheVertices) {
+  DEPAL_REQUIRE_SHARED_DATA(mosd, "mosd");
+  DEPAL_REQUIRE_SHARED_DATA(kinect, "kinect_frames");
+  const std::string models = (dir_ / "models.json").string();
+  io::write_file_atomic(models, R"({"models": [{"name": "crate", "size_mm": [400, 300, 180]}]})");
+  const std::string cloud = (mosd / "learn12.pcd").string();
+  ASSERT_EQ(run("detect '" + cloud + "' --models '" + models +
+                "' --sensor camera --up auto --mosd-labels --json"),
+            0)
+      << err_text();
+  const auto j = nlohmann::json::parse(out_text());
+  const auto& lb = j["label_boundary"];
+  EXPECT_EQ(lb["vertices"].get<size_t>(), j["stages"]["vertices"]["vertices"].get<size_t>());
+  EXPECT_GE(lb["vertices"].get<int>(), lb["near"].get<int>());
+  EXPECT_EQ(lb["radius_px"].get<int>(), 3);
+  EXPECT_NE(err_text().find("vertices within 3 px of a label boundary"), std::string::npos);
+  const std::string unlabelled = (kinect / "frame_20121214T142255.814212.pcd").string();
+  EXPECT_EQ(run("detect '" + unlabelled + "' --models '" + models +
+                "' --sensor camera --up auto --mosd-labels --json"),
+            2);
+  EXPECT_NE(err_text().find("frame_20121214T142255.814212.pcd"), std::string::npos) << err_text();
+  EXPECT_NE(err_text().find("no label field"), std::string::npos) << err_text();
+}
+
 }  // namespace
 }  // namespace depal::test

@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <iostream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -76,6 +78,76 @@ TEST(LabelBoundary, BadInput) {
   EXPECT_THROW(near_label_boundary(c, Vec2(NAN, 1), 3.0), std::invalid_argument);
   c.label.pop_back();
   EXPECT_THROW(near_label_boundary(c, Vec2(1, 1), 3.0), std::invalid_argument);
+}
+
+// Sanitizer builds (CI) run every fourth cloud: the stages take ~0.1 s per 640 x 480 cloud in
+// Release, ten times that under ASan.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr size_t kCloudStride = 4;
+#else
+constexpr size_t kCloudStride = 1;
+#endif
+
+std::vector<std::filesystem::path> pcds_in(const std::filesystem::path& dir) {
+  std::vector<std::filesystem::path> out;
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    if (e.path().extension() == ".pcd") out.push_back(e.path());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// The camera preset with the up direction of the cloud's support plane (the table / floor).
+algo::Detect3dResult features_of(const OrganizedCloud& cloud) {
+  const auto plane = algo::estimate_support_plane(cloud);
+  EXPECT_TRUE(plane.ok) << plane.reason;
+  algo::Detect3dConfig config = algo::Detect3dConfig::camera();
+  config.up_cloud = plane.up;
+  return algo::detect_features(cloud, config);
+}
+
+// Issue 3's real-data bar: every mOSD cloud runs through edges, lines and vertices, and the
+// vertices are scored against the label boundaries (object / object or object / table within
+// 3 px). The issue asks for >= 80 %; measured 40 / 84 = 48 % (docs/detect3d.md), so this
+// asserts the measured level as a regression floor, not the bar.
+TEST(LabelBoundaryRealData, MosdVerticesNearObjectBoundaries) {
+  DEPAL_REQUIRE_SHARED_DATA(dir, "mosd");
+  const auto files = pcds_in(dir);
+  ASSERT_EQ(files.size(), 25u);
+  LabelBoundaryScore total;
+  for (size_t i = 0; i < files.size(); i += kCloudStride) {
+    const OrganizedCloud cloud = io::read_pcd(files[i].string());
+    ASSERT_EQ(cloud.label.size(), cloud.points_mm.size()) << files[i];
+    const auto r = features_of(cloud);
+    EXPECT_GT(r.valid_pixels, 100000) << files[i];
+    EXPECT_GT(r.jump_pixels + r.crease_pixels, 500) << files[i];
+    EXPECT_GE(r.lines.size(), 3u) << files[i];
+    const LabelBoundaryScore s = score_vertices_on_labels(cloud, r.vertices, 3.0);
+    std::cout << files[i].filename().string() << ": " << r.lines.size() << " lines, " << s.near
+              << " of " << s.vertices << " vertices within 3 px of a label boundary\n";
+    total.vertices += s.vertices;
+    total.near += s.near;
+  }
+  std::cout << "mOSD overall: " << total.near << " of " << total.vertices << " = "
+            << total.fraction() << "\n";
+  EXPECT_GE(total.vertices, static_cast<int>(files.size() / kCloudStride)) << "vertices";
+  EXPECT_GE(total.fraction(), 0.4);
+}
+
+// The Kinect frames (a static scene) run through every stage with stable vertex counts.
+TEST(LabelBoundaryRealData, KinectFramesRunThroughTheStagesStably) {
+  DEPAL_REQUIRE_SHARED_DATA(dir, "kinect_frames");
+  const auto files = pcds_in(dir);
+  ASSERT_EQ(files.size(), 3u);
+  std::vector<int> counts;
+  for (const auto& f : files) {
+    const auto r = features_of(io::read_pcd(f.string()));
+    EXPECT_GT(r.jump_pixels + r.crease_pixels, 1000) << f;
+    EXPECT_GE(r.lines.size(), 5u) << f;
+    counts.push_back(static_cast<int>(r.vertices.size()));
+  }
+  const auto [lo, hi] = std::minmax_element(counts.begin(), counts.end());
+  EXPECT_GE(*lo, 3);
+  EXPECT_LE(*hi - *lo, 2);
 }
 
 }  // namespace

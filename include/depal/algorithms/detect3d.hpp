@@ -27,6 +27,10 @@ struct Detect3dConfig {
   RangeEdgeConfig edges;  ///< its rays are set from rays_cloud
   EdgeLineConfig lines;
   VertexConfig vertices;
+  /// > 0: each vertex's image position becomes the pixel (within this many pixels of the image
+  /// lines' intersection) whose ray passes nearest to the 3D vertex. The image lines of a
+  /// camera's dotted edges often stop short of the corner; the 3D lines meet at it.
+  int vertex_pixel_window_px = 0;
   RecognitionConfig recognition;
   GraspChoiceConfig grasp;
 

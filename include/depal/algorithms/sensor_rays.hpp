@@ -25,6 +25,12 @@ struct SensorRays {
   SensorRays transformed(const Iso3& T) const;
 };
 
+/// The image position (x = column, y = row) of the valid pixel within window_px (Chebyshev) of
+/// `guess` whose ray passes nearest to p: where p is seen, or would be seen were it not occluded
+/// or missing. nullopt when the window holds no valid pixel.
+std::optional<Vec2> pixel_nearest_ray(const OrganizedCloud& cloud, const SensorRays& rays,
+                                      const Vec3& p, const Vec2& guess, int window_px);
+
 /// The mean direction from each row to the next (mm steps between vertically adjacent valid
 /// pixels, each under max_step_mm, normalised and averaged): a sweep's motion. nullopt when no
 /// pair qualifies.
