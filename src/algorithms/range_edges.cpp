@@ -2,8 +2,11 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <array>
 #include <chrono>
+#include <future>
 #include <stdexcept>
+#include <utility>
 
 namespace depal::algo {
 
@@ -25,29 +28,71 @@ struct LineScratch {
   ScanLineResult result;
 };
 
+// One scan direction (rows or columns): its own flags and counters, so that the two directions
+// can run on different threads and be merged afterwards without depending on the scheduling.
 struct LineScanner {
   const OrganizedCloud& cloud;
   const RangeEdgeConfig& config;
   ScanLineConfig scan_config;  // config.scan with the depth axis of (position, depth) profiles
-  RangeEdgeResult& out;
-  LineScratch s;
+  std::uint8_t* flags;         // per pixel, this direction's EdgeFlag bits
+  std::uint8_t jump_flag, crease_flag;
+  int lines_scanned = 0, segments = 0, rejected_points = 0;
+  LineScratch s{};
   double min_jump = 0.0;  // jump strength that makes an edge on the current line (mm)
 
-  // Scans the line of pixels start, start + stride, ... (count pixels); flags jump / crease.
-  void scan(int start, int stride, int count, std::uint8_t jump_flag, std::uint8_t crease_flag) {
-    s.pixel.clear();
-    s.points.clear();
-    Vec3 centroid = Vec3::Zero();
-    for (int i = 0; i < count; ++i) {
-      const int idx = start + i * stride;
-      const Vec3& p = cloud.points_mm[static_cast<size_t>(idx)];
-      if (!OrganizedCloud::valid(p)) continue;
-      s.pixel.push_back(idx);
-      s.points.push_back(p);
-      centroid += p;
+  void rows() {
+    const int w = cloud.width;
+    for (int r = 0; r < cloud.height; ++r) {
+      s.pixel.clear();
+      s.points.clear();
+      const Vec3* row = cloud.points_mm.data() + static_cast<ptrdiff_t>(r) * w;
+      for (int c = 0; c < w; ++c) {
+        if (!OrganizedCloud::valid(row[c])) continue;
+        s.pixel.push_back(r * w + c);
+        s.points.push_back(row[c]);
+      }
+      scan();
     }
+  }
+
+  // Columns are gathered a block at a time, row by row: reading a column alone strides through
+  // the image and misses the cache on every pixel.
+  void columns() {
+    constexpr int kBlock = 16;
+    const int w = cloud.width;
+    std::array<std::vector<int>, kBlock> pixel;
+    std::array<std::vector<Vec3>, kBlock> points;
+    for (int c0 = 0; c0 < w; c0 += kBlock) {
+      const int nb = std::min(kBlock, w - c0);
+      for (int j = 0; j < nb; ++j) {
+        pixel[static_cast<size_t>(j)].clear();
+        points[static_cast<size_t>(j)].clear();
+      }
+      for (int r = 0; r < cloud.height; ++r) {
+        const Vec3* row = cloud.points_mm.data() + static_cast<ptrdiff_t>(r) * w + c0;
+        for (int j = 0; j < nb; ++j) {
+          if (!OrganizedCloud::valid(row[j])) continue;
+          pixel[static_cast<size_t>(j)].push_back(r * w + c0 + j);
+          points[static_cast<size_t>(j)].push_back(row[j]);
+        }
+      }
+      for (int j = 0; j < nb; ++j) {
+        std::swap(s.pixel, pixel[static_cast<size_t>(j)]);
+        std::swap(s.points, points[static_cast<size_t>(j)]);
+        scan();
+        std::swap(s.pixel, pixel[static_cast<size_t>(j)]);
+        std::swap(s.points, points[static_cast<size_t>(j)]);
+      }
+    }
+  }
+
+  // Scans the line whose valid pixels (in order) and points are in s.pixel / s.points; flags jump
+  // and crease edges.
+  void scan() {
     const int n = static_cast<int>(s.points.size());
     if (n < config.min_line_points) return;
+    Vec3 centroid = Vec3::Zero();
+    for (const Vec3& p : s.points) centroid += p;
     centroid /= n;
     // Profile axes: depth = viewing direction, position = the line's principal direction made
     // orthogonal to it. The line's pixels (nearly) share a plane with their rays, so this 2D
@@ -72,9 +117,9 @@ struct LineScanner {
     min_jump = config.min_jump_mm;
     if (config.noise.range_dependent()) set_noise_for_range();
     segment_scan_line(s.profile, scan_config, s.workspace, s.result);
-    ++out.lines_scanned;
-    out.segments += static_cast<int>(s.result.segments.size());
-    out.rejected_points += s.result.rejected_points;
+    ++lines_scanned;
+    segments += static_cast<int>(s.result.segments.size());
+    rejected_points += s.result.rejected_points;
     for (const ScanLineEdge& e : s.result.edges) {
       const ScanLineSegment& a = s.result.segments[static_cast<size_t>(e.left)];
       const ScanLineSegment& b = s.result.segments[static_cast<size_t>(e.right)];
@@ -92,9 +137,9 @@ struct LineScanner {
         mark = (!x || (*x - pa).squaredNorm() <= (*x - pb).squaredNorm()) ? a.last : b.first;
         flag = crease_flag;
       }
-      if (mark >= 0) out.map.flags[static_cast<size_t>(s.pixel[static_cast<size_t>(mark)])] |= flag;
+      if (mark >= 0) flags[static_cast<size_t>(s.pixel[static_cast<size_t>(mark)])] |= flag;
     }
-    mark_narrow_gaps(n, jump_flag);
+    mark_narrow_gaps(n);
   }
 
   // Noise settings of a depth camera at the profile's range (RangeNoise).
@@ -116,7 +161,7 @@ struct LineScanner {
   // A gap narrower than a few pixels between two surfaces at about the same depth (touching
   // boxes, a neat layer's joints) is a run of deep points too short for a segment: the
   // segmentation drops it and merges both sides. Both flanks are near sides of a jump.
-  void mark_narrow_gaps(int n, std::uint8_t jump_flag) {
+  void mark_narrow_gaps(int n) {
     const double jump = min_jump;
     for (int i = 1; i + 1 < n; ++i) {
       const double left = s.profile[static_cast<size_t>(i - 1)].y();
@@ -131,8 +176,8 @@ struct LineScanner {
       for (int k = i; k <= j && dip; ++k)
         dip = s.profile[static_cast<size_t>(k)].y() - right >= jump;
       if (dip) {
-        out.map.flags[static_cast<size_t>(s.pixel[static_cast<size_t>(i - 1)])] |= jump_flag;
-        out.map.flags[static_cast<size_t>(s.pixel[static_cast<size_t>(j + 1)])] |= jump_flag;
+        flags[static_cast<size_t>(s.pixel[static_cast<size_t>(i - 1)])] |= jump_flag;
+        flags[static_cast<size_t>(s.pixel[static_cast<size_t>(j + 1)])] |= jump_flag;
       }
       i = j;
     }
@@ -152,15 +197,27 @@ RangeEdgeResult detect_range_edges(const OrganizedCloud& cloud, const RangeEdgeC
   out.map.flags.assign(cloud.points_mm.size(), 0);
   ScanLineConfig scan_config = config.scan;
   scan_config.depth = DepthAxis::kY;
-  LineScanner scanner{cloud, config, scan_config, out, {}, config.min_jump_mm};
-  auto t0 = Clock::now();
-  for (int r = 0; r < cloud.height; ++r)
-    scanner.scan(r * cloud.width, 1, cloud.width, kRowJump, kRowCrease);
+  std::vector<std::uint8_t> col_flags(cloud.points_mm.size(), 0);
+  LineScanner rows{cloud, config, scan_config, out.map.flags.data(), kRowJump, kRowCrease};
+  LineScanner cols{cloud, config, scan_config, col_flags.data(), kColJump, kColCrease};
+  const auto scan_columns = [&] {
+    const auto t0 = Clock::now();
+    cols.columns();
+    out.cols_us = micros_since(t0);
+  };
+  std::future<void> columns_done;
+  if (config.parallel) columns_done = std::async(std::launch::async, scan_columns);
+  const auto t0 = Clock::now();
+  rows.rows();
   out.rows_us = micros_since(t0);
-  t0 = Clock::now();
-  for (int c = 0; c < cloud.width; ++c)
-    scanner.scan(c, cloud.width, cloud.height, kColJump, kColCrease);
-  out.cols_us = micros_since(t0);
+  if (config.parallel)
+    columns_done.get();
+  else
+    scan_columns();
+  for (size_t i = 0; i < col_flags.size(); ++i) out.map.flags[i] |= col_flags[i];
+  out.lines_scanned = rows.lines_scanned + cols.lines_scanned;
+  out.segments = rows.segments + cols.segments;
+  out.rejected_points = rows.rejected_points + cols.rejected_points;
   for (std::uint8_t f : out.map.flags) {
     if (f & (kRowJump | kColJump))
       ++out.jump_pixels;

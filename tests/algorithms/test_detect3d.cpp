@@ -109,7 +109,8 @@ TEST(Detect3d, DetectionIsInvariantToRigidMotionsOfTheCloud) {
 
 // What every stage produces on the benchmark scenes (bench/bench_detect.cpp: jumbled, seed 3):
 // speed work must leave these exactly as they are. A change that is meant to alter results
-// updates the numbers in the same commit and says why.
+// updates the numbers in the same commit and says why (camera: range-dependent edge noise since
+// ecd7864).
 struct StageCounts {
   int valid, mixed, spikes, isolated;  // range filter
   int lines_scanned, jump, crease;     // range edges

@@ -59,6 +59,8 @@ struct RangeEdgeConfig {
   /// The sensor's rays (cloud frame): a profile's depth axis points from the ray origin of its
   /// centroid toward the centroid.
   SensorRays rays;
+  /// Scan the columns on a second thread while the rows are scanned (the result is the same).
+  bool parallel = true;
 };
 
 struct RangeEdgeResult {
@@ -68,8 +70,8 @@ struct RangeEdgeResult {
   int jump_pixels = 0;      ///< pixels with a jump flag
   int crease_pixels = 0;    ///< pixels with a crease flag and no jump flag
   int rejected_points = 0;  ///< points the segmentation dropped as mixed pixels / outliers
-  double rows_us = 0.0;
-  double cols_us = 0.0;
+  double rows_us = 0.0;     ///< wall time of the row pass
+  double cols_us = 0.0;     ///< wall time of the column pass (concurrent with the rows if parallel)
 };
 
 /// `cloud` must be expressed with z pointing up (away from the pallet / table), mm.
