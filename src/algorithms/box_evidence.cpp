@@ -120,6 +120,8 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
       }
     }
   ev.seeded = !ws.queue.empty();
+  ev.row_min = h;
+  ev.col_min = w;
   // Flood fill over the region, classifying every pixel along its ray.
   for (size_t head = 0; head < ws.queue.size(); ++head) {
     const int idx = ws.queue[head];
@@ -143,6 +145,10 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
     }
     if (static_cast<int>(ws.queue.size()) >= config.max_region_pixels) continue;
     const int r = idx / w, col = idx % w;
+    ev.row_min = std::min(ev.row_min, r);
+    ev.row_max = std::max(ev.row_max, r);
+    ev.col_min = std::min(ev.col_min, col);
+    ev.col_max = std::max(ev.col_max, col);
     const int nbr[4][2] = {{r, col - 1}, {r, col + 1}, {r - 1, col}, {r + 1, col}};
     for (const auto& q : nbr) {
       if (q[0] < 0 || q[1] < 0 || q[0] >= h || q[1] >= w) continue;
@@ -153,6 +159,7 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
     }
   }
   ev.region_pixels = static_cast<int>(ws.queue.size());
+  if (ev.region_pixels == 0) ev.row_min = 0, ev.col_min = 0;
   ev.face_points = static_cast<int>(ws.face_pixels.size());
 
   // Grasp face: coverage grid, plane fit, sides backed by a height step just outside.
@@ -203,13 +210,15 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
           if (dq.dot(outward) <= 0.0) break;
           if (ws.stamp[static_cast<size_t>(qi)] == id && ws.face[static_cast<size_t>(qi)]) break;
           const double dz = dq.dot(ff.normal);
+          const Vec3 dqc = q - ff.centre;
+          const double q_out = sign * (sd < 2 ? dqc.dot(ff.u) : dqc.dot(ff.v)) - lim;
           if (std::abs(dz) <= config.side_step_mm) {
-            if (skipped) break;  // the face (or its plane) continues beyond the side
+            // The face (or its plane) continues beyond the side: farther out than the pose
+            // uncertainty, or for more than one (mixed) pixel.
+            if (skipped || q_out > config.side_outward_mm) break;
             skipped = true;
             continue;
           }
-          const Vec3 dqc = q - ff.centre;
-          const double q_out = sign * (sd < 2 ? dqc.dot(ff.u) : dqc.dot(ff.v)) - lim;
           step = dz < 0.0 || (config.risers_count && q_out > -config.side_outward_mm &&
                               q_out <= config.riser_beyond_mm);
           break;
@@ -236,6 +245,55 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
         static_cast<double>(hit) / static_cast<double>(sb.size());
   }
   return ev;
+}
+
+std::array<std::vector<Vec2>, 4> side_profiles(const OrganizedCloud& cloud, const FaceFrame& face,
+                                               const BoxEvidence& evidence, double inside_mm,
+                                               double outside_mm, int window_px) {
+  std::array<std::vector<Vec2>, 4> out;
+  if (evidence.row_max < evidence.row_min) return out;
+  const int r0 = std::max(0, evidence.row_min - window_px);
+  const int r1 = std::min(cloud.height - 1, evidence.row_max + window_px);
+  const int c0 = std::max(0, evidence.col_min - window_px);
+  const int c1 = std::min(cloud.width - 1, evidence.col_max + window_px);
+  for (int r = r0; r <= r1; ++r)
+    for (int col = c0; col <= c1; ++col) {
+      const Vec3& p = cloud.at(r, col);
+      if (!OrganizedCloud::valid(p)) continue;
+      const Vec3 d = p - face.centre;
+      const double u = d.dot(face.u), v = d.dot(face.v);
+      const double ou = std::abs(u) - face.half.x(), ov = std::abs(v) - face.half.y();
+      const double depth = -d.dot(face.normal);
+      // Within the side's extent (pixels near a corner inside the face count for both sides).
+      if (ov <= 0.0 && ou >= -inside_mm && ou <= outside_mm)
+        out[u < 0.0 ? 0 : 1].emplace_back(ou, depth);
+      if (ou <= 0.0 && ov >= -inside_mm && ov <= outside_mm)
+        out[v < 0.0 ? 2 : 3].emplace_back(ov, depth);
+    }
+  return out;
+}
+
+std::array<std::optional<double>, 4> face_edges(std::span<const std::vector<Vec2>> profiles,
+                                                double bin_mm, double height_tolerance_mm) {
+  std::array<std::optional<double>, 4> out;
+  for (size_t sd = 0; sd < profiles.size() && sd < 4; ++sd) {
+    const auto& prof = profiles[sd];
+    if (prof.empty()) continue;
+    double lo = 1e300, hi = -1e300;
+    for (const Vec2& q : prof) lo = std::min(lo, q.x()), hi = std::max(hi, q.x());
+    const int bins = static_cast<int>(std::floor((hi - lo) / bin_mm)) + 1;
+    std::vector<int> at(static_cast<size_t>(bins), 0), below(static_cast<size_t>(bins), 0);
+    for (const Vec2& q : prof) {
+      const auto b = static_cast<size_t>((q.x() - lo) / bin_mm);
+      (std::abs(q.y()) > height_tolerance_mm ? below : at)[b] += 1;
+    }
+    for (int b = 0; b < bins; ++b)
+      if (below[static_cast<size_t>(b)] > at[static_cast<size_t>(b)]) {
+        out[sd] = lo + b * bin_mm;
+        break;
+      }
+  }
+  return out;
 }
 
 }  // namespace depal::algo

@@ -35,6 +35,25 @@ double median(std::vector<double>& x) {
   return x[x.size() / 2];
 }
 
+// Where each side of the grasp face lies (face coordinate across it, mm from the face centre),
+// from the median of its side points in face axes turned by theta; side points lie bias_mm inside
+// the true side on average. nullopt for sides with too few points.
+std::array<std::optional<double>, 4> side_positions(const BoxEvidence& ev, double theta,
+                                                    double bias_mm) {
+  const double c = std::cos(-theta), s = std::sin(-theta);
+  std::array<std::optional<double>, 4> side_at;
+  std::vector<double> vals;
+  for (int sd = 0; sd < 4; ++sd) {
+    const auto& pts = ev.side_points[static_cast<size_t>(sd)];
+    if (pts.size() < 5) continue;
+    vals.clear();
+    for (const Vec2& p : pts)
+      vals.push_back(sd < 2 ? c * p.x() - s * p.y() : s * p.x() + c * p.y());
+    side_at[static_cast<size_t>(sd)] = median(vals) + ((sd & 1) ? 1.0 : -1.0) * bias_mm;
+  }
+  return side_at;
+}
+
 // True when some sample point of a (shrunk) lies inside b (shrunk), or vice versa.
 bool overlaps(const OrientedBox& a, const OrientedBox& b, double margin) {
   auto probe = [margin](const OrientedBox& x, const OrientedBox& y) {
@@ -169,7 +188,8 @@ class Recogniser {
         rotation_angle_between(box.T_world_box.linear(), first.T_world_box.linear()) >
             deg2rad(config_.max_refine_rotation_deg))
       return refuse(rec, Rejection::kRefinement);
-    if (ambiguous_tiling(box, ev.grasp_face)) return refuse(rec, Rejection::kAmbiguousTiling);
+    if (ambiguous_tiling(box, ev)) return refuse(rec, Rejection::kAmbiguousTiling);
+    if (ambiguous_size(box, ev)) return refuse(rec, Rejection::kAmbiguousSize);
     for (const DetectedBox& d : out_.boxes)
       if (overlaps(d.box, box, config_.overlap_margin_mm)) return refuse(rec, Rejection::kOverlap);
     accept(vi, l, kind, box, ev);
@@ -192,20 +212,35 @@ class Recogniser {
   }
 
   // True when the face (A x B) equals an n x k grid (n * k >= 2) of some model face plus gaps and
-  // one of the grid's joints would be invisible: then it may be several touching boxes.
-  bool ambiguous_tiling(const OrientedBox& box, int face) const {
-    const FaceFrame ff = face_frame(box, face);
+  // the surface around the face does not decide: the box stands on a surface seen one box height
+  // below on some side, and no side shows a surface one tiling-box height below.
+  bool ambiguous_tiling(const OrientedBox& box, const BoxEvidence& ev) const {
+    const FaceFrame ff = face_frame(box, ev.grasp_face);
     const double A = 2.0 * ff.half.x(), B = 2.0 * ff.half.y();
     const double tol = config_.tiling_tolerance_mm;
     auto fits = [tol](double side, double part) {
       const int n = static_cast<int>(std::lround(side / part));
       return n >= 1 && std::abs(side - n * part) <= tol ? n : 0;
     };
-    auto joint_visible = [&](const Vec3& joint_dir) {
-      return rays_.kind == SensorRays::Kind::kSwept &&
-             std::abs(joint_dir.dot(rays_.direction)) >=
-                 std::cos(deg2rad(config_.visible_joint_angle_deg));
+    std::optional<std::array<std::vector<Vec2>, 4>> profiles;
+    // True when some side (any side, or one side enough) shows a surface `height` below.
+    auto stands_on = [&](double height, int min_pixels, double min_fraction) {
+      if (!profiles)
+        profiles = side_profiles(cloud_, ff, ev, 0.0, config_.support_band_outer_mm,
+                                 config_.support_window_px);
+      for (const auto& side : *profiles) {
+        int lower = 0, at = 0;
+        for (const Vec2& q : side) {
+          const double d = q.y();
+          if (q.x() < config_.support_band_inner_mm || d < config_.lower_pixel_depth_mm) continue;
+          ++lower;
+          if (std::abs(d - height) <= config_.support_tolerance_mm) ++at;
+        }
+        if (at >= min_pixels && at >= min_fraction * lower) return true;
+      }
+      return false;
     };
+    const double height = box.size_mm[ff.axis];
     for (const ModelEntry& m : db_.models) {
       const Vec3& s = m.model.size_mm;
       for (int i = 0; i < 3; ++i)
@@ -213,8 +248,43 @@ class Recogniser {
           if (i == j) continue;
           const int n = fits(A, s[i]), k = fits(B, s[j]);
           if (n * k < 2) continue;
-          // Joints across A run along v, joints across B along u.
-          if ((n > 1 && !joint_visible(ff.v)) || (k > 1 && !joint_visible(ff.u))) return true;
+          const double tile_height = s[3 - i - j];
+          if (std::abs(tile_height - height) <= 2.0 * config_.support_tolerance_mm ||
+              !stands_on(height, config_.min_support_pixels, config_.min_support_fraction) ||
+              stands_on(tile_height, config_.alternative_support_pixels,
+                        config_.alternative_support_fraction))
+            return true;
+        }
+    }
+    return false;
+  }
+
+  // True when another model face of nearly the same size (within the tiling tolerance) fits the
+  // measured extent of the grasp face (between opposite sides) as well as this one, or when the
+  // extent along an axis where they differ is not measured.
+  bool ambiguous_size(const OrientedBox& box, const BoxEvidence& ev) const {
+    const FaceFrame ff = face_frame(box, ev.grasp_face);
+    const Vec2 own = 2.0 * ff.half;
+    const double tol = config_.tiling_tolerance_mm;
+    const auto profiles = side_profiles(cloud_, ff, ev, tol, tol, config_.support_window_px);
+    const auto edges = face_edges(profiles, config_.edge_bin_mm, config_.evidence.side_step_mm);
+    for (const ModelEntry& m : db_.models) {
+      const Vec3& s = m.model.size_mm;
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) {
+          if (i == j) continue;
+          const Vec2 other(s[i], s[j]);
+          const Vec2 diff = (other - own).cwiseAbs();
+          if (diff.maxCoeff() > tol || diff.maxCoeff() < 2.0) continue;
+          for (int k = 0; k < 2; ++k) {
+            if (diff[k] < 2.0) continue;
+            const auto& lo = edges[static_cast<size_t>(2 * k)];
+            const auto& hi = edges[static_cast<size_t>(2 * k + 1)];
+            if (!lo || !hi) return true;
+            const double extent = own[k] + *hi + *lo;
+            if (std::abs(extent - own[k]) + config_.size_margin_mm > std::abs(extent - other[k]))
+              return true;
+          }
         }
     }
     return false;
@@ -315,17 +385,7 @@ OrientedBox refine_box_pose(const OrientedBox& box, const BoxEvidence& ev, doubl
   const Vec3 axis = R.col(ff.a).cross(R.col(ff.b));
   out.T_world_box.linear() = Eigen::AngleAxisd(theta, axis).toRotationMatrix() * R;
   // In-plane position from the side points rotated into the refined face axes.
-  const double c = std::cos(-theta), s = std::sin(-theta);
-  std::array<std::optional<double>, 4> side_at;
-  std::vector<double> vals;
-  for (int sd = 0; sd < 4; ++sd) {
-    const auto& pts = ev.side_points[static_cast<size_t>(sd)];
-    if (pts.size() < 5) continue;
-    vals.clear();
-    for (const Vec2& p : pts)
-      vals.push_back(sd < 2 ? c * p.x() - s * p.y() : s * p.x() + c * p.y());
-    side_at[static_cast<size_t>(sd)] = median(vals) + ((sd & 1) ? 1.0 : -1.0) * side_bias_mm;
-  }
+  const auto side_at = side_positions(ev, theta, side_bias_mm);
   Vec2 shift = Vec2::Zero();
   for (int k = 0; k < 2; ++k) {
     const auto& lo = side_at[static_cast<size_t>(2 * k)];
@@ -364,6 +424,8 @@ const char* to_string(Rejection r) {
       return "overlaps_verified_box";
     case Rejection::kAmbiguousTiling:
       return "may_be_touching_boxes";
+    case Rejection::kAmbiguousSize:
+      return "may_be_another_model";
     case Rejection::kCount:
       break;
   }

@@ -173,6 +173,54 @@ TEST(Detect3d, StageOutputsArePinnedOnTheBenchmarkCameraCloud) {
                 {284954, 1515, 18287, 6, 1120, 2043, 2064, 807, 747, 44, 1717, 15, 15, 2, 0});
 }
 
+sim::SceneBox box_at(int model, const Vec3& centre, double yaw_deg) {
+  sim::SceneBox b;
+  b.model = models()[static_cast<size_t>(model)].name;
+  b.box.size_mm = models()[static_cast<size_t>(model)].size_mm;
+  b.box.T_world_box = make_pose(centre, Quat(Eigen::AngleAxisd(deg2rad(yaw_deg), Vec3::UnitZ())));
+  return b;
+}
+
+TEST(Detect3d, ALoneCartonIsOneBoxNotTwoTouchingTrays) {
+  // Its top (400 x 300) could be two trays' tops (200 x 300) side by side, but the pallet lies
+  // one carton height (180), not one tray height (120), below it. (Not at x = 120: there its
+  // sides would fall exactly on scan lines, 10 mm apart, which leaves the position 5 mm open.)
+  const auto db = build_model_database(models());
+  for (double yaw : {0.0, 90.0, 27.0}) {
+    sim::Scene s;
+    s.pallet.size_mm = Vec2(1500, 700);
+    s.boxes = {box_at(0, Vec3(123, 40, 90), yaw)};
+    const auto r = detect_boxes(sweep(s), db, sweep_config());
+    ASSERT_EQ(r.boxes.size(), 1u) << yaw;
+    const DetectedBox* d = find(r, db, s.boxes[0]);
+    ASSERT_NE(d, nullptr) << yaw;
+    EXPECT_LT((d->grasp_position - Vec3(123, 40, 180)).norm(), 5.0) << yaw;
+    EXPECT_LT(yaw_error_deg(d->box, s.boxes[0].box), 1.0) << yaw;
+    EXPECT_TRUE(d->graspable);
+  }
+}
+
+TEST(Detect3d, TwoTouchingTraysAreNeverOneCarton) {
+  // 0.5 mm apart, the joint across or along the sweep: the pallet lies one tray height below.
+  const auto db = build_model_database(models());
+  for (bool along : {false, true}) {
+    sim::Scene s;
+    s.pallet.size_mm = Vec2(1500, 700);
+    const Vec3 step = along ? Vec3(0, 100.25, 0) : Vec3(100.25, 0, 0);
+    const double yaw = along ? 0.0 : 90.0;
+    s.boxes = {box_at(1, Vec3(-50, 20, 60) + step, yaw), box_at(1, Vec3(-50, 20, 60) - step, yaw)};
+    const auto r = detect_boxes(sweep(s), db, sweep_config());
+    for (const DetectedBox& d : r.boxes) {
+      EXPECT_EQ(db.models[static_cast<size_t>(d.model)].model.name, "tray") << along;
+      EXPECT_TRUE(find(r, db, s.boxes[0]) == &d || find(r, db, s.boxes[1]) == &d) << along;
+    }
+    EXPECT_EQ(r.recognition.rejections[static_cast<size_t>(Rejection::kAmbiguousTiling)] > 0 ||
+                  r.boxes.size() == 2u,
+              true)
+        << along;
+  }
+}
+
 TEST(Detect3d, AnEmptyPalletGivesNoBox) {
   sim::Scene s;
   s.pallet.size_mm = Vec2(1500, 700);

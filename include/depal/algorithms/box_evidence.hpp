@@ -12,6 +12,7 @@
 
 #include <array>
 #include <optional>
+#include <span>
 #include <vector>
 
 #include "depal/algorithms/sensor_rays.hpp"
@@ -61,6 +62,8 @@ struct BoxEvidence {
   std::optional<Plane> face_plane;  ///< least-squares plane of the grasp-face support points
   std::array<double, 4>
       side_support{};  ///< per side (-a, +a, -b, +b of the face): fraction of bins
+  /// Image bounding box of the region's pixels (rows, columns; empty when region_pixels = 0).
+  int row_min = 0, row_max = -1, col_min = 0, col_max = -1;
   /// Side points in face coordinates (u along the face's first axis, v along the second, mm from
   /// the face centre), for the pose refinement.
   std::array<std::vector<Vec2>, 4> side_points;
@@ -81,6 +84,21 @@ struct FaceFrame {
   Vec2 half;  ///< half sizes along u, v
 };
 FaceFrame face_frame(const OrientedBox& box, int face);
+
+/// Profiles across the sides of a face (sides -a, +a, -b, +b as BoxEvidence::side_support): for
+/// every valid pixel whose position projects onto a side's extent, between inside_mm inside and
+/// outside_mm outside that side, (offset, depth): offset > 0 outside the side, depth > 0 below the
+/// face plane (mm). Searched within the image window of `evidence`'s region grown by window_px.
+/// What the box stands on, and where its face really ends, show here.
+std::array<std::vector<Vec2>, 4> side_profiles(const OrganizedCloud& cloud, const FaceFrame& face,
+                                               const BoxEvidence& evidence, double inside_mm,
+                                               double outside_mm, int window_px);
+
+/// Where the face really ends across each side (offset, mm, > 0 outside): scanning a side's
+/// profile outward in bins of bin_mm, the start of the first bin whose pixels are mostly more
+/// than height_tolerance_mm off the face plane; nullopt when no bin qualifies.
+std::array<std::optional<double>, 4> face_edges(std::span<const std::vector<Vec2>> profiles,
+                                                double bin_mm, double height_tolerance_mm);
 
 /// `cloud` and `rays` are in the detection frame (z up).
 /// seed_pixel is (col, row).

@@ -38,8 +38,10 @@ enum class Rejection {
   kSideSupport,         ///< a side of the grasp face has no height step outside it
   kRefinement,          ///< the refinement moved the pose too far
   kOverlap,             ///< the box overlaps a box verified before
-  kAmbiguousTiling,     ///< the face could be several touching model faces whose joint the
-                        ///< sensor cannot see (rows parallel to it), so the box is not certain
+  kAmbiguousTiling,     ///< the face could be several touching model faces, and the surface
+                        ///< around it does not show that it is one box (one box height below)
+  kAmbiguousSize,       ///< another model's face of nearly the same size fits the measured
+                        ///< extent of the face as well
   kCount
 };
 const char* to_string(Rejection r);
@@ -66,9 +68,23 @@ struct RecognitionConfig {
   double overlap_margin_mm = 10.0;    ///< verified boxes shrunk by this may not overlap
   int max_evidence_tests = 400;       ///< time bound: image tests per cloud
   double tiling_tolerance_mm = 35.0;  ///< n faces + gaps match a side within this
-  /// A joint is visible to a sweep when it runs within this angle of the motion (every scan line
-  /// crosses it); joints under central / parallel rays are never taken as visible.
-  double visible_joint_angle_deg = 30.0;
+  // A face that several touching model faces could tile is resolved by what it stands on: the
+  // surface seen just outside its sides lies one box height below the face. It is accepted only
+  // when that height is the hypothesis' own (on some side) and never the tiling boxes' height.
+  double support_tolerance_mm = 15.0;  ///< |depth outside - box height| for "stands on it"
+  double support_band_inner_mm = 8.0;  ///< band outside the sides searched for the support, mm
+  double support_band_outer_mm = 80.0;
+  int support_window_px = 14;          ///< image search window around the box region
+  int min_support_pixels = 4;          ///< pixels at the hypothesis' height on one side ...
+  double min_support_fraction = 0.3;   ///< ... and this fraction of the side's lower pixels
+  int alternative_support_pixels = 3;  ///< pixels at the tiling boxes' height on any side ...
+  double alternative_support_fraction = 0.1;  ///< ... and this fraction refute the hypothesis
+  double lower_pixel_depth_mm = 20.0;
+  /// A face whose size is near another model face's (within tiling_tolerance_mm) is accepted
+  /// only when its measured extent is this much nearer its own size.
+  double size_margin_mm = 4.0;
+  double edge_bin_mm = 3.0;  ///< bins of the profiles across the sides that locate the face's edges
+                             ///< ///< outside pixels at least this far below are "lower"
 };
 
 /// A verified box, in the frame of the cloud given to recognise_boxes (z up), mm.
