@@ -215,6 +215,31 @@ std::optional<NextPick> Layer2dFlow::grasp(const Candidate& c) {
   return Grasp{id, T_base_grasp};
 }
 
+std::optional<Iso3> Layer2dFlow::aimed_view(const Vec3& a, const Vec3& b,
+                                            const Vec3& normal) const {
+  const Vec2 half = 0.5 * cell_.pallet_size_mm + Vec2::Constant(config_.aimed_clearance_mm);
+  std::optional<Iso3> best;
+  double best_d = 0.0;
+  for (const auto& [e, other] : {std::pair{a, b}, std::pair{b, a}}) {
+    // A corner at e has its sides along u (this face) and -normal: look along its bisector.
+    const Vec3 u = horizontal(other - e);
+    const Vec3 out = horizontal(normal - u);
+    for (double d = config_.aimed_distance_mm; d <= 1500.0; d += 50.0) {
+      const Vec3 s = e + d * out;
+      if (std::abs(s.x()) <= half.x() && std::abs(s.y()) <= half.y()) continue;
+      Iso3 T = Iso3::Identity();
+      T.linear() = rot_z(std::atan2(-out.y(), -out.x()));
+      T.translation() = Vec3(s.x(), s.y(), level_z_);
+      if (motion_.refusal(T * cell_.T_tool_sensor.inverse()).empty() && (!best || d < best_d)) {
+        best = T;
+        best_d = d;
+      }
+      break;
+    }
+  }
+  return best;
+}
+
 NextPick Layer2dFlow::next_pick() {
   if (outstanding_)
     throw std::logic_error("next_pick() before report_result() of grasp " +
@@ -225,71 +250,111 @@ NextPick Layer2dFlow::next_pick() {
     return intervention(std::to_string(config_.max_failures_per_spot) +
                         " grasps in a row failed: check the box and the gripper");
   }
-  const int views = 1 + static_cast<int>(cell_.review_moves.size());
   std::vector<Vec2> points_sensor;
+  int refused = 0;
+  // The longest face seen at this level (pallet frame: ends and normal), for the aimed re-view.
+  std::optional<std::array<Vec3, 3>> longest;
+  // One view: move, scan, detect, verify, grasp. in_area = points in the scanning area.
+  const auto look = [&](const Iso3& T_pallet_sensor, const std::string& why,
+                        int& in_area) -> std::optional<NextPick> {
+    in_area = -1;
+    if (!motion_.move_sensor(T_pallet_sensor, why)) return std::nullopt;
+    const PolarScan scan = scanner_.scan();
+    robot_.dwell(scanner_.scan_time_s());
+    const Iso3 T_ps = motion_.T_pallet_sensor();
+    const Vec2 half = 0.5 * cell_.pallet_size_mm + Vec2::Constant(config_.area_margin_mm);
+    in_area = 0;
+    points_sensor.clear();
+    for (const Beam& b : scan.beams) {
+      if (!b.valid()) continue;
+      const Vec2 q = b.point_sensor();
+      points_sensor.push_back(q);
+      const Vec3 p = T_ps * Vec3(q.x(), q.y(), 0.0);
+      in_area += std::abs(p.x()) <= half.x() && std::abs(p.y()) <= half.y();
+    }
+    motion_.note(StepKind::kScan,
+                 fmt("scan at z = %.0f mm: %.0f points in the scanning area", level_z_, in_area),
+                 in_area);
+    if (in_area == 0) return std::nullopt;
+    const auto t0 = std::chrono::steady_clock::now();
+    const LayerDetection det = detector_(scan);
+    const double perception_s = seconds_since(t0);
+    const std::vector<Candidate> candidates = verify(det.corners, points_sensor);
+    FlowStep d;
+    d.kind = StepKind::kDetect;
+    d.clock_s = robot_.clock_s();
+    d.T_base_tool = robot_.pose();
+    d.detections = static_cast<int>(candidates.size());
+    d.perception_s = perception_s;
+    d.detail = fmt("%.0f corners detected, %.0f verified", static_cast<double>(det.corners.size()),
+                   static_cast<double>(candidates.size()));
+    for (const auto& c : candidates) d.points_pallet.push_back(c.corner_pallet);
+    log_.add(std::move(d));
+    refused += static_cast<int>(det.corners.size());
+    for (const LayerFace& f : det.faces) {
+      const double length = (f.end - f.start).norm();
+      if (length < config_.aimed_min_face_mm ||
+          (longest && length <= ((*longest)[1] - (*longest)[0]).norm()))
+        continue;
+      longest = {T_ps * Vec3(f.start.x(), f.start.y(), 0.0), T_ps * Vec3(f.end.x(), f.end.y(), 0.0),
+                 T_ps.linear() * Vec3(f.normal.x(), f.normal.y(), 0.0)};
+    }
+    for (const Candidate& c : candidates)
+      if (std::optional<NextPick> n = grasp(c)) return n;
+    return std::nullopt;
+  };
+  const int views = 1 + static_cast<int>(cell_.review_moves.size());
   while (true) {
     if (level_z_ < 0.0) {
       empty_ = true;
       motion_.note(StepKind::kEmpty, "scan height below the pallet top (H_p): pallet empty");
       return PalletEmpty{};
     }
-    bool descend = false;
-    int refused = 0;
-    for (int view = 0; view < views && !descend; ++view) {
-      if (view > 0)
-        motion_.note(StepKind::kReview, "no verified corner: re-view move " + std::to_string(view));
-      if (!motion_.move_sensor(scan_pose(level_z_, view),
-                               view == 0 ? "layer scan pose" : "re-view pose")) {
-        if (view == 0) return intervention("layer scan pose refused (see the refusal above)");
-        continue;
-      }
-      const PolarScan scan = scanner_.scan();
-      robot_.dwell(scanner_.scan_time_s());
-      const Iso3 T_ps = motion_.T_pallet_sensor();
-      const Vec2 half = 0.5 * cell_.pallet_size_mm + Vec2::Constant(config_.area_margin_mm);
-      int in_area = 0;
-      points_sensor.clear();
-      for (const Beam& b : scan.beams) {
-        if (!b.valid()) continue;
-        const Vec2 q = b.point_sensor();
-        points_sensor.push_back(q);
-        const Vec3 p = T_ps * Vec3(q.x(), q.y(), 0.0);
-        in_area += std::abs(p.x()) <= half.x() && std::abs(p.y()) <= half.y();
-      }
-      motion_.note(StepKind::kScan,
-                   fmt("scan at z = %.0f mm: %.0f points in the scanning area", level_z_, in_area),
-                   in_area);
-      if (in_area == 0) {
-        if (view == 0) descend = true;
-        continue;
-      }
-      const auto t0 = std::chrono::steady_clock::now();
-      const std::vector<algo::Corner> corners = detector_(scan);
-      const double perception_s = seconds_since(t0);
-      const std::vector<Candidate> candidates = verify(corners, points_sensor);
-      FlowStep d;
-      d.kind = StepKind::kDetect;
-      d.clock_s = robot_.clock_s();
-      d.T_base_tool = robot_.pose();
-      d.detections = static_cast<int>(candidates.size());
-      d.perception_s = perception_s;
-      d.detail = fmt("%.0f corners detected, %.0f verified", static_cast<double>(corners.size()),
-                     static_cast<double>(candidates.size()));
-      for (const auto& c : candidates) d.points_pallet.push_back(c.corner_pallet);
-      log_.add(std::move(d));
-      refused += static_cast<int>(corners.size());
-      for (const Candidate& c : candidates)
-        if (std::optional<NextPick> n = grasp(c)) return *n;
+    refused = 0;
+    longest.reset();
+    int in_area = 0;
+    if (std::optional<NextPick> n = look(scan_pose(level_z_, 0), "layer scan pose", in_area))
+      return *n;
+    if (in_area < 0) return intervention("layer scan pose refused (see the refusal above)");
+    if (in_area == 0) {
+      motion_.note(StepKind::kDescend,
+                   fmt("no points at z = %.0f mm: layer empty, down by L_h = %.0f mm", level_z_,
+                       cell_.layer_height_mm));
+      level_z_ -= cell_.layer_height_mm;
+      continue;
     }
-    if (!descend)
-      return intervention(
-          fmt("no verified box corner at z = %.0f mm after %.0f re-view moves "
-              "(%.0f corners refused)",
-              level_z_, static_cast<double>(views - 1), static_cast<double>(refused)));
-    motion_.note(StepKind::kDescend,
-                 fmt("no points at z = %.0f mm: layer empty, down by L_h = %.0f mm", level_z_,
-                     cell_.layer_height_mm));
-    level_z_ -= cell_.layer_height_mm;
+    for (int view = 1; view < views; ++view) {
+      motion_.note(StepKind::kReview, "no verified corner: re-view move " + std::to_string(view));
+      if (std::optional<NextPick> n = look(scan_pose(level_z_, view), "re-view pose", in_area))
+        return *n;
+    }
+    std::string aimed;
+    if (config_.aimed_review && longest) {
+      const std::optional<Iso3> T = aimed_view((*longest)[0], (*longest)[1], (*longest)[2]);
+      if (T) {
+        motion_.note(StepKind::kReview,
+                     "no verified corner: re-view aimed at an end of the longest face seen");
+        // A straight move at the layer's height must not cross the pallet: over the heap then.
+        const Vec3 from = motion_.T_pallet_sensor().translation(), to = T->translation();
+        const Vec2 half = 0.5 * cell_.pallet_size_mm + Vec2::Constant(config_.area_margin_mm);
+        bool crosses = false;
+        for (int i = 0; i <= 50; ++i) {
+          const Vec3 p = from + (i / 50.0) * (to - from);
+          crosses = crosses || (std::abs(p.x()) <= half.x() && std::abs(p.y()) <= half.y());
+        }
+        const double z_safe = cell_.max_heap_height_mm + 2.0 * cell_.approach_mm;
+        Iso3 up_here = motion_.T_pallet_sensor(), up_there = *T;
+        up_here.translation().z() = up_there.translation().z() = z_safe;
+        if (crosses && !(motion_.move_sensor(up_here, "aimed re-view: up over the heap") &&
+                         motion_.move_sensor(up_there, "aimed re-view: across above the heap")))
+          return intervention("aimed re-view path refused (see the refusal above)");
+        if (std::optional<NextPick> n = look(*T, "aimed re-view pose", in_area)) return *n;
+        aimed = " and an aimed re-view";
+      }
+    }
+    return intervention(fmt("no verified box corner at z = %.0f mm after %.0f re-view moves",
+                            level_z_, static_cast<double>(views - 1)) +
+                        aimed + fmt(" (%.0f corners refused)", static_cast<double>(refused)));
   }
 }
 

@@ -15,7 +15,11 @@ LayerDetector make_layer_detector(const algo::LayerScanConfig& config) {
   state->config = config;
   return [state](const PolarScan& scan) {
     algo::analyse_layer_scan(scan, state->config, state->workspace, state->result);
-    return state->result.corners;
+    LayerDetection d;
+    d.corners = state->result.corners;
+    for (const algo::ScanLineSegment& s : state->result.segmentation.segments)
+      d.faces.push_back({s.start, s.end, s.line.normal});
+    return d;
   };
 }
 

@@ -9,7 +9,7 @@ cell::LayerDetector oracle_layer_detector(const Scene& scene, const SimLineScann
   return [&scene, &scanner](const PolarScan&) {
     const Iso3 T_ps = scanner.T_pallet_sensor();
     const Vec3 s = T_ps.translation();
-    std::vector<algo::Corner> out;
+    cell::LayerDetection out;
     for (size_t i = 0; i < scene.boxes.size(); ++i) {
       const SceneBox& b = scene.boxes[i];
       if (!b.present) continue;
@@ -35,7 +35,7 @@ cell::LayerDetector oracle_layer_detector(const Scene& scene, const SimLineScann
                              std::atan2(b_sensor.y(), b_sensor.x())};
           corner.side_length_mm = {2.0 * h.x(), 2.0 * h.y()};
           corner.magnitude_rad = 0.5 * kPi;
-          out.push_back(corner);
+          out.corners.push_back(corner);
         }
     }
     return out;

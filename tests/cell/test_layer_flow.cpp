@@ -4,6 +4,7 @@
 #include "depal/cell/perception.hpp"
 #include "depal/geometry/pose.hpp"
 #include "depal/sim/oracle_perception.hpp"
+#include "depal/sim/pallets.hpp"
 #include "depal/sim/unload.hpp"
 
 namespace depal::cell {
@@ -33,7 +34,7 @@ struct CellRig : sim::SimCell {
 TEST(Layer2dFlow, FirstScanHeightIsEquationOne) {
   CellRig run(sim::Scene{});
   Layer2dFlow flow(run.config, {}, run.robot, run.gripper, run.scanner,
-                   [](const PolarScan&) { return std::vector<algo::Corner>{}; });
+                   [](const PolarScan&) { return LayerDetection{}; });
   // T_h = Hh_max + H_p - L_h / 2 above the ground = 750 + 1000 - 75; pallet frame: minus H_p.
   EXPECT_DOUBLE_EQ(flow.first_scan_height() + run.config.base_height_mm, 750.0 + 1000.0 - 75.0);
   const Iso3 T = flow.scan_pose(500.0, 0);
@@ -46,7 +47,7 @@ TEST(Layer2dFlow, FirstScanHeightIsEquationOne) {
 TEST(Layer2dFlow, EmptyPalletDescendsLayerByLayerThenStops) {
   CellRig run(sim::Scene{});
   Layer2dFlow flow(run.config, {}, run.robot, run.gripper, run.scanner,
-                   [](const PolarScan&) { return std::vector<algo::Corner>{}; });
+                   [](const PolarScan&) { return LayerDetection{}; });
   EXPECT_TRUE(std::holds_alternative<PalletEmpty>(flow.next_pick()));
   int descents = 0;
   for (const auto& s : flow.log().steps()) descents += s.kind == StepKind::kDescend;
@@ -58,7 +59,7 @@ TEST(Layer2dFlow, EmptyPalletDescendsLayerByLayerThenStops) {
 TEST(Layer2dFlow, NoCornerMeansTwoReviewMovesThenIntervention) {
   CellRig run(layered(1));
   Layer2dFlow flow(run.config, {}, run.robot, run.gripper, run.scanner,
-                   [](const PolarScan&) { return std::vector<algo::Corner>{}; });
+                   [](const PolarScan&) { return LayerDetection{}; });
   const NextPick n = flow.next_pick();
   ASSERT_TRUE(std::holds_alternative<HumanIntervention>(n));
   EXPECT_NE(std::get<HumanIntervention>(n).reason.find("after 2 re-view moves"), std::string::npos);
@@ -169,12 +170,12 @@ TEST(Layer2dFlow, SeenSideLengthsDoNotSettleTheCase) {
   CellRig run(s);
   auto truth = sim::oracle_layer_detector(run.scene, run.scanner);
   Layer2dFlow flow(run.config, {}, run.robot, run.gripper, run.scanner, [&](const PolarScan& scan) {
-    auto corners = truth(scan);
-    for (auto& k : corners)
+    LayerDetection d = truth(scan);
+    for (auto& k : d.corners)
       for (int i = 0; i < 2; ++i)
         if (k.side_length_mm[static_cast<size_t>(i)] < 300.0)
           k.side_length_mm[static_cast<size_t>(i)] = 502.0;
-    return corners;
+    return d;
   });
   const auto r = sim::unload(flow, flow.log(), run.config, run.robot, run.gripper, run.scene);
   ASSERT_EQ(r.picked, 1);
@@ -205,8 +206,9 @@ TEST(Layer2dFlow, ScanPointsInsideAFootprintRuleOutItsCase) {
   algo::Corner corner;
   corner.position = k;
   corner.side_rad = {std::atan2(xc.y(), xc.x()), std::atan2(yc.y(), yc.x())};
-  Layer2dFlow flow(run.config, {}, run.robot, run.gripper, scanner,
-                   [&](const PolarScan&) { return std::vector<algo::Corner>{corner}; });
+  Layer2dFlow flow(run.config, {}, run.robot, run.gripper, scanner, [&](const PolarScan&) {
+    return LayerDetection{{corner}, {}};
+  });
   const NextPick n = flow.next_pick();
   ASSERT_TRUE(std::holds_alternative<Grasp>(n));
   bool ruled_out = false;
@@ -236,6 +238,37 @@ TEST(Layer2dFlow, ScanPointsInsideAFootprintRuleOutItsCase) {
   }
   EXPECT_GE(detections, 1);
   EXPECT_EQ(refusals, detections);  // every view that saw the corner refused it
+}
+
+// A lone box turned 47.7 deg in the layer: from the corner view and both predefined re-view
+// moves one of its faces meets the beams at grazing incidence and the detector reports no
+// corner; the re-view aimed along the bisector of the longest face's end sees it.
+TEST(Layer2dFlow, AimedReviewFindsACornerThePredefinedViewsMiss) {
+  for (const bool aimed : {false, true}) {
+    sim::Scene s;
+    sim::SceneBox b;
+    b.box.size_mm = Vec3(433, 265, 161);
+    b.box.T_world_box = make_pose(Vec3(-303.7, -48.2, 80.5),
+                                  Quat(Eigen::AngleAxisd(deg2rad(47.65), Vec3::UnitZ())));
+    s.boxes.push_back(b);
+    sim::SimCell run(sim::fit_cell_to_scene(CellConfig::paper_setup(), s, sim::PalletMode::layer2d),
+                     s, sim::CellTruth::from(CellConfig::paper_setup()));
+    Layer2dFlowConfig config;
+    config.aimed_review = aimed;
+    Layer2dFlow flow(run.config, config, run.robot, run.gripper, run.line_scanner,
+                     make_layer_detector());
+    const auto r = sim::unload(flow, flow.log(), run.config, run.robot, run.gripper, run.scene);
+    int aimed_views = 0;
+    for (const auto& st : flow.log().steps())
+      aimed_views += st.detail.find("re-view aimed") != std::string::npos;
+    EXPECT_EQ(aimed_views, aimed ? 1 : 0);
+    EXPECT_EQ(r.picked, aimed ? 1 : 0);
+    EXPECT_EQ(r.interventions, aimed ? 0 : 1);
+    if (aimed) {
+      ASSERT_EQ(r.picks.size(), 1u);
+      EXPECT_LT(r.picks[0].grasp_offset_mm, 8.0);
+    }
+  }
 }
 
 TEST(Layer2dFlow, ProtocolMisuseThrows) {

@@ -53,12 +53,18 @@ TEST(LayerDetector, FindsTheBoxCornersOfTheCellsScan) {
   T_pallet_sensor.translation() = Vec3(-760, -510, 80);
   ASSERT_TRUE(
       cell.robot.move_linear(c.T_base_pallet * T_pallet_sensor * c.T_tool_sensor.inverse()).ok);
-  const auto truth = sim::oracle_layer_detector(cell.scene, cell.line_scanner)(PolarScan{});
+  const auto truth = sim::oracle_layer_detector(cell.scene, cell.line_scanner)(PolarScan{}).corners;
   ASSERT_EQ(truth.size(), 1u);
   LayerDetector detect = make_layer_detector();
   for (int k = 0; k < 3; ++k) {  // the detector's buffers are reused between scans
-    const auto corners = detect(cell.line_scanner.scan());
+    const LayerDetection d = detect(cell.line_scanner.scan());
+    const auto& corners = d.corners;
     ASSERT_EQ(corners.size(), 1u);
+    ASSERT_EQ(d.faces.size(), 2u);  // the two faces of the box, square to its sides
+    EXPECT_NEAR(std::abs((d.faces[0].end - d.faces[0].start)
+                             .normalized()
+                             .dot((d.faces[1].end - d.faces[1].start).normalized())),
+                0.0, 0.03);
     EXPECT_LT((corners[0].position - truth[0].position).norm(), 6.0);
     for (const double side : corners[0].side_rad) {
       double best = kPi;

@@ -26,13 +26,13 @@ TEST(OraclePerception, SeesOnlyConvexCornersInLineOfSight) {
   T_pallet_sensor.translation() = Vec3(-900, 0, 75);
   ASSERT_TRUE(
       c.robot.move_linear(cfg.T_base_pallet * T_pallet_sensor * cfg.T_tool_sensor.inverse()).ok);
-  const auto corners = oracle_layer_detector(c.scene, c.line_scanner)(PolarScan{});
+  const auto corners = oracle_layer_detector(c.scene, c.line_scanner)(PolarScan{}).corners;
   // On box 0's axis only its -x face shows: no corner. Off the axis, (-x, -y) corners show.
   EXPECT_TRUE(corners.empty());
   T_pallet_sensor.translation() = Vec3(-900, -400, 75);
   ASSERT_TRUE(
       c.robot.move_linear(cfg.T_base_pallet * T_pallet_sensor * cfg.T_tool_sensor.inverse()).ok);
-  const auto seen = oracle_layer_detector(c.scene, c.line_scanner)(PolarScan{});
+  const auto seen = oracle_layer_detector(c.scene, c.line_scanner)(PolarScan{}).corners;
   ASSERT_EQ(seen.size(), 2u);  // box 0's and box 1's (-x, -y) corners, both in line of sight
   const Vec3 k =
       c.line_scanner.T_pallet_sensor() * Vec3(seen[0].position.x(), seen[0].position.y(), 0);
@@ -43,7 +43,7 @@ TEST(OraclePerception, SeesOnlyConvexCornersInLineOfSight) {
   T_pallet_sensor.translation().z() = 400;
   ASSERT_TRUE(
       c.robot.move_linear(cfg.T_base_pallet * T_pallet_sensor * cfg.T_tool_sensor.inverse()).ok);
-  EXPECT_TRUE(oracle_layer_detector(c.scene, c.line_scanner)(PolarScan{}).empty());
+  EXPECT_TRUE(oracle_layer_detector(c.scene, c.line_scanner)(PolarScan{}).corners.empty());
 }
 
 TEST(OraclePerception, SweepSeesLabelledBoxesOnly) {

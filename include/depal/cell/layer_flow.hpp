@@ -26,11 +26,22 @@
 
 namespace depal::cell {
 
-/// The 2D perception: convex 90-degree box corners of one scan line, in the sensor frame (the
-/// real detector: cell::make_layer_detector; ground truth: sim::oracle_layer_detector). The flow
-/// uses each corner's position and side directions; seen side lengths are not used (see
-/// Layer2dFlowConfig).
-using LayerDetector = std::function<std::vector<algo::Corner>(const PolarScan&)>;
+/// A straight face seen in a scan line, sensor frame (mm): end points and the unit normal toward
+/// the sensor.
+struct LayerFace {
+  Vec2 start = Vec2::Zero(), end = Vec2::Zero(), normal = Vec2::UnitX();
+};
+
+/// What the 2D perception reports on one scan line, in the sensor frame: the convex 90-degree
+/// box corners (the flow uses each corner's position and side directions; seen side lengths are
+/// not used, see Layer2dFlowConfig) and the faces it segmented (for the aimed re-view).
+struct LayerDetection {
+  std::vector<algo::Corner> corners;
+  std::vector<LayerFace> faces;
+};
+
+/// The real detector: cell::make_layer_detector; ground truth: sim::oracle_layer_detector.
+using LayerDetector = std::function<LayerDetection(const PolarScan&)>;
 
 struct Layer2dFlowConfig {
   double area_margin_mm = 30.0;  ///< scanning area = pallet footprint grown by this
@@ -45,6 +56,14 @@ struct Layer2dFlowConfig {
   /// is at or above the gripper's vacuum_threshold_kpa; in between the corner is refused.
   double leaking_max_kpa = 15.0;
   int max_failures_per_spot = 2;  ///< failed grasps in a row before asking for help
+  /// After the predefined re-view moves (not in the paper): one more view aimed along the outward
+  /// bisector of an end of the longest face seen at this level (>= aimed_min_face_mm), from
+  /// aimed_distance_mm or farther so that the sensor stays aimed_clearance_mm outside the
+  /// pallet; a box corner there is then seen with both faces at about 45 deg incidence.
+  bool aimed_review = true;
+  double aimed_min_face_mm = 100.0;
+  double aimed_distance_mm = 450.0;
+  double aimed_clearance_mm = 200.0;
   // The seen side lengths never settle the case (algo::GraspPlan::known_case is not used): with
   // the gaps of a tight layer (1-3 mm, below the LMS200's 10 mm resolution) a side runs on over
   // the neighbours in its row, so a side seen longer than W may be two W sides.
@@ -77,6 +96,9 @@ class Layer2dFlow : public PickService {
   };
   std::vector<Candidate> verify(const std::vector<algo::Corner>& corners,
                                 const std::vector<Vec2>& points_sensor);
+  /// The aimed re-view's sensor pose (pallet frame) for a face (pallet frame), if one is
+  /// outside the pallet and reachable.
+  std::optional<Iso3> aimed_view(const Vec3& a, const Vec3& b, const Vec3& normal) const;
   /// A Grasp, or nullopt when this candidate was refused (logged with the reason).
   std::optional<NextPick> grasp(const Candidate& c);
   NextPick intervention(std::string reason);

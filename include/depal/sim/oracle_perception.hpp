@@ -11,7 +11,7 @@
 namespace depal::sim {
 
 /// Corners at the true sensor pose of `scanner`, expressed in the sensor frame, exact, with each
-/// side's full length (a detector that saw both sides whole).
+/// side's full length (a detector that saw both sides whole); no faces.
 cell::LayerDetector oracle_layer_detector(const Scene& scene, const SimLineScanner& scanner);
 
 /// Every box labelled in at least min_pixels valid pixels, at its true pose (verified).
