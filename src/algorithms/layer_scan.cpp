@@ -1,6 +1,7 @@
 #include "depal/algorithms/layer_scan.hpp"
 
 #include <chrono>
+#include <cmath>
 
 namespace depal::algo {
 
@@ -8,7 +9,9 @@ LayerScanConfig LayerScanConfig::for_method(SegmentationMethod method) {
   LayerScanConfig c;
   c.segmentation.method = method;
   c.corners.method = method;
-  c.corners.max_jump_mm = 2.0 * (c.segmentation.resolution_mm + c.segmentation.random_error_mm);
+  const double r = c.segmentation.resolution_mm, e = c.segmentation.random_error_mm;
+  c.corners.max_jump_mm = 2.0 * (r + e);
+  c.corners.range_sigma_mm = std::sqrt(e * e + r * r / 12.0);
   // Layer scans: boxes of >= 60 mm sides put a 90-degree apex >= 42 mm off the chord, so a
   // high split threshold costs no corner and keeps 10 mm quantisation from splitting faces.
   c.segmentation.split_sigmas = 5.0;

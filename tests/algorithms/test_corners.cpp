@@ -111,6 +111,7 @@ TEST(Corners, ConcaveCornerIsNotABoxCorner) {
     const auto seg2 = segment_scan_line(conv, noise_free(m));
     // The sides of (200, 300) are at 56.3 deg to each other's normal: 2 x 56.3 = 112.6 deg.
     cc.right_angle_tolerance_deg = 25.0;
+    cc.square_fit = false;  // not a box corner: no perpendicular joint fit
     const auto corners = detect_corners(conv, seg2, cc);
     ASSERT_EQ(corners.size(), 1u);
     EXPECT_NEAR(rad2deg(corners[0].magnitude_rad), 180.0 - 2.0 * rad2deg(std::atan2(200, 300)),
@@ -139,17 +140,60 @@ TEST(Corners, AngleAndSideLengthThresholds) {
   EXPECT_TRUE(detect_corners(wide, seg, CornerConfig{}).empty());
 }
 
-TEST(Corners, RobustRefusesGrazingSide) {
-  // One side nearly along the beams (80 deg incidence): the robust method refuses the corner.
+TEST(Corners, RobustFindsCornerWithGrazingSide) {
+  // The box yawed so that its 300 mm side is seen at ~80 deg incidence by few, widely spaced
+  // beams: under LMS200 noise the robust method still finds the corner, accurately (the grazing
+  // side's points are precise across it: the range error lies almost along it).
+  sim::Scene s;
+  s.boxes.push_back(test::scene_box(Vec3(0, 0, 75), Vec3(300, 200, 150)));
+  const double yaw = deg2rad(35.0);
+  s.boxes[0].box.T_world_box.linear() = rot_z(yaw);
+  const Vec3 corner = s.boxes[0].box.T_world_box * Vec3(150, 100, 0);
+  Iso3 T = Iso3::Identity();
+  // Sensor on the line of the 300 mm side's normal turned by 80 deg: look back at the corner.
+  const Vec3 side_normal = rot_z(yaw) * Vec3(0, 1, 0);
+  const Vec3 to_sensor = rot_z(deg2rad(-80.0)) * side_normal;
+  T.translation() = corner + 700.0 * to_sensor;
+  T.linear() = rot_z(std::atan2(-to_sensor.y(), -to_sensor.x()));
+  const Vec2 truth = (T.inverse() * corner).head<2>();
+  int found = 0;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    sim::LmsConfig cfg = sim::LmsConfig::lms200_paper();
+    cfg.seed = seed;
+    sim::LmsScanner scanner(cfg);
+    const auto r = analyse_layer_scan(scanner.scan(s, T),
+                                      LayerScanConfig::for_method(SegmentationMethod::kRobust));
+    ASSERT_LE(r.corners.size(), 1u) << seed;
+    if (r.corners.empty()) continue;
+    ++found;
+    EXPECT_LT((r.corners[0].position - truth).norm(), 5.0) << seed;
+    EXPECT_NEAR(rad2deg(r.corners[0].magnitude_rad), 90.0, 3.0) << seed;
+  }
+  EXPECT_GE(found, 18);
+}
+
+TEST(Corners, RobustSideStopsAtTheEndOfItsFace) {
+  // A convex corner whose 150 mm side continues, after an 8 mm step back, into a second face
+  // parallel to it (the next box of a row): the segmentation keeps both faces in one segment,
+  // but with a precise sensor (1 mm range sigma) the local side fit ends at the step, so the
+  // corner is exact and the side 150 mm long.
   const Vec2 apex(700, 0);
-  const Vec2 along = Vec2(std::cos(deg2rad(10)), std::sin(deg2rad(10)));  // ~radial side
-  const Vec2 across(along.y(), -along.x());
-  const auto pts = polyline({apex + 150.0 * across, apex, apex + 300.0 * along}, 2.0);
+  const Vec2 u = Vec2(1, -1).normalized(), v = Vec2(1, 1).normalized();
+  auto pts = polyline({apex + 200.0 * u, apex, apex + 150.0 * v}, 2.0);
+  const auto more = polyline({apex + 155.0 * v + 8.0 * u, apex + 400.0 * v + 8.0 * u}, 2.0);
+  pts.insert(pts.end(), more.begin(), more.end());
   const auto seg = segment_scan_line(pts, noise_free(SegmentationMethod::kRobust));
-  EXPECT_TRUE(detect_corners(pts, seg, CornerConfig{}).empty());
-  CornerConfig lax;
-  lax.max_incidence_deg = 89.0;
-  EXPECT_EQ(detect_corners(pts, seg, lax).size(), 1u);
+  ASSERT_EQ(seg.segments.size(), 2u);
+  CornerConfig cc;
+  cc.range_sigma_mm = 1.0;
+  const auto corners = detect_corners(pts, seg, cc);
+  ASSERT_EQ(corners.size(), 1u);
+  EXPECT_LT((corners[0].position - apex).norm(), 0.5);
+  EXPECT_NEAR(std::min(corners[0].side_length_mm[0], corners[0].side_length_mm[1]), 150.0, 3.0);
+  // At LMS200 noise (5.8 mm) an 8 mm step at 45 deg incidence is within the noise: one side.
+  const auto lms = detect_corners(pts, seg, CornerConfig{});
+  ASSERT_EQ(lms.size(), 1u);
+  EXPECT_GT(std::max(lms[0].side_length_mm[0], lms[0].side_length_mm[1]), 350.0);
 }
 
 }  // namespace

@@ -38,10 +38,10 @@ TEST(CliEval2d, BothMethodsSideBySide) {
   }
   // The robust method on LMS200 noise: the measured figures, with slack for 40 scans.
   const auto& r = j["robust"];
-  EXPECT_GE(r["recall"].get<double>(), 0.55);
+  EXPECT_GE(r["recall"].get<double>(), 0.85);
   EXPECT_LE(r["false_rate"].get<double>(), 0.05);
-  EXPECT_LE(r["distance_mm"]["mean"].get<double>(), 3.5);
-  EXPECT_LE(r["orientation_error_deg"]["mean"].get<double>(), 1.0);
+  EXPECT_LE(r["distance_mm"]["mean"].get<double>(), 2.5);
+  EXPECT_LE(r["orientation_error_deg"]["mean"].get<double>(), 0.6);
   EXPECT_GE(r["recall"].get<double>(), j["paper"]["recall"].get<double>());
   fs::remove(out);
   // Table output names both methods.
