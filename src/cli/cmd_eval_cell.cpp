@@ -53,6 +53,8 @@ int print_pallets(const EvalCellOptions& o, const sim::PalletEval& e) {
                             {"yaw_error_max_deg", e.yaw_error_max_deg},
                             {"interventions", e.interventions},
                             {"intervention_reasons", reasons},
+                            {"sweeps", e.sweeps},
+                            {"image_reuses", e.image_reuses},
                             {"picks_per_hour", e.picks_per_hour},
                             {"cycle_mean_s", e.cycle_mean_s},
                             {"perception_per_pick_ms", e.perception_per_pick_ms},
@@ -75,6 +77,8 @@ int print_pallets(const EvalCellOptions& o, const sim::PalletEval& e) {
     for (const auto& [why, n] : e.left_reasons) std::printf("    %dx %s\n", n, why.c_str());
     for (const std::string& d : e.left_details) std::printf("      %s\n", d.c_str());
   }
+  if (e.sweeps > 0)
+    std::printf("  %d sweeps, image re-used after %d picks\n", e.sweeps, e.image_reuses);
   std::printf(
       "  %.0f picks per hour, cycle %.2f s per pick, perception %.3f ms per pick (%.3f%% "
       "of the time)\n",

@@ -133,6 +133,12 @@ PalletEval evaluate_pallets(PalletMode mode, int count, std::uint64_t seed,
     SimRun finished;
     const UnloadResult r = run_pallet(mode, c, scene, CellTruth::from(c), perception,
                                       seed + static_cast<std::uint64_t>(i), &finished);
+    if (mode == PalletMode::sweep3d)
+      for (const cell::FlowStep& st : finished.log->steps()) {
+        e.sweeps += st.kind == cell::StepKind::kScan;
+        e.image_reuses += st.kind == cell::StepKind::kResult &&
+                          st.detail.find("the image is re-used") != std::string::npos;
+      }
     for (const LeftBox& l : explain_left_boxes(*finished.cell)) {
       ++e.left_reasons[l.reason];
       e.left_details.push_back("seed " + std::to_string(seed + static_cast<std::uint64_t>(i)) +

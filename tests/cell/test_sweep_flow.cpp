@@ -119,9 +119,10 @@ TEST(Sweep3dFlow, TriesEveryViewDirectionAndPassesEachSweepsGeometry) {
                    });
   const NextPick n = flow.next_pick();
   ASSERT_TRUE(std::holds_alternative<HumanIntervention>(n));
-  EXPECT_NE(std::get<HumanIntervention>(n).reason.find("no verified box in 4 sweeps"),
-            std::string::npos);
   const std::vector<double> angles = Sweep3dFlowConfig{}.view_angles_deg;
+  EXPECT_NE(std::get<HumanIntervention>(n).reason.find("no verified box in " +
+                                                       std::to_string(angles.size()) + " sweeps"),
+            std::string::npos);
   ASSERT_EQ(seen.size(), angles.size());
   for (size_t k = 0; k < seen.size(); ++k) {
     const Iso3 start = flow.sweep_start(static_cast<int>(k));
@@ -136,7 +137,7 @@ TEST(Sweep3dFlow, TriesEveryViewDirectionAndPassesEachSweepsGeometry) {
   }
   int reviews = 0;
   for (const auto& st : flow.log().steps()) reviews += st.kind == StepKind::kReview;
-  EXPECT_EQ(reviews, 3);
+  EXPECT_EQ(reviews, static_cast<int>(angles.size()) - 1);
 }
 
 // Boxes that only one view direction verifies are picked from that view, and the next cycle
@@ -166,7 +167,7 @@ TEST(Sweep3dFlow, PicksFromTheViewThatVerifiesAndNeverGraspsACoveredBox) {
   const NextPick second = flow.next_pick();
   ASSERT_TRUE(std::holds_alternative<HumanIntervention>(second));
   EXPECT_NE(std::get<HumanIntervention>(second).reason.find("none graspable"), std::string::npos);
-  ASSERT_EQ(view_y.size(), 4u);
+  ASSERT_EQ(view_y.size(), Sweep3dFlowConfig{}.view_angles_deg.size());
   EXPECT_NEAR(view_y[0], 1.0, 1e-9);  // the view that verified last goes first
   bool said = false;
   for (const auto& st : flow.log().steps())

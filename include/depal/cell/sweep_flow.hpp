@@ -59,10 +59,12 @@ struct Sweep3dFlowConfig {
   int max_failures_in_a_row = 2;
   /// Sweep directions (deg from the pallet's +x, in its x-y plane, through its centre) tried in
   /// turn while load shows but no box is verified, before asking for help: the paper's sweep
-  /// along the length, then across it and along the two diagonals. The detector sees a box
-  /// differently from each (which sides its scan lines cross, where the occlusion shadows fall).
-  /// After a pick the view that last found boxes goes first.
-  std::vector<double> view_angles_deg{0.0, 90.0, 45.0, -45.0};
+  /// along the length, then across it, along the two diagonals and the four directions between.
+  /// The detector sees a box differently from each (which sides its scan lines cross, where the
+  /// occlusion shadows fall, whether a joint between touching boxes runs within 30 deg of the
+  /// motion, which it needs to rule one out). After a pick the view that last found boxes goes
+  /// first.
+  std::vector<double> view_angles_deg{0.0, 90.0, 45.0, -45.0, 22.5, -67.5, 67.5, -22.5};
 };
 
 class Sweep3dFlow : public PickService {

@@ -37,6 +37,8 @@ struct PalletEval {
   std::map<std::string, int> intervention_reasons;  ///< by kind (numbers shown as N)
   std::map<std::string, int> left_reasons;          ///< boxes left, by LeftBox::reason
   std::vector<std::string> left_details;            ///< "seed S box I: reason: detail" each
+  int sweeps = 0;               ///< sweep3d: sweeps taken (re-view sweeps included)
+  int image_reuses = 0;         ///< sweep3d: picks after which the image was re-used (no re-sweep)
   double picks_per_hour = 0.0;  ///< over all pallets: picks / (robot + perception time)
   double cycle_mean_s = 0.0;    ///< mean cycle time per pick
   double perception_per_pick_ms = 0.0;
