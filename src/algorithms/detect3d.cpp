@@ -37,6 +37,9 @@ Detect3dConfig Detect3dConfig::camera() {
   c.edges.noise.resolution_per_m2 = 3.2;
   c.edges.noise.random_error_per_m2 = 1.425;
   c.edges.scan.split_floor_errors = 2.0;
+  // The jump threshold follows the noise (RangeNoise::jump_errors); this floor only matters
+  // within ~1.2 m (tabletop captures such as mOSD: ~10 mm of noise threshold at 0.8 m).
+  c.edges.min_jump_mm = 15.0;
   c.filter.jump_mm = 25.0;
   // Image tests at a camera's noise (2 m: 12.7 mm disparity steps, 6 mm sigma): two pixels of
   // one plane differ by up to ~40 mm, a plane fit has ~7 mm rms.

@@ -107,7 +107,7 @@ algo::Detect3dResult features_of(const OrganizedCloud& cloud) {
 
 // Issue 3's real-data bar: every mOSD cloud runs through edges, lines and vertices, and the
 // vertices are scored against the label boundaries (object / object or object / table within
-// 3 px). The issue asks for >= 80 %; measured 40 / 84 = 48 % (docs/detect3d.md), so this
+// 3 px). The issue asks for >= 80 %; measured 46 / 88 = 52 % (docs/detect3d.md), so this
 // asserts the measured level as a regression floor, not the bar.
 TEST(LabelBoundaryRealData, MosdVerticesNearObjectBoundaries) {
   DEPAL_REQUIRE_SHARED_DATA(dir, "mosd");
