@@ -54,6 +54,62 @@ std::array<std::optional<double>, 4> side_positions(const BoxEvidence& ev, doubl
   return side_at;
 }
 
+// The in-plane rotation of the grasp face (radians, turning u toward v) from all four sides at
+// once: the side points satisfy u + theta v = c_0, c_1 (sides along v) and v - theta u = c_2, c_3
+// (sides along u) for one small theta and four offsets; least squares, twice trimmed of points
+// off their side (notches, corners of neighbours). 0 when no side has enough points.
+double in_plane_rotation(const BoxEvidence& ev) {
+  std::array<std::vector<char>, 4> keep;
+  double theta = 0.0;
+  for (int pass = 0; pass < 3; ++pass) {
+    Eigen::Matrix<double, 5, 5> A = Eigen::Matrix<double, 5, 5>::Zero();
+    Eigen::Matrix<double, 5, 1> rhs = Eigen::Matrix<double, 5, 1>::Zero();
+    int used = 0;
+    for (int sd = 0; sd < 4; ++sd) {
+      const auto& pts = ev.side_points[static_cast<size_t>(sd)];
+      auto& k = keep[static_cast<size_t>(sd)];
+      if (pass == 0) k.assign(pts.size(), pts.size() >= 8 ? 1 : 0);
+      for (size_t i = 0; i < pts.size(); ++i) {
+        if (!k[i]) continue;
+        // Row: [lever, -1 at 1 + sd] x = -along.
+        const double lever = sd < 2 ? pts[i].y() : -pts[i].x();
+        const double along = sd < 2 ? pts[i].x() : pts[i].y();
+        Eigen::Matrix<double, 5, 1> row = Eigen::Matrix<double, 5, 1>::Zero();
+        row[0] = lever;
+        row[1 + sd] = -1.0;
+        A += row * row.transpose();
+        rhs += row * -along;
+        ++used;
+      }
+    }
+    if (used < 8) return theta;
+    for (int j = 1; j < 5; ++j)
+      if (A(j, j) == 0.0) A(j, j) = 1.0;  // a side without points: its offset stays 0
+    const Eigen::Matrix<double, 5, 1> x = A.ldlt().solve(rhs);
+    if (!x.allFinite()) return theta;
+    theta = x[0];
+    if (pass == 2) break;
+    // Trim points farther than 2.5 rms (at least 3 mm) from their side.
+    double ss = 0.0;
+    std::array<std::vector<double>, 4> res;
+    for (int sd = 0; sd < 4; ++sd) {
+      const auto& pts = ev.side_points[static_cast<size_t>(sd)];
+      for (size_t i = 0; i < pts.size(); ++i) {
+        const double r = sd < 2 ? pts[i].x() + theta * pts[i].y() - x[1 + sd]
+                                : pts[i].y() - theta * pts[i].x() - x[1 + sd];
+        res[static_cast<size_t>(sd)].push_back(r);
+        if (keep[static_cast<size_t>(sd)][i]) ss += r * r;
+      }
+    }
+    const double lim = std::max(3.0, 2.5 * std::sqrt(ss / used));
+    for (int sd = 0; sd < 4; ++sd)
+      for (size_t i = 0; i < res[static_cast<size_t>(sd)].size(); ++i)
+        if (keep[static_cast<size_t>(sd)][i] && std::abs(res[static_cast<size_t>(sd)][i]) > lim)
+          keep[static_cast<size_t>(sd)][i] = 0;
+  }
+  return theta;
+}
+
 // True when some sample point of a (shrunk) lies inside b (shrunk), or vice versa.
 bool overlaps(const OrientedBox& a, const OrientedBox& b, double margin) {
   auto probe = [margin](const OrientedBox& x, const OrientedBox& y) {
@@ -361,26 +417,7 @@ OrientedBox refine_box_pose(const OrientedBox& box, const BoxEvidence& ev, doubl
     R = Quat::FromTwoVectors(ff.normal, n).toRotationMatrix() * R;
     face_centre -= n.dot(face_centre - ev.face_plane->centroid) * n;
   }
-  // In-plane rotation: sides 0/1 run along v, sides 2/3 along u.
-  double sum = 0.0, weight = 0.0;
-  for (int sd = 0; sd < 4; ++sd) {
-    const auto& pts = ev.side_points[static_cast<size_t>(sd)];
-    if (pts.size() < 8) continue;
-    const auto line = fit_line2(pts);
-    if (!line) continue;
-    Vec2 d = line->direction;
-    double theta;
-    if (sd < 2) {
-      if (d.y() < 0.0) d = -d;
-      theta = std::atan2(-d.x(), d.y());
-    } else {
-      if (d.x() < 0.0) d = -d;
-      theta = std::atan2(d.y(), d.x());
-    }
-    sum += theta * static_cast<double>(pts.size());
-    weight += static_cast<double>(pts.size());
-  }
-  const double theta = weight > 0.0 ? sum / weight : 0.0;
+  const double theta = in_plane_rotation(ev);
   // theta turns u toward v: a rotation about u x v (after the plane correction).
   const Vec3 axis = R.col(ff.a).cross(R.col(ff.b));
   out.T_world_box.linear() = Eigen::AngleAxisd(theta, axis).toRotationMatrix() * R;

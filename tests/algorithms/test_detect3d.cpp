@@ -214,10 +214,8 @@ TEST(Detect3d, TwoTouchingTraysAreNeverOneCarton) {
       EXPECT_EQ(db.models[static_cast<size_t>(d.model)].model.name, "tray") << along;
       EXPECT_TRUE(find(r, db, s.boxes[0]) == &d || find(r, db, s.boxes[1]) == &d) << along;
     }
-    EXPECT_EQ(r.recognition.rejections[static_cast<size_t>(Rejection::kAmbiguousTiling)] > 0 ||
-                  r.boxes.size() == 2u,
-              true)
-        << along;
+    // Their joint face was considered as a carton and refused (by one of the image tests).
+    EXPECT_GT(r.recognition.refused, 0) << along;
   }
 }
 
