@@ -139,7 +139,8 @@ PalletEval evaluate_pallets(PalletMode mode, int count, std::uint64_t seed,
         e.image_reuses += st.kind == cell::StepKind::kResult &&
                           st.detail.find("the image is re-used") != std::string::npos;
       }
-    for (const LeftBox& l : explain_left_boxes(*finished.cell)) {
+    for (const LeftBox& l : mode == PalletMode::sweep3d ? explain_left_boxes(*finished.cell)
+                                                        : std::vector<LeftBox>{}) {
       ++e.left_reasons[l.reason];
       e.left_details.push_back("seed " + std::to_string(seed + static_cast<std::uint64_t>(i)) +
                                " box " + std::to_string(l.index) + ": " + l.reason + ": " +

@@ -196,13 +196,13 @@ SimCell::SimCell(const cell::CellConfig& config_in, Scene scene_in, const CellTr
 
 void SimCell::record_sweep(const algo::Detect3dResult& result, const cell::SweepView& view,
                            const std::shared_ptr<const algo::ModelDatabase>& db) {
+  SweepRecord r{view, result, db};  // copied first: the arguments may be a record cleared below
+  r.result.cloud_detect = OrganizedCloud{};
+  r.result.edges = algo::EdgeMap{};
   int present = 0;
   for (const SceneBox& b : scene.boxes) present += b.present;
   if (present != recorded_present_) sweeps_of_scene.clear();  // a box was lifted since
   recorded_present_ = present;
-  SweepRecord r{view, result, db};
-  r.result.cloud_detect = OrganizedCloud{};
-  r.result.edges = algo::EdgeMap{};
   sweeps_of_scene.push_back(std::move(r));
 }
 
