@@ -383,11 +383,17 @@ class Recogniser {
     out_.boxes.push_back(d);
     used_[static_cast<size_t>(vi)] = 1;
     for (const Compatible& c : compatible_) used_[static_cast<size_t>(c.vertex)] = 1;
-    // Vertices at the verified box's corners belong to it.
+    // Vertices at the verified box's corners with edges along its edges belong to it (a close
+    // neighbour's corner vertex, its edges pointing away from this box, stays in the list).
     const auto corners = box.corners_world();
+    const Mat3 Rt = box.T_world_box.linear().transpose();
+    const double edge_cos = std::cos(deg2rad(config_.vertex_edge_angle_deg));
     for (size_t j = 0; j < vertices_.size(); ++j)
-      for (const Vec3& c : corners)
-        if ((vertices_[j].position - c).norm() < config_.vertex_distance_mm) used_[j] = 1;
+      for (int k = 0; k < 8; ++k)
+        if ((vertices_[j].position - corners[static_cast<size_t>(k)]).norm() <
+                config_.vertex_distance_mm &&
+            edges_match(Rt * vertices_[j].dir1, Rt * vertices_[j].dir2, k, edge_cos))
+          used_[j] = 1;
   }
 
   const OrganizedCloud& cloud_;
