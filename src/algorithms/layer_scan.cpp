@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 namespace depal::algo {
 
@@ -23,13 +24,29 @@ void analyse_layer_scan(const PolarScan& scan, const LayerScanConfig& config,
                         ScanLineWorkspace& workspace, LayerScanResult& out) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
-  out.points_sensor.clear();
-  out.beam_index.clear();
-  for (size_t i = 0; i < scan.beams.size(); ++i) {
-    if (!scan.beams[i].valid()) continue;
-    out.points_sensor.push_back(scan.beams[i].point_sensor());
-    out.beam_index.push_back(static_cast<int>(i));
+  // Beam::point_sensor() without its two trigonometric calls per beam: the unit directions are
+  // cached by angle (a scanner's beams keep their angles from scan to scan).
+  const size_t n = scan.beams.size();
+  if (workspace.beam_angle.size() != n) {
+    workspace.beam_angle.assign(n, std::numeric_limits<double>::quiet_NaN());
+    workspace.beam_direction.resize(n);
   }
+  out.points_sensor.resize(n);
+  out.beam_index.resize(n);
+  size_t count = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const Beam& beam = scan.beams[i];
+    if (!beam.valid()) continue;
+    if (workspace.beam_angle[i] != beam.angle_rad) {  // NaN at first: always computed then
+      workspace.beam_angle[i] = beam.angle_rad;
+      workspace.beam_direction[i] = Vec2(std::cos(beam.angle_rad), std::sin(beam.angle_rad));
+    }
+    out.points_sensor[count] = beam.range_mm * workspace.beam_direction[i];
+    out.beam_index[count] = static_cast<int>(i);
+    ++count;
+  }
+  out.points_sensor.resize(count);
+  out.beam_index.resize(count);
   segment_scan_line(out.points_sensor, config.segmentation, workspace, out.segmentation);
   const auto t1 = Clock::now();
   detect_corners(out.points_sensor, out.segmentation, config.corners, out.corners);

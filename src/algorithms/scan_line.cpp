@@ -26,16 +26,16 @@ double depth_of(const Vec2& p, DepthAxis axis) {
 }
 
 /// RMS orthogonal residual of the least-squares line through three points (closed form: the
-/// smallest eigenvalue of their scatter matrix), without the trigonometry of a full fit.
+/// smallest eigenvalue of their scatter matrix), without the trigonometry of a full fit. The
+/// scatter is taken about the middle point b (u = a - b, v = c - b, centroid (u + v) / 3).
 double rms3(const Vec2& a, const Vec2& b, const Vec2& c) {
   constexpr double kThird = 1.0 / 3.0;
-  const Vec2 m = (a + b + c) * kThird;
-  const Vec2 da = a - m, db = b - m, dc = c - m;
-  const double sxx = da.x() * da.x() + db.x() * db.x() + dc.x() * dc.x();
-  const double syy = da.y() * da.y() + db.y() * db.y() + dc.y() * dc.y();
-  const double sxy = da.x() * da.y() + db.x() * db.y() + dc.x() * dc.y();
-  const double tr = sxx + syy, det = sxx * syy - sxy * sxy;
-  const double lmin = 0.5 * (tr - std::sqrt(std::max(0.0, tr * tr - 4.0 * det)));
+  const Vec2 u = a - b, v = c - b, s = u + v;
+  const double sxx = u.x() * u.x() + v.x() * v.x() - kThird * s.x() * s.x();
+  const double syy = u.y() * u.y() + v.y() * v.y() - kThird * s.y() * s.y();
+  const double sxy = u.x() * u.y() + v.x() * v.y() - kThird * s.x() * s.y();
+  const double half_diff = 0.5 * (sxx - syy);
+  const double lmin = 0.5 * (sxx + syy) - std::sqrt(half_diff * half_diff + sxy * sxy);
   return std::sqrt(std::max(0.0, lmin) * kThird);
 }
 
@@ -108,14 +108,18 @@ class Segmenter {
   // off), corrected for the truncation of a normal distribution at its 90 % quantile.
   void quality() {
     const double jump = jump_threshold();
-    // Depths once per point (a square root each for kRange).
-    ws_.depth.resize(p_.size());
-    for (size_t i = 0; i < p_.size(); ++i) ws_.depth[i] = depth_of(p_[i], cfg_.depth);
     double sum = 0.0;
     int np = 0;
-    for (int i = 1; i + 1 < n(); ++i) {
-      const auto k = static_cast<size_t>(i);
-      if (std::abs(ws_.depth[k + 1] - ws_.depth[k - 1]) > jump) continue;
+    // One pass; the depths of the three points of the window roll along (a square root each
+    // for kRange).
+    double depth_prev = n() > 0 ? depth_of(p_[0], cfg_.depth) : 0.0;
+    double depth_here = n() > 1 ? depth_of(p_[1], cfg_.depth) : 0.0;
+    for (size_t k = 1; k + 1 < p_.size(); ++k) {
+      const double depth_next = depth_of(p_[k + 1], cfg_.depth);
+      const double step = std::abs(depth_next - depth_prev);
+      depth_prev = depth_here;
+      depth_here = depth_next;
+      if (step > jump) continue;
       const Vec2 &a = p_[k - 1], &b = p_[k], &c = p_[k + 1];
       sum += rms3(a, b, c);
       ++np;
@@ -224,38 +228,36 @@ class Segmenter {
     }
   }
 
-  // Least-squares fit of points [first, last]; the robust method then drops points beyond
-  // trim_sigmas * sigma (at least R) and refits, twice. Returns false when the fit degenerates.
+  // Least-squares fit of points [first, last] (robust: the usable ones); the robust method then
+  // drops points beyond trim_sigmas * sigma (at least R) and refits, twice, updating the running
+  // moments by the points that left or re-entered only. Returns false when the fit degenerates.
   bool fit(ScanLineSegment& s) {
     const auto first = static_cast<size_t>(s.first), end = static_cast<size_t>(s.last) + 1;
-    // One pass per (re)fit with running moments about the first point.
-    LineMoments m{p_[first]};
-    std::optional<Line2> line;
-    if (!robust_) {
-      for (size_t i = first; i < end; ++i) m.add(p_[i]);
-      line = m.line();
-      s.support = static_cast<int>(end - first);
-    } else {
-      for (size_t i = first; i < end; ++i) {
-        ws_.weights[i] = ws_.usable[i] ? 1.0 : 0.0;
+    LineMoments m{p_[first]};  // about the first point, so that the centred scatter keeps precision
+    if (robust_) {
+      for (size_t i = first; i < end; ++i)
         if (ws_.usable[i]) m.add(p_[i]);
-      }
-      line = m.line();
-      s.support = static_cast<int>(m.w);
+    } else {
+      for (size_t i = first; i < end; ++i) m.add(p_[i]);
+    }
+    std::optional<Line2> line = m.line();
+    s.support = static_cast<int>(m.w);
+    if (robust_) {
       const double trim = trim_distance();
       for (int iter = 0; iter < 2 && line; ++iter) {
-        LineMoments inliers{p_[first]};
         bool changed = false;
         for (size_t i = first; i < end; ++i) {
           if (!ws_.usable[i]) continue;
           const bool in = std::abs(line->signed_distance(p_[i])) <= trim;
-          changed |= in != (ws_.weights[i] > 0.0);
+          const bool was_in = iter == 0 || ws_.weights[i] > 0.0;  // all usable points start in
           ws_.weights[i] = in ? 1.0 : 0.0;
-          if (in) inliers.add(p_[i]);
+          if (in == was_in) continue;
+          m.add(p_[i], in ? 1.0 : -1.0);
+          changed = true;
         }
         if (!changed) break;
-        line = inliers.line();
-        s.support = static_cast<int>(inliers.w);
+        line = m.line();
+        s.support = static_cast<int>(m.w);
       }
     }
     if (!line) return false;
@@ -356,7 +358,8 @@ class Segmenter {
   // within the noise: the trimmed merged fit keeps (nearly) all points and its RMS residual stays
   // at the pooled RMS of the two parts. Parallel faces at different depths fail the test.
   void merge_robust() {
-    const double min_cos = std::cos(deg2rad(std::max(cfg_.merge_angle_deg, cfg_.merge_candidate_deg)));
+    const double min_cos =
+        std::cos(deg2rad(std::max(cfg_.merge_angle_deg, cfg_.merge_candidate_deg)));
     auto& segs = out_.segments;
     size_t i = 0;
     while (i + 1 < segs.size()) {
@@ -367,7 +370,8 @@ class Segmenter {
       // whose faces are nearly but not exactly aligned.
       const double spacing = std::max(a.length_mm() / std::max(1, a.support - 1),
                                       b.length_mm() / std::max(1, b.support - 1));
-      const double gap = (p_[static_cast<size_t>(b.first)] - p_[static_cast<size_t>(a.last)]).norm();
+      const double gap =
+          (p_[static_cast<size_t>(b.first)] - p_[static_cast<size_t>(a.last)]).norm();
       // Cheap necessary conditions first: nearly parallel, no gap, each centroid near the other
       // line; only then the trial fit of the union.
       const double t = out_.t_split_mm;

@@ -45,5 +45,96 @@ TEST(LayerScan, ForMethodConfiguresBothStagesAndReuseIsStable) {
   EXPECT_GE(a.corners_us, 0.0);
 }
 
+// The optimised core (cached beam directions, running moments updated by the trimmed points
+// only, closed-form 3-point fits) against straightforward references on simulated scans.
+
+TEST(LayerScan, CachedBeamDirectionsGiveExactPointsAcrossScans) {
+  const auto sample = sim::simulate_layer_scan(sim::LayerScanSetConfig{}, 5);
+  PolarScan shifted = sample.scan;  // other angles, other validity, same beam count
+  for (size_t i = 0; i < shifted.beams.size(); ++i) {
+    shifted.beams[i].angle_rad += deg2rad(0.1);
+    if (i % 7 == 0) shifted.beams[i].range_mm = 0.0;
+  }
+  PolarScan shorter = sample.scan;
+  shorter.beams.resize(shorter.beams.size() / 2);
+  const auto cfg = LayerScanConfig::for_method(SegmentationMethod::kRobust);
+  ScanLineWorkspace ws;
+  LayerScanResult r;
+  for (const PolarScan* scan : std::initializer_list<const PolarScan*>{
+           &sample.scan, &shifted, &sample.scan, &shorter, &shifted}) {
+    analyse_layer_scan(*scan, cfg, ws, r);
+    size_t valid = 0;
+    for (const Beam& b : scan->beams) valid += b.valid();
+    ASSERT_EQ(r.points_sensor.size(), valid);
+    for (size_t k = 0; k < r.points_sensor.size(); ++k)
+      EXPECT_EQ(r.points_sensor[k],
+                scan->beams[static_cast<size_t>(r.beam_index[k])].point_sensor());
+  }
+}
+
+/// The line of `s` equals the direct least-squares fit of the points `in` (1e-9 mm, mm^2).
+void expect_same_line(const ScanLineSegment& s, const std::vector<Vec2>& in) {
+  const auto ref = fit_line2(in);
+  ASSERT_TRUE(ref);
+  EXPECT_NEAR(std::abs(s.line.normal.dot(ref->normal)), 1.0, 1e-12);
+  EXPECT_NEAR(std::abs(s.line.offset), std::abs(ref->offset), 1e-9);
+  // Mean squared residual: the RMS itself is the square root of rounding noise on exact fits.
+  EXPECT_NEAR(s.line.rms * s.line.rms, ref->rms * ref->rms, 1e-9);
+  EXPECT_NEAR((s.line.point - ref->point).norm(), 0.0, 1e-9);
+}
+
+TEST(LayerScan, StagesMatchDirectReferenceComputations) {
+  const auto samples = sim::simulate_layer_scans(sim::LayerScanSetConfig{.seed = 4, .count = 20});
+  int robust_checked = 0, robust_segments = 0;
+  for (auto method : {SegmentationMethod::kPaper, SegmentationMethod::kRobust}) {
+    const auto cfg = LayerScanConfig::for_method(method);
+    const ScanLineConfig& sc = cfg.segmentation;
+    ScanLineWorkspace ws;
+    LayerScanResult r;
+    for (const auto& sample : samples) {
+      analyse_layer_scan(sample.scan, cfg, ws, r);
+      const auto& p = r.points_sensor;
+      const ScanLineResult& seg = r.segmentation;
+      // Quality, eq. (5): mean RMS of the 3-point least-squares fits over the smooth points.
+      double sum = 0.0;
+      int smooth = 0;
+      for (size_t k = 1; k + 1 < p.size(); ++k) {
+        if (std::abs(p[k + 1].norm() - p[k - 1].norm()) >
+            2.0 * (sc.resolution_mm + sc.random_error_mm))
+          continue;
+        const std::vector<Vec2> three{p[k - 1], p[k], p[k + 1]};
+        sum += fit_line2(three)->rms;
+        ++smooth;
+      }
+      EXPECT_EQ(seg.smooth_points, smooth);
+      EXPECT_NEAR(seg.rho_mm, sum / smooth, 1e-9);
+      // Every segment's line is the least-squares fit of its supporting points: all points
+      // of its range (paper); the points of its range within the trim distance of its line
+      // (robust; when the trimming converged and no rejected point lies that close).
+      const double trim = std::max(sc.trim_sigmas * seg.noise_sigma_mm, sc.resolution_mm);
+      for (const ScanLineSegment& s : seg.segments) {
+        std::vector<Vec2> in;
+        for (int i = s.first; i <= s.last; ++i) {
+          const Vec2& q = p[static_cast<size_t>(i)];
+          if (method == SegmentationMethod::kPaper || std::abs(s.line.signed_distance(q)) <= trim)
+            in.push_back(q);
+        }
+        if (method == SegmentationMethod::kPaper) {
+          ASSERT_EQ(static_cast<int>(in.size()), s.support);
+          expect_same_line(s, in);
+          continue;
+        }
+        ++robust_segments;
+        if (static_cast<int>(in.size()) != s.support) continue;
+        ++robust_checked;
+        expect_same_line(s, in);
+      }
+    }
+  }
+  // The rare exceptions must stay rare, or the check above tests nothing.
+  EXPECT_GE(robust_checked, 0.9 * robust_segments) << robust_checked << " of " << robust_segments;
+  EXPECT_GT(robust_segments, 50);
+}
+
 }  // namespace
 }  // namespace depal::algo

@@ -112,10 +112,13 @@ struct ScanLineWorkspace {
   std::vector<Vec2> kept_points;           ///< those points, contiguous (robust split)
   std::vector<char> usable;                ///< per input point: survived the rejection stage
   std::vector<double> weights;             ///< per input point, 0 = not used in the current fit
-  std::vector<double> depth;               ///< per input point: its depth (DepthAxis)
   std::vector<double> scratch;             ///< noise samples for the robust sigma
   std::vector<std::pair<int, int>> stack;  ///< split recursion (positions in `kept`)
   std::vector<std::pair<int, int>> spans;  ///< split result (positions in `kept`, inclusive)
+  /// analyse_layer_scan: per beam index, the angle (rad) of the last scan and its unit
+  /// direction (cos, sin); successive scans of one scanner reuse them.
+  std::vector<double> beam_angle;
+  std::vector<Vec2> beam_direction;
 };
 
 /// Segments `points`; allocation-free once `workspace` and `out` have grown.
