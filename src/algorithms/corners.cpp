@@ -55,6 +55,9 @@ std::optional<LocalSide> local_side(std::span<const Vec2> points, const ScanLine
   const double k2 = cfg.local_sigmas * cfg.local_sigmas;
   std::optional<LocalSide> best;
   for (int start = 0; start < 3; ++start) {
+    // A side seeded at `start` has at most n - start points: once the best has that many, no
+    // later seed can win (the common case: the first seed grows over the whole segment).
+    if (best && best->count >= n - start) break;
     // Seed: the first three points from `start`.
     LineMoments m{at(std::min(start, n - 1))};
     int k = start, seeded = 0;
