@@ -63,8 +63,8 @@ struct RecognitionConfig {
   /// Extra side search distance for the unrefined hypothesis (its pose error), mm.
   double hypothesis_slack_mm = 25.0;
   double side_bias_mm = 2.5;  ///< side points lie this far inside the true side (mean)
-  double max_refine_shift_mm = 25.0;
-  double max_refine_rotation_deg = 6.0;
+  double max_refine_shift_mm = 60.0;
+  double max_refine_rotation_deg = 10.0;
   double overlap_margin_mm = 10.0;    ///< verified boxes shrunk by this may not overlap
   int max_evidence_tests = 400;       ///< time bound: image tests per cloud
   double tiling_tolerance_mm = 35.0;  ///< n faces + gaps match a side within this
