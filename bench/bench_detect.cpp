@@ -1,6 +1,8 @@
 // 3D detection speed (paper 000 pipeline) on a 151 x 401 LMS sweep of a jumbled pile and a
 // 640 x 480 depth-camera cloud of the same kind of scene, with the per-stage times as counters
-// (milliseconds, mean over the iterations).
+// (wall milliseconds, mean over the iterations; the edge stage scans rows and columns on two
+// threads, so edges_rows_ms and edges_cols_ms overlap). The CPU column is the process CPU time
+// (both threads), the Time column the wall time.
 
 #include <benchmark/benchmark.h>
 
@@ -16,7 +18,7 @@ void run(benchmark::State& state, sim::SensorKind sensor) {
   const algo::ModelDatabase db = algo::build_model_database(s.models);
   const algo::Detect3dConfig config = sim::detection_config_for(s);
   algo::Detect3dTimings sum;
-  double boxes = 0.0;
+  double boxes = 0.0, evidence_tests = 0.0;
   for (auto _ : state) {
     const algo::Detect3dResult r = algo::detect_boxes(s.cloud, db, config);
     const algo::Detect3dTimings& t = r.timing;
@@ -27,7 +29,9 @@ void run(benchmark::State& state, sim::SensorKind sensor) {
     sum.lines += t.lines;
     sum.vertices += t.vertices;
     sum.recognition += t.recognition;
+    sum.rotate += t.rotate;
     boxes += static_cast<double>(r.boxes.size());
+    evidence_tests += static_cast<double>(r.recognition.evidence_tests);
     benchmark::DoNotOptimize(r.boxes.data());
   }
   const double n = static_cast<double>(state.iterations());
@@ -38,18 +42,20 @@ void run(benchmark::State& state, sim::SensorKind sensor) {
   state.counters["lines_ms"] = sum.lines / n;
   state.counters["vertices_ms"] = sum.vertices / n;
   state.counters["recognition_ms"] = sum.recognition / n;
+  state.counters["rotate_ms"] = sum.rotate / n;
   state.counters["boxes"] = boxes / n;
+  state.counters["evidence_tests"] = evidence_tests / n;
   state.SetLabel(std::to_string(s.cloud.width) + "x" + std::to_string(s.cloud.height));
 }
 
 void BM_Detect3d_Sweep151x401(benchmark::State& state) {
   run(state, sim::SensorKind::sweep);
 }
-BENCHMARK(BM_Detect3d_Sweep151x401)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Detect3d_Sweep151x401)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
 void BM_Detect3d_Camera640x480(benchmark::State& state) {
   run(state, sim::SensorKind::camera);
 }
-BENCHMARK(BM_Detect3d_Camera640x480)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Detect3d_Camera640x480)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
 }  // namespace

@@ -96,16 +96,22 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
     d_b = Rt * d;
     return true;
   };
-  auto in_region = [&](int idx) {
+  // Queues the pixel when its ray meets the grown box, with its ray (used again when it is
+  // classified).
+  auto enqueue_if_in_region = [&](int idx) {
     const Vec3& p = cloud.points_mm[static_cast<size_t>(idx)];
-    if (!OrganizedCloud::valid(p)) return false;
-    Vec3 o_b, d_b;
-    double s;
-    return ray(p, o_b, d_b, s) && slab(o_b, d_b, grown).has_value();
+    if (!OrganizedCloud::valid(p)) return;
+    EvidenceWorkspace::Ray q;
+    if (!ray(p, q.origin_box, q.direction_box, q.range) ||
+        !slab(q.origin_box, q.direction_box, grown))
+      return;
+    ws.queue.push_back(idx);
+    ws.rays.push_back(q);
   };
 
   // Seeds: region pixels near the seed position.
   ws.queue.clear();
+  ws.rays.clear();
   ws.face_pixels.clear();
   const int sc = static_cast<int>(std::lround(seed_pixel.x())),
             sr = static_cast<int>(std::lround(seed_pixel.y()));
@@ -114,9 +120,9 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
     for (int col = std::max(0, sc - config.seed_window_px);
          col <= std::min(w - 1, sc + config.seed_window_px); ++col) {
       const int idx = r * w + col;
-      if (ws.stamp[static_cast<size_t>(idx)] != id && in_region(idx)) {
+      if (ws.stamp[static_cast<size_t>(idx)] != id) {
         ws.stamp[static_cast<size_t>(idx)] = id;
-        ws.queue.push_back(idx);
+        enqueue_if_in_region(idx);
       }
     }
   ev.seeded = !ws.queue.empty();
@@ -125,11 +131,9 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
   // Flood fill over the region, classifying every pixel along its ray.
   for (size_t head = 0; head < ws.queue.size(); ++head) {
     const int idx = ws.queue[head];
-    const Vec3& p = cloud.points_mm[static_cast<size_t>(idx)];
     ws.face[static_cast<size_t>(idx)] = 0;
-    Vec3 o_b, d_b;
-    double s;
-    ray(p, o_b, d_b, s);
+    const Vec3 o_b = ws.rays[head].origin_box, d_b = ws.rays[head].direction_box;
+    const double s = ws.rays[head].range;
     if (const auto ex = slab(o_b, d_b, half)) {
       if (s < ex->t_in - tol) {
         if (ex->face == ev.grasp_face) ++ev.on_top;
@@ -155,7 +159,7 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
       const int qi = q[0] * w + q[1];
       if (ws.stamp[static_cast<size_t>(qi)] == id) continue;
       ws.stamp[static_cast<size_t>(qi)] = id;
-      if (in_region(qi)) ws.queue.push_back(qi);
+      enqueue_if_in_region(qi);
     }
   }
   ev.region_pixels = static_cast<int>(ws.queue.size());

@@ -44,6 +44,11 @@ struct EvidenceWorkspace {
   std::vector<int> stamp;  ///< per pixel: id of the last measurement that visited it
   std::vector<char> face;  ///< per pixel: 1 = grasp-face support in the current measurement
   std::vector<int> queue;
+  struct Ray {  ///< a pixel's ray in the box frame
+    Vec3 origin_box, direction_box;
+    double range;  ///< the point's distance along the ray
+  };
+  std::vector<Ray> rays;  ///< per queued pixel
   std::vector<int> face_pixels;
   std::vector<Vec3> points;
   std::vector<char> cells;
