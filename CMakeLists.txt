@@ -42,10 +42,11 @@ include(cmake/depal.cmake)
 
 # Layers, dependencies pointing inward: geometry <- algorithms <- cell <- sim <- interfaces <- cli.
 depal_layer(geometry Eigen3::Eigen)
-depal_layer(algorithms depal::geometry)
+# Threads: range_edges scans rows and columns on two threads; the server layer builds on it.
+depal_layer(algorithms depal::geometry Threads::Threads)
 depal_layer(cell depal::algorithms)
 depal_layer(sim depal::cell)
-depal_layer(interfaces depal::sim nlohmann_json::nlohmann_json liblzf::liblzf SQLite::SQLite3 PNG::PNG ZLIB::ZLIB Threads::Threads)
+depal_layer(interfaces depal::sim nlohmann_json::nlohmann_json liblzf::liblzf SQLite::SQLite3 PNG::PNG ZLIB::ZLIB)
 target_compile_definitions(depal_interfaces PUBLIC ASIO_STANDALONE ASIO_NO_DEPRECATED)
 
 file(GLOB DEPAL_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/cli/*.cpp)
