@@ -34,7 +34,8 @@ std::string CellMotion::refusal(const Iso3& T_pallet_tool) const {
   return {};
 }
 
-void CellMotion::note(StepKind kind, std::string detail, int detections, double perception_s) {
+void CellMotion::note(StepKind kind, std::string detail, int detections, double perception_s,
+                      std::vector<Vec3> points_pallet) {
   FlowStep s;
   s.kind = kind;
   s.clock_s = robot_.clock_s();
@@ -42,6 +43,7 @@ void CellMotion::note(StepKind kind, std::string detail, int detections, double 
   s.detections = detections;
   s.perception_s = perception_s;
   s.detail = std::move(detail);
+  s.points_pallet = std::move(points_pallet);
   log_.add(std::move(s));
 }
 

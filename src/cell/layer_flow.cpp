@@ -280,16 +280,13 @@ NextPick Layer2dFlow::next_pick() {
     const LayerDetection det = detector_(scan);
     const double perception_s = seconds_since(t0);
     const std::vector<Candidate> candidates = verify(det.corners, points_sensor);
-    FlowStep d;
-    d.kind = StepKind::kDetect;
-    d.clock_s = robot_.clock_s();
-    d.T_base_tool = robot_.pose();
-    d.detections = static_cast<int>(candidates.size());
-    d.perception_s = perception_s;
-    d.detail = fmt("%.0f corners detected, %.0f verified", static_cast<double>(det.corners.size()),
-                   static_cast<double>(candidates.size()));
-    for (const auto& c : candidates) d.points_pallet.push_back(c.corner_pallet);
-    log_.add(std::move(d));
+    std::vector<Vec3> corners_pallet;
+    for (const auto& c : candidates) corners_pallet.push_back(c.corner_pallet);
+    motion_.note(
+        StepKind::kDetect,
+        fmt("%.0f corners detected, %.0f verified", static_cast<double>(det.corners.size()),
+            static_cast<double>(candidates.size())),
+        static_cast<int>(candidates.size()), perception_s, std::move(corners_pallet));
     refused += static_cast<int>(det.corners.size());
     for (const LayerFace& f : det.faces) {
       const double length = (f.end - f.start).norm();

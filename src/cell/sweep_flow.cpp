@@ -111,16 +111,12 @@ bool Sweep3dFlow::sweep_and_detect(int view) {
   detections_.clear();
   for (const BoxDetection& d : all)
     if (d.verified) detections_.push_back(d);
-  FlowStep s;
-  s.kind = StepKind::kDetect;
-  s.clock_s = robot_.clock_s();
-  s.T_base_tool = robot_.pose();
-  s.detections = static_cast<int>(detections_.size());
-  s.perception_s = perception_s;
-  s.detail = fmt("%.0f boxes detected, %.0f verified", static_cast<double>(all.size()),
-                 static_cast<double>(detections_.size()));
-  for (const auto& d : detections_) s.points_pallet.push_back(d.T_pallet_box.translation());
-  log_.add(std::move(s));
+  std::vector<Vec3> centres_pallet;
+  for (const auto& d : detections_) centres_pallet.push_back(d.T_pallet_box.translation());
+  motion_.note(StepKind::kDetect,
+               fmt("%.0f boxes detected, %.0f verified", static_cast<double>(all.size()),
+                   static_cast<double>(detections_.size())),
+               static_cast<int>(detections_.size()), perception_s, std::move(centres_pallet));
   image_valid_ = true;
   return true;
 }

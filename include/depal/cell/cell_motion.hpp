@@ -3,6 +3,7 @@
 // before it is sent, every refusal is logged with its reason, every move is logged with its pose.
 
 #include <string>
+#include <vector>
 
 #include "depal/cell/cell_config.hpp"
 #include "depal/cell/devices.hpp"
@@ -30,7 +31,8 @@ class CellMotion {
   Iso3 to_base(const Iso3& T_pallet_x) const { return config_.T_base_pallet * T_pallet_x; }
   Robot& robot() { return robot_; }
   FlowLog& log() { return log_; }
-  void note(StepKind kind, std::string detail, int detections = 0, double perception_s = 0.0);
+  void note(StepKind kind, std::string detail, int detections = 0, double perception_s = 0.0,
+            std::vector<Vec3> points_pallet = {});
 
  private:
   const CellConfig& config_;
