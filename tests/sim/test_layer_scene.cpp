@@ -3,6 +3,7 @@
 #include "depal/geometry/box_overlap.hpp"
 #include "depal/geometry/pose.hpp"
 #include "depal/sim/layer_scene.hpp"
+#include "support/sim_fixtures.hpp"
 
 namespace depal::sim {
 namespace {
@@ -73,10 +74,7 @@ TEST(LayerScene, SensorPoseOfThePaper) {
 /// bisector, looking at it, in the box's mid plane.
 Scene one_box() {
   Scene s;
-  SceneBox b;
-  b.box.size_mm = Vec3(300, 200, 150);
-  b.box.T_world_box.translation() = Vec3(0, 0, 75);
-  s.boxes.push_back(b);
+  s.boxes.push_back(test::scene_box(Vec3(0, 0, 75), Vec3(300, 200, 150)));
   return s;
 }
 

@@ -2,16 +2,14 @@
 
 #include "depal/geometry/pose.hpp"
 #include "depal/sim/lms_scanner.hpp"
+#include "support/sim_fixtures.hpp"
 
 namespace depal::sim {
 namespace {
 
 Scene one_box_scene() {
   Scene s;
-  SceneBox b;
-  b.box.size_mm = Vec3(350, 250, 150);
-  b.box.T_world_box.translation() = Vec3(0, 0, 75);
-  s.boxes.push_back(b);
+  s.boxes.push_back(test::scene_box(Vec3(0, 0, 75), Vec3(350, 250, 150)));
   return s;
 }
 
