@@ -35,9 +35,21 @@ Mat2 centred_scatter(const LineMoments& m) {
 /// Orthogonal variance of one point at p on a line with unit normal n (sensor at the origin):
 /// the range error projected on the normal, plus the floor.
 double orthogonal_var(const CornerConfig& cfg, const Vec2& n, const Vec2& p) {
-  const double c = std::abs(n.dot(p.normalized()));
-  const double s = cfg.range_sigma_mm * c;
-  return s * s + cfg.local_floor_mm * cfg.local_floor_mm;
+  const double np = n.dot(p);  // |p| cos(incidence)
+  const double s2 = cfg.range_sigma_mm * cfg.range_sigma_mm;
+  return s2 * (np * np / p.squaredNorm()) + cfg.local_floor_mm * cfg.local_floor_mm;
+}
+
+/// Whether p lies outside the prediction interval (k2 = local_sigmas^2) of the line fitted to
+/// the points of `a` (w of them), for a point of orthogonal variance `var`: d^2 > k2 var
+/// (1 + 1/w + t^2 / lmax), d and t the orthogonal and along-line offsets of p from the
+/// centroid. With v = a.axis unnormalised: d^2 = (v x q)^2 / |v|^2, t^2 = (v . q)^2 / |v|^2;
+/// multiplied out, the test needs no division nor square root (one per accepted point).
+bool outside_prediction(const LineAxis& a, double w, const Vec2& p, double var, double k2) {
+  const Vec2 q = p - a.centroid;
+  const double vv = a.axis.squaredNorm();
+  const double along = a.axis.dot(q), across = a.axis.x() * q.y() - a.axis.y() * q.x();
+  return across * across * a.lmax * w > k2 * var * (vv * a.lmax * (w + 1.0) + w * along * along);
 }
 
 /// Grows the side of segment s from its corner end (its last point when from_last): a point
@@ -71,13 +83,6 @@ std::optional<LocalSide> local_side(std::span<const Vec2> points, const ScanLine
     if (seeded < 3) break;
     auto line = m.line();
     if (!line) continue;
-    const auto within = [&](const Line2& l, const LineMoments& mm, const Vec2& p) {
-      const double t = l.direction.dot(p - l.point);
-      const double sxx = l.direction.dot(centred_scatter(mm) * l.direction);
-      const double var = orthogonal_var(cfg, s.line.normal, p) * (1.0 + 1.0 / mm.w + t * t / sxx);
-      const double d = l.signed_distance(p);
-      return d * d <= k2 * var;
-    };
     // The seed itself must be one line within the noise.
     bool ok = true;
     for (int j = start; j < k; ++j) {
@@ -86,8 +91,11 @@ std::optional<LocalSide> local_side(std::span<const Vec2> points, const ScanLine
     }
     if (!ok) continue;
     int last_miss = 0;  // sign of the previous point's miss, 0 when it joined
+    // The fit through the points so far, as its axis: its line is only needed on a miss.
+    LineAxis fit = *m.axis();
     for (; k < n; ++k) {
-      if (!within(*line, m, at(k))) {
+      if (outside_prediction(fit, m.w, at(k), orthogonal_var(cfg, s.line.normal, at(k)), k2)) {
+        if (const auto current = m.line()) line = current;
         const int sign = line->signed_distance(at(k)) > 0.0 ? 1 : -1;
         if (sign == last_miss) break;
         last_miss = sign;
@@ -96,8 +104,9 @@ std::optional<LocalSide> local_side(std::span<const Vec2> points, const ScanLine
       last_miss = 0;
       m.add(at(k));
       far = at(k);
-      if (const auto next = m.line()) line = next;
+      if (const auto next = m.axis()) fit = *next;
     }
+    if (const auto current = m.line()) line = current;
     LocalSide out;
     out.line = *line;
     out.count = static_cast<int>(m.w);

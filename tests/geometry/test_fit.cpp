@@ -1,9 +1,9 @@
-#include "depal/geometry/fit.hpp"
-
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
+#include "depal/geometry/fit.hpp"
 #include "depal/geometry/pose.hpp"
 
 namespace depal {
@@ -30,6 +30,33 @@ TEST(FitLine2, RejectsDegenerateInput) {
   EXPECT_FALSE(fit_line2(same));
 }
 
+TEST(LineMoments, AxisIsTheUnnormalisedLine) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n(0.0, 2.0);
+  const Vec2 d = Vec2(-3.0, 1.0).normalized();  // the fitted direction comes out with x >= 0
+  const Vec2 normal(-d.y(), d.x());
+  LineMoments m{Vec2(500.0, 200.0)};
+  double lmax_ref = 0.0;
+  for (int i = 0; i < 50; ++i) {
+    const double t = 4.0 * (i - 24.5);  // centred: the scatter along the line is sum t^2
+    m.add(Vec2(520.0, 190.0) + t * d + n(rng) * normal);
+    lmax_ref += t * t;
+  }
+  const auto a = m.axis();
+  const auto l = m.line();
+  ASSERT_TRUE(a && l);
+  EXPECT_EQ(a->centroid, l->point);
+  EXPECT_GE(a->axis.x(), 0.0);
+  EXPECT_EQ(a->axis.normalized(), l->direction);  // line() normalises exactly this axis
+  EXPECT_NEAR(std::sqrt(a->lmin / m.w), l->rms, 1e-12);
+  EXPECT_NEAR(l->rms, 2.0, 0.5);
+  EXPECT_NEAR(a->lmax, lmax_ref, 0.01 * lmax_ref);
+  LineMoments same{Vec2(1, 1)};
+  same.add(Vec2(1, 1));
+  same.add(Vec2(1, 1));
+  EXPECT_FALSE(same.axis());
+  EXPECT_FALSE(same.line());
+}
 TEST(Intersect, PerpendicularLines) {
   Line2 a, b;
   a.normal = Vec2(0, 1);
@@ -60,7 +87,8 @@ TEST(FitPlane, RecoversTiltedPlaneAndRejectsCollinear) {
 TEST(FitRigidTransform, ExactRecoveryAndReflectionFix) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(-500.0, 500.0);
-  const Iso3 T = make_pose(Vec3(10, -20, 300), Quat(Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized())));
+  const Iso3 T =
+      make_pose(Vec3(10, -20, 300), Quat(Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized())));
   std::vector<Vec3> from, to;
   for (int i = 0; i < 6; ++i) {
     from.emplace_back(u(rng), u(rng), u(rng));

@@ -25,6 +25,15 @@ struct Line2 {
 /// Returns nullopt for fewer than 2 points or when all points coincide.
 std::optional<Line2> fit_line2(std::span<const Vec2> points, std::span<const double> weights = {});
 
+/// The principal axis of a 2D least-squares fit before normalisation: the line is
+/// { centroid + t * axis }, direction = axis / |axis|.
+struct LineAxis {
+  Vec2 centroid = Vec2::Zero();
+  Vec2 axis = Vec2::UnitX();  ///< unnormalised, oriented like Line2::direction (x >= 0)
+  double lmax = 0.0;          ///< scatter along the line: sum of squared offsets along it
+  double lmin = 0.0;          ///< sum of squared orthogonal residuals (>= 0 up to rounding)
+};
+
 /// Running weighted sums for the same orthogonal least-squares line in one pass (points added
 /// one by one, e.g. while filtering). Sums are taken about `ref` (pick a point near the data)
 /// so that the centred scatter does not lose precision.
@@ -42,6 +51,9 @@ struct LineMoments {
   }
   /// nullopt for no weight or when all points coincide.
   std::optional<Line2> line() const;
+  /// What line() normalises: for tests of many points against a growing fit without its
+  /// square roots. nullopt exactly when line() is.
+  std::optional<LineAxis> axis() const;
 };
 
 /// Intersection of two infinite lines; nullopt when they are parallel within 1e-9 rad.
