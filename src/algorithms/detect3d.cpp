@@ -47,7 +47,13 @@ Detect3dConfig Detect3dConfig::camera() {
   c.recognition.evidence.surface_tolerance_mm = 25.0;
   c.recognition.max_plane_rms_mm = 12.0;
   c.lines.link_radius_px = 2;
-  c.vertex_pixel_window_px = 15;
+  // Lines of a real corner pass within 3 noise steps (R + E, as for jumps) of each other: 7 mm at
+  // 0.6 m, 10 mm at 0.8 m (mOSD's tabletop range, where the fixed 20 mm let noise lines pair up
+  // into vertices off any object boundary); from 1.2 m on the fixed 20 mm bound applies.
+  c.vertices.line_distance_errors = 3.0;
+  // The 3D vertex may lie up to max_end_gap_mm (70 mm) beyond the last pixel of a dotted camera
+  // edge: ~40 px at 0.9 m with a Kinect's ~525 px focal length.
+  c.vertex_pixel_window_px = 40;
   return c;
 }
 
@@ -102,7 +108,11 @@ Detect3dResult detect_features(const OrganizedCloud& cloud, const Detect3dConfig
   out.timing.lines = lines.fit_us / 1000.0;
   out.lines = std::move(lines.lines);
 
-  auto vertices = detect_vertices(out.lines, config.vertices);
+  VertexConfig vc = config.vertices;
+  vc.noise_mm = ec.scan.resolution_mm + ec.scan.random_error_mm;
+  vc.noise_per_m2 = ec.noise.resolution_per_m2 + ec.noise.random_error_per_m2;
+  vc.rays = ec.rays;
+  auto vertices = detect_vertices(out.lines, vc);
   out.vertex_candidates = vertices.candidates;
   out.vertices = std::move(vertices.vertices);
   if (config.vertex_pixel_window_px > 0) {

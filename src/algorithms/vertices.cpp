@@ -64,6 +64,12 @@ VertexResult detect_vertices(std::span<const EdgeLine> lines, const VertexConfig
       const auto cp = closest_points(a.line, b.line);
       if (!cp || cp->distance > config.max_line_distance_mm) continue;
       const Vec3 corner = 0.5 * (cp->on_a + cp->on_b);
+      if (config.line_distance_errors > 0.0) {
+        const double r2 = (corner - config.rays.origin_for(corner)).squaredNorm() * 1e-6;
+        if (cp->distance >
+            config.line_distance_errors * (config.noise_mm + config.noise_per_m2 * r2))
+          continue;
+      }
       std::array<Arm, 2> arms_a, arms_b;
       bool end_a = false, end_b = false;
       const int na = arms_from(a, corner, config.max_end_gap_mm, arms_a, end_a);

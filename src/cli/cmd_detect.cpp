@@ -69,10 +69,16 @@ nlohmann::json detect_one(const std::string& path, const algo::ModelDatabase& db
     if (cloud.label.empty())
       throw io::InputError(path, 0, "--mosd-labels: the PCD has no label field");
     const sim::LabelBoundaryScore s = sim::score_vertices_on_labels(cloud, result.vertices, 3.0);
-    j["label_boundary"] = {
-        {"vertices", s.vertices}, {"near", s.near}, {"fraction", s.fraction()}, {"radius_px", 3}};
+    j["label_boundary"] = {{"vertices", s.vertices},
+                           {"near", s.near},
+                           {"fraction", s.fraction()},
+                           {"near_shadowed", s.near_shadowed},
+                           {"fraction_shadowed", s.fraction_shadowed()},
+                           {"radius_px", 3},
+                           {"max_shadow_px", sim::kDefaultMaxShadowPx}};
     std::cerr << path << ": " << s.near << " of " << s.vertices
-              << " vertices within 3 px of a label boundary\n";
+              << " vertices within 3 px of a label boundary, " << s.near_shadowed
+              << " counting camera shadows\n";
   }
   if (o.repeat > 1) {
     std::sort(times.begin(), times.end());
@@ -82,7 +88,11 @@ nlohmann::json detect_one(const std::string& path, const algo::ModelDatabase& db
   if (!o.out_dir.empty()) {
     const std::string stem = std::filesystem::path(path).stem().string();
     io::write_file_atomic(o.out_dir + "/" + stem + ".json", j.dump(2) + "\n");
-    if (o.png) io::write_png(o.out_dir + "/" + stem + ".png", io::detection_overlay(result));
+    if (o.png) {
+      io::Image img = io::detection_overlay(result);
+      if (o.mosd_labels) io::draw_label_score(img, cloud, result.vertices, 3.0);
+      io::write_png(o.out_dir + "/" + stem + ".png", img);
+    }
   }
   return j;
 }

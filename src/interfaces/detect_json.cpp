@@ -1,7 +1,10 @@
 #include "depal/interfaces/detect_json.hpp"
 
 #include <cmath>
+#include <stdexcept>
 #include <vector>
+
+#include "depal/sim/label_boundary.hpp"
 
 namespace depal::io {
 
@@ -112,6 +115,31 @@ Image detection_overlay(const algo::Detect3dResult& r) {
     draw_line(img, l.image_start, l.image_end, {40, 140, 255});
   for (const algo::SceneVertex& v : r.vertices) draw_cross(img, v.pixel, 3, {255, 230, 0});
   return img;
+}
+
+void draw_label_score(Image& img, const OrganizedCloud& labelled,
+                      std::span<const algo::SceneVertex> vertices, double radius_px) {
+  const int w = labelled.width, h = labelled.height;
+  if (labelled.label.size() != static_cast<size_t>(w) * static_cast<size_t>(h))
+    throw std::invalid_argument("label overlay: the cloud has no label per pixel");
+  const auto cls = [&](int x, int y) {
+    return sim::mosd_class(labelled.label[static_cast<size_t>(y * w + x)]);
+  };
+  // A pixel is on a boundary when its right or lower neighbour has another class (both labelled).
+  const auto differ = [](int a, int b) { return a >= 0 && b >= 0 && a != b; };
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      if ((x + 1 < w && differ(cls(x, y), cls(x + 1, y))) ||
+          (y + 1 < h && differ(cls(x, y), cls(x, y + 1))))
+        img.set(x, y, {230, 0, 230});
+  for (const algo::SceneVertex& v : vertices) {
+    const Rgb c =
+        sim::near_label_boundary(labelled, v.pixel, radius_px) ? Rgb{0, 230, 230}
+        : sim::near_shadowed_label_boundary(labelled, v.pixel, radius_px, sim::kDefaultMaxShadowPx)
+            ? Rgb{255, 160, 0}
+            : Rgb{255, 40, 40};
+    draw_circle(img, v.pixel, radius_px + 1.0, c);
+  }
 }
 
 }  // namespace depal::io

@@ -59,6 +59,47 @@ TEST(LabelBoundary, TableAgainstNoPointIsNoBoundary) {
   EXPECT_FALSE(near_label_boundary(c, Vec2(-5, -5), 3.0));  // outside the image: nothing
 }
 
+// Row 20: object 4 (label 40, 800 mm away) in columns 0..9, no points in 10..14, the table
+// (label 2) from column 15 on at `table_mm`.
+OrganizedCloud shadowed(double table_mm) {
+  OrganizedCloud c;
+  c.width = 40;
+  c.height = 30;
+  c.points_mm.assign(40 * 30, Vec3(0, 0, table_mm));
+  c.label.assign(40 * 30, 2);
+  for (int y = 0; y < 30; ++y)
+    for (int x = 0; x < 15; ++x) {
+      const auto i = static_cast<size_t>(y * 40 + x);
+      c.label[i] = x < 10 ? 40 : 0;
+      c.points_mm[i] = x < 10 ? Vec3(0, 0, 800) : Vec3::Constant(NAN);
+    }
+  return c;
+}
+
+TEST(LabelBoundary, ObjectEdgeAgainstItsCameraShadow) {
+  const OrganizedCloud c = shadowed(1000.0);
+  // The object's edge (column 9) against a 5 px shadow, the table behind: strict no, shadow-aware
+  // yes within the radius, no farther inside, and not on the table side of the shadow.
+  EXPECT_FALSE(near_label_boundary(c, Vec2(9, 20), 3.0));
+  EXPECT_TRUE(near_shadowed_label_boundary(c, Vec2(9, 20), 3.0, 20));
+  EXPECT_TRUE(near_shadowed_label_boundary(c, Vec2(7, 20), 3.0, 20));
+  EXPECT_FALSE(near_shadowed_label_boundary(c, Vec2(5, 20), 3.0, 20));
+  EXPECT_FALSE(near_shadowed_label_boundary(c, Vec2(16, 20), 3.0, 20));
+  // A shadow wider than max_shadow_px does not count.
+  EXPECT_FALSE(near_shadowed_label_boundary(c, Vec2(9, 20), 3.0, 4));
+  EXPECT_TRUE(near_shadowed_label_boundary(c, Vec2(9, 20), 3.0, 5));
+  // The table in front of the object: the strip is no shadow of the object.
+  EXPECT_FALSE(near_shadowed_label_boundary(shadowed(700.0), Vec2(9, 20), 3.0, 20));
+  EXPECT_THROW(near_shadowed_label_boundary(c, Vec2(9, 20), 3.0, -1), std::invalid_argument);
+}
+
+TEST(LabelBoundary, HoleInsideOneObjectIsNoBoundary) {
+  OrganizedCloud c = shadowed(1000.0);
+  for (int y = 0; y < 30; ++y)
+    for (int x = 15; x < 40; ++x) c.label[static_cast<size_t>(y * 40 + x)] = 41;  // object 4 again
+  EXPECT_FALSE(near_shadowed_label_boundary(c, Vec2(9, 20), 3.0, 20));
+}
+
 TEST(LabelBoundary, ScoresVertices) {
   const OrganizedCloud c = labelled();
   std::vector<algo::SceneVertex> v(3);
@@ -68,8 +109,18 @@ TEST(LabelBoundary, ScoresVertices) {
   const LabelBoundaryScore s = score_vertices_on_labels(c, v);
   EXPECT_EQ(s.vertices, 3);
   EXPECT_EQ(s.near, 2);
+  EXPECT_EQ(s.near_shadowed, 2);  // no shadows in this image
   EXPECT_DOUBLE_EQ(s.fraction(), 2.0 / 3.0);
   EXPECT_DOUBLE_EQ(LabelBoundaryScore{}.fraction(), 0.0);
+  const OrganizedCloud sc = shadowed(1000.0);
+  std::vector<algo::SceneVertex> w(2);
+  w[0].pixel = Vec2(9, 20);  // on the shadowed edge
+  w[1].pixel = Vec2(3, 20);  // inside the object
+  const LabelBoundaryScore t = score_vertices_on_labels(sc, w);
+  EXPECT_EQ(t.vertices, 2);
+  EXPECT_EQ(t.near, 0);
+  EXPECT_EQ(t.near_shadowed, 1);
+  EXPECT_DOUBLE_EQ(t.fraction_shadowed(), 0.5);
 }
 
 TEST(LabelBoundary, BadInput) {
@@ -105,10 +156,12 @@ algo::Detect3dResult features_of(const OrganizedCloud& cloud) {
   return algo::detect_features(cloud, config);
 }
 
-// Issue 3's real-data bar: every mOSD cloud runs through edges, lines and vertices, and the
-// vertices are scored against the label boundaries (object / object or object / table within
-// 3 px). The issue asks for >= 80 %; measured 46 / 88 = 52 % (docs/detect3d.md), so this
-// asserts the measured level as a regression floor, not the bar.
+// Issue 3's real-data bar: every mOSD cloud runs through edges, lines and vertices, and at least
+// 80 % of the vertices lie within 3 px of a boundary between different labels (object / object or
+// object / table), an object's edge against its structured-light shadow counting as its boundary
+// with what is behind it (label_boundary.hpp). Measured 64 / 76 = 84 % (docs/detect3d.md); the
+// strict score (shadow strips belong to no class) is 45 / 76 = 59 % and is held as a regression
+// floor. The vertex count is held too: a detector keeping only a few sure vertices is no answer.
 TEST(LabelBoundaryRealData, MosdVerticesNearObjectBoundaries) {
   DEPAL_REQUIRE_SHARED_DATA(dir, "mosd");
   const auto files = pcds_in(dir);
@@ -123,14 +176,17 @@ TEST(LabelBoundaryRealData, MosdVerticesNearObjectBoundaries) {
     EXPECT_GE(r.lines.size(), 3u) << files[i];
     const LabelBoundaryScore s = score_vertices_on_labels(cloud, r.vertices, 3.0);
     std::cout << files[i].filename().string() << ": " << r.lines.size() << " lines, " << s.near
-              << " of " << s.vertices << " vertices within 3 px of a label boundary\n";
-    total.vertices += s.vertices;
-    total.near += s.near;
+              << " (" << s.near_shadowed << " counting camera shadows) of " << s.vertices
+              << " vertices within 3 px of a label boundary\n";
+    total += s;
   }
   std::cout << "mOSD overall: " << total.near << " of " << total.vertices << " = "
-            << total.fraction() << "\n";
-  EXPECT_GE(total.vertices, static_cast<int>(files.size() / kCloudStride)) << "vertices";
-  EXPECT_GE(total.fraction(), 0.4);
+            << total.fraction() << "; counting camera shadows " << total.near_shadowed << " = "
+            << total.fraction_shadowed() << "\n";
+  const int scored = static_cast<int>((files.size() + kCloudStride - 1) / kCloudStride);
+  EXPECT_GE(2 * total.vertices, 3 * scored) << "fewer than 1.5 vertices per cloud";
+  EXPECT_GE(total.fraction_shadowed(), 0.8);
+  EXPECT_GE(total.fraction(), 0.55);
 }
 
 // The Kinect frames (a static scene) run through every stage with stable vertex counts.

@@ -20,6 +20,16 @@ struct VertexConfig {
   double max_end_gap_mm = 70.0;
   double merge_distance_mm = 25.0;  ///< vertices closer than this (and alike) are merged
   double merge_angle_deg = 20.0;    ///< merged vertices' edge directions differ by less
+  /// Depth cameras: lines at a real corner pass as close as their points' noise allows, and a
+  /// camera's noise falls quickly with range (range^2). > 0: the closest-point distance must
+  /// also be <= line_distance_errors * (noise_mm + noise_per_m2 * r^2), r = the corner's
+  /// distance (m) from its ray origin (`rays`); max_line_distance_mm stays the upper bound.
+  /// detect_features fills noise_mm, noise_per_m2 and rays from its edge config
+  /// (resolution + random error, RangeEdgeConfig). 0 = off (line scanners: constant noise).
+  double line_distance_errors = 0.0;
+  double noise_mm = 0.0;      ///< depth noise (quantisation step + 1-sigma error) at range 0, mm
+  double noise_per_m2 = 0.0;  ///< its growth with the squared range, mm per m^2
+  SensorRays rays;            ///< the sensor's rays (same frame as the lines)
 };
 
 /// A scene vertex (V_S, V_S^1, V_S^2) of the paper, in the cloud's frame (z up), mm.

@@ -19,4 +19,12 @@ nlohmann::json detection_json(const algo::Detect3dResult& result, const algo::Mo
 /// orange: others).
 Image detection_overlay(const algo::Detect3dResult& result);
 
+/// Adds the mOSD label score to an overlay (`depal detect --mosd-labels --png`): the boundaries
+/// between different label classes (sim::mosd_class; object / object and object / table, not
+/// table / no point) in magenta, and a circle of radius_px around each vertex: cyan when it is
+/// within radius_px of such a boundary (sim::near_label_boundary), orange when only of an
+/// object's edge against a camera shadow (sim::near_shadowed_label_boundary), red when neither.
+void draw_label_score(Image& img, const OrganizedCloud& labelled,
+                      std::span<const algo::SceneVertex> vertices, double radius_px);
+
 }  // namespace depal::io

@@ -4,8 +4,17 @@
 // last digit telling apart disjoint visible parts of one object). A vertex "lies on a label
 // boundary" when a boundary between two different objects, or between an object and the table,
 // lies within radius_px of its image position: two labelled pixels of different classes (at
-// least one an object) inside the disc. Pixels without a point (label 0, e.g. occlusion
-// shadows) belong to no class, so a box edge seen only against its shadow does not count.
+// least one an object) inside the disc. Pixels without a point (label 0) belong to no class.
+//
+// Structured-light cameras (Kinect, Xtion: mOSD) leave a strip without points beside the
+// silhouette of every object: the part of the surface behind it that the camera sees but the
+// projector, offset along the image rows (the baseline), does not light. That strip is the
+// farther surface, so the object / background boundary lies at the near object's edge, not
+// across the strip. The "shadow-aware" score also counts an object pixel inside the disc whose
+// row continues, after at most max_shadow_px pixels without a point, with a pixel of another
+// class that is farther from the camera (the cloud must be in the camera frame, centre at the
+// origin, as the mOSD clouds are). Holes inside one object (no-point runs with the same class on
+// both sides) and runs with the object behind do not count.
 
 #include <cstdint>
 #include <span>
@@ -23,15 +32,36 @@ int mosd_class(std::uint32_t label);
 /// pixel); throws std::invalid_argument otherwise.
 bool near_label_boundary(const OrganizedCloud& cloud, const Vec2& pixel, double radius_px);
 
+/// near_label_boundary, or an object's edge against a structured-light shadow of at most
+/// max_shadow_px pixels (along the row) within radius_px (see the top of this header). Throws
+/// like near_label_boundary, and for max_shadow_px < 0.
+bool near_shadowed_label_boundary(const OrganizedCloud& cloud, const Vec2& pixel, double radius_px,
+                                  int max_shadow_px);
+
+/// Widest shadow counted by default (pixels): a Kinect / Xtion (baseline ~75 mm, focal length
+/// ~525 px) casts b f (1 / z_near - 1 / z_far) pixels, ~10 px for a box 0.2 m in front of a
+/// table 1 m away; 20 px covers objects up to ~0.35 m in front of what is behind them at 1 m.
+inline constexpr int kDefaultMaxShadowPx = 20;
+
 struct LabelBoundaryScore {
-  int vertices = 0;  ///< vertices scored
-  int near = 0;      ///< of them within radius_px of a label boundary
+  int vertices = 0;       ///< vertices scored
+  int near = 0;           ///< of them within radius_px of a label boundary
+  int near_shadowed = 0;  ///< within radius_px of a label boundary or a shadowed object edge
   double fraction() const { return vertices > 0 ? double(near) / vertices : 0.0; }
+  double fraction_shadowed() const { return vertices > 0 ? double(near_shadowed) / vertices : 0.0; }
+  LabelBoundaryScore& operator+=(const LabelBoundaryScore& o) {
+    vertices += o.vertices;
+    near += o.near;
+    near_shadowed += o.near_shadowed;
+    return *this;
+  }
 };
 
-/// Scores every vertex's image position (SceneVertex::pixel). Throws like near_label_boundary.
+/// Scores every vertex's image position (SceneVertex::pixel) both ways. Throws like
+/// near_shadowed_label_boundary.
 LabelBoundaryScore score_vertices_on_labels(const OrganizedCloud& cloud,
                                             std::span<const algo::SceneVertex> vertices,
-                                            double radius_px = 3.0);
+                                            double radius_px = 3.0,
+                                            int max_shadow_px = kDefaultMaxShadowPx);
 
 }  // namespace depal::sim
