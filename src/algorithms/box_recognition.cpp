@@ -244,11 +244,13 @@ class Recogniser {
         rotation_angle_between(box.T_world_box.linear(), first.T_world_box.linear()) >
             deg2rad(config_.max_refine_rotation_deg))
       return refuse(rec, Rejection::kRefinement);
-    if (ambiguous_tiling(box, ev)) return refuse(rec, Rejection::kAmbiguousTiling);
+    const bool tiled = ambiguous_tiling(box, ev);
+    if (tiled && config_.refuse_ambiguous_tiling) return refuse(rec, Rejection::kAmbiguousTiling);
     if (ambiguous_size(box, ev)) return refuse(rec, Rejection::kAmbiguousSize);
     for (const DetectedBox& d : out_.boxes)
       if (overlaps(d.box, box, config_.overlap_margin_mm)) return refuse(rec, Rejection::kOverlap);
     accept(vi, l, kind, box, ev);
+    out_.boxes.back().may_be_touching_boxes = tiled;
     return true;
   }
 

@@ -1,7 +1,12 @@
 #include "depal/cell/perception.hpp"
 
+#include <algorithm>
 #include <memory>
 #include <stdexcept>
+
+#include "depal/algorithms/box_evidence.hpp"
+#include "depal/cell/joint_probe.hpp"
+#include "depal/geometry/box_overlap.hpp"
 
 namespace depal::cell {
 
@@ -23,13 +28,43 @@ LayerDetector make_layer_detector(const algo::LayerScanConfig& config) {
   };
 }
 
+namespace {
+
+BoxDetection adapt(const algo::DetectedBox& b, const std::vector<std::string>& names) {
+  BoxDetection d;
+  d.T_pallet_box = b.box.T_world_box;
+  d.size_mm = b.box.size_mm;
+  d.model = names[static_cast<size_t>(b.model)];
+  d.verified = !b.may_be_touching_boxes;
+  d.free = b.free;
+  if (!b.free) d.not_free_reason = b.reason;
+  d.score = b.coverage;
+  return d;
+}
+
+/// Where the joints of touching boxes that could make b's grasp face would run (pallet frame).
+std::vector<Vec3> joint_probes(const algo::DetectedBox& b, const std::vector<Vec3>& model_sizes,
+                               double tolerance_mm) {
+  const algo::FaceFrame f = algo::face_frame(b.box, b.grasp_face);
+  std::vector<Vec3> out;
+  for (const Vec2& q : joint_probe_points(2.0 * f.half, model_sizes, tolerance_mm))
+    out.push_back(f.centre + q.x() * f.u + q.y() * f.v);
+  return out;
+}
+
+}  // namespace
+
 SweepDetector make_sweep_detector(const std::vector<algo::BoxModel>& models,
                                   SweepObserver observer) {
   if (models.empty()) throw std::invalid_argument("3D detector: no box models");
   auto db = std::make_shared<const algo::ModelDatabase>(algo::build_model_database(models));
   auto names = std::make_shared<std::vector<std::string>>();
-  for (const auto& m : models) names->push_back(m.name);
-  return [db, names, observer](const OrganizedCloud& cloud, const SweepView& view) {
+  auto sizes = std::make_shared<std::vector<Vec3>>();
+  for (const auto& m : models) {
+    names->push_back(m.name);
+    sizes->push_back(m.size_mm);
+  }
+  return [db, names, sizes, observer](const OrganizedCloud& cloud, const SweepView& view) {
     // The rays of this sweep: from the sensor's path, in the scan plane through each point (not
     // the parallel default, which puts every viewpoint straight above and so misjudges what the
     // sensor could see beside tall boxes and which joints its scan lines cross).
@@ -39,16 +74,28 @@ SweepDetector make_sweep_detector(const std::vector<algo::BoxModel>& models,
     const algo::Detect3dResult r = algo::detect_boxes(cloud, *db, config);
     if (observer) observer(r, view, db);
     std::vector<BoxDetection> out;
-    for (const algo::DetectedBox& b : r.boxes) {
-      BoxDetection d;
-      d.T_pallet_box = b.box.T_world_box;
-      d.size_mm = b.box.size_mm;
-      d.model = (*names)[static_cast<size_t>(b.model)];
-      d.verified = true;  // recognise_boxes returns verified boxes only
-      d.free = b.free;
-      if (!b.free) d.not_free_reason = b.reason;
-      d.score = b.coverage;
-      out.push_back(std::move(d));
+    for (const algo::DetectedBox& b : r.boxes) out.push_back(adapt(b, *names));
+    if (r.recognition.rejections[static_cast<size_t>(algo::Rejection::kAmbiguousTiling)] == 0)
+      return out;
+    // Faces refused only because touching boxes could make them: recognition once more on the
+    // same features with that refusal deferred; those clear of every verified box are returned
+    // unverified, with the joints the cell's vacuum probe must rule out.
+    algo::RecognitionConfig deferred = config.recognition;
+    deferred.refuse_ambiguous_tiling = false;
+    algo::RecognitionResult again = algo::recognise_boxes(
+        r.cloud_detect, r.vertices, *db, config.rays_cloud.transformed(r.T_detect_cloud), deferred);
+    algo::choose_grasp(again.boxes, config.grasp);  // what lies on which (DetectedBox::free)
+    const Iso3 T_cloud_detect = r.T_detect_cloud.inverse();
+    for (algo::DetectedBox b : again.boxes) {
+      if (!b.may_be_touching_boxes) continue;
+      b.box.T_world_box = T_cloud_detect * b.box.T_world_box;
+      if (std::any_of(r.boxes.begin(), r.boxes.end(), [&](const algo::DetectedBox& v) {
+            return boxes_overlap(v.box, b.box, config.recognition.overlap_margin_mm);
+          }))
+        continue;
+      BoxDetection d = adapt(b, *names);
+      d.probe_points_pallet = joint_probes(b, *sizes, config.recognition.tiling_tolerance_mm);
+      if (!d.probe_points_pallet.empty()) out.push_back(std::move(d));
     }
     return out;
   };

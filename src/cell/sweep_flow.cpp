@@ -46,10 +46,11 @@ TopFace top_face(const Iso3& T, const Vec3& size_mm) {
 }
 
 Sweep3dFlow::Sweep3dFlow(const CellConfig& cell, const Sweep3dFlowConfig& config, Robot& robot,
-                         SweepScanner& scanner, SweepDetector detector)
+                         Gripper& gripper, SweepScanner& scanner, SweepDetector detector)
     : cell_(cell),
       config_(config),
       robot_(robot),
+      gripper_(gripper),
       scanner_(scanner),
       detector_(std::move(detector)),
       motion_(cell_, robot_, log_) {
@@ -109,27 +110,37 @@ bool Sweep3dFlow::sweep_and_detect(int view) {
   const double perception_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   detections_.clear();
-  for (const BoxDetection& d : all)
-    if (d.verified) detections_.push_back(d);
   std::vector<Vec3> centres_pallet;
-  for (const auto& d : detections_) centres_pallet.push_back(d.T_pallet_box.translation());
+  int verified = 0;
+  for (const BoxDetection& d : all) {
+    if (!d.verified && (!config_.joint_probes || d.probe_points_pallet.empty())) continue;
+    detections_.push_back(d);
+    verified += d.verified;
+    if (d.verified) centres_pallet.push_back(d.T_pallet_box.translation());
+  }
   motion_.note(StepKind::kDetect,
-               fmt("%.0f boxes detected, %.0f verified", static_cast<double>(all.size()),
-                   static_cast<double>(detections_.size())),
-               static_cast<int>(detections_.size()), perception_s, std::move(centres_pallet));
+               fmt("%.0f boxes detected, %.0f verified, ", static_cast<double>(all.size()),
+                   static_cast<double>(verified)) +
+                   fmt("%.0f more if a joint probe rules out touching boxes",
+                       static_cast<double>(detections_.size()) - verified),
+               verified, perception_s, std::move(centres_pallet));
   image_valid_ = true;
   return true;
 }
 
-Sweep3dFlow::Choice Sweep3dFlow::choose() {
+Sweep3dFlow::Choice Sweep3dFlow::choose(bool probe_candidates) {
   Choice best;
   double best_z = -1e300;
   for (size_t i = 0; i < detections_.size(); ++i) {
     const BoxDetection& d = detections_[i];
+    if (d.verified == probe_candidates) continue;
     const TopFace f = top_face(d.T_pallet_box, d.size_mm);
     const double tilt = std::acos(std::clamp(f.normal.z(), -1.0, 1.0));
     std::string why;
-    if (!d.free)
+    if (std::any_of(leaking_faces_.begin(), leaking_faces_.end(),
+                    [&](const Vec3& c) { return (c - f.centre).norm() < 30.0; }))
+      why = "a joint probe of this face leaked: touching boxes";
+    else if (!d.free)
       why = "the detector sees something above it: " + d.not_free_reason;
     else if (rad2deg(tilt) > config_.max_face_tilt_deg)
       why = fmt("top face tilted %.1f deg > %.1f deg", rad2deg(tilt), config_.max_face_tilt_deg);
@@ -174,6 +185,44 @@ Sweep3dFlow::Choice Sweep3dFlow::choose() {
   return best;
 }
 
+bool Sweep3dFlow::joint_probe(const Choice& c) {
+  const BoxDetection& d = detections_[static_cast<size_t>(c.index)];
+  const Vec3 up = -c.T_pallet_grasp.linear().col(2);
+  const double threshold = cell_.gripper.vacuum_threshold_kpa;
+  for (const Vec3& p : d.probe_points_pallet) {
+    Iso3 touch = c.T_pallet_grasp;
+    touch.translation() = p;
+    Iso3 above = touch;
+    above.translation() += cell_.approach_mm * up;
+    if (!motion_.move_tool(above, "joint probe: above") ||
+        !motion_.move_tool(touch, "joint probe: touch"))
+      return false;
+    robot_.dwell(cell_.gripper.touch_s);
+    const double vac = gripper_.vacuum_kpa();
+    const bool sealed = vac >= threshold;
+    motion_.move_tool(above, "joint probe: retreat");
+    motion_.note(StepKind::kTest,
+                 fmt("joint probe at (%.0f, %.0f, %.0f) mm: ", p.x(), p.y(), p.z()) +
+                     fmt("vacuum %.1f kPa (sealed >= %.1f kPa): ", vac, threshold) +
+                     (sealed ? "no joint under the cup"
+                             : "leaking: a joint between touching boxes, not one box"));
+    if (!sealed) return false;
+  }
+  return true;
+}
+
+Sweep3dFlow::Choice Sweep3dFlow::choose_or_probe() {
+  Choice c = choose(false);
+  while (c.index < 0 && config_.joint_probes) {
+    c = choose(true);
+    if (c.index < 0 || joint_probe(c)) break;
+    leaking_faces_.push_back(c.T_pallet_grasp.translation());
+    detections_.erase(detections_.begin() + c.index);
+    c = Choice{};
+  }
+  return c;
+}
+
 NextPick Sweep3dFlow::next_pick() {
   if (outstanding_)
     throw std::logic_error("next_pick() before report_result() of grasp " +
@@ -189,20 +238,26 @@ NextPick Sweep3dFlow::next_pick() {
   // load shows but no box is verified and graspable, sweep again in the other directions, then
   // ask for help.
   Choice c;
-  if (image_valid_ && !detections_.empty()) c = choose();
+  if (image_valid_ && !detections_.empty()) c = choose_or_probe();
   const int views = static_cast<int>(config_.view_angles_deg.size());
   int verified_sweeps = 0;
   for (int n = 0; c.index < 0; ++n) {
     if (n >= views) {
       image_valid_ = false;
-      return intervention(
+      std::string why =
           verified_sweeps > 0
               ? fmt("verified boxes but none graspable in %.0f sweeps (every view direction; "
                     "see the refusals above)",
                     views)
               : fmt("%.0f points above the pallet but no verified box in %.0f sweeps (every "
                     "view direction)",
-                    load_points_, views));
+                    load_points_, views);
+      if (!leaking_faces_.empty())
+        why +=
+            fmt("; %.0f faces the detector could not tell from touching boxes leaked at the "
+                "joint probe: touching boxes it cannot separate",
+                static_cast<double>(leaking_faces_.size()));
+      return intervention(std::move(why));
     }
     const int view = (first_view_ + n) % views;
     if (n > 0)
@@ -217,8 +272,9 @@ NextPick Sweep3dFlow::next_pick() {
       return PalletEmpty{};
     }
     if (detections_.empty()) continue;
-    ++verified_sweeps;
-    c = choose();
+    verified_sweeps += std::any_of(detections_.begin(), detections_.end(),
+                                   [](const BoxDetection& d) { return d.verified; });
+    c = choose_or_probe();
     if (c.index >= 0) first_view_ = view;
   }
   outstanding_ = next_id_++;
@@ -228,10 +284,13 @@ NextPick Sweep3dFlow::next_pick() {
   s.clock_s = robot_.clock_s();
   s.T_base_tool = motion_.to_base(c.T_pallet_grasp);
   const Vec3 g = c.T_pallet_grasp.translation();
+  const BoxDetection& chosen = detections_[static_cast<size_t>(c.index)];
   s.detail = fmt("grasp %.0f: highest graspable top face at (%.1f, %.1f, ",
                  static_cast<double>(*outstanding_), g.x(), g.y()) +
-             fmt("%.1f) mm, model '", g.z()) + detections_[static_cast<size_t>(c.index)].model +
-             "'";
+             fmt("%.1f) mm, model '", g.z()) + chosen.model + "'" +
+             (chosen.verified ? std::string()
+                              : " (verified by the detector but for touching boxes, which the "
+                                "joint probe ruled out)");
   s.points_pallet = {g};
   log_.add(std::move(s));
   return Grasp{*outstanding_, motion_.to_base(c.T_pallet_grasp)};
@@ -253,6 +312,7 @@ void Sweep3dFlow::report_result(std::uint64_t id, bool ok, std::optional<double>
   } else {
     ++counters_.picked;
     failures_in_a_row_ = 0;
+    leaking_faces_.clear();  // the scene changed: faces that leaked may be probed again
     detections_.erase(detections_.begin() + outstanding_index_);
     // Re-use the image only when the pick cannot have changed what the others look like: the
     // box stood on the pallet itself (so it hid nothing beneath it) and came no closer than

@@ -55,6 +55,9 @@ int print_pallets(const EvalCellOptions& o, const sim::PalletEval& e) {
                             {"intervention_reasons", reasons},
                             {"sweeps", e.sweeps},
                             {"image_reuses", e.image_reuses},
+                            {"joint_probes", e.joint_probes},
+                            {"joint_probe_leaks", e.joint_probe_leaks},
+                            {"probed_picks", e.probed_picks},
                             {"picks_per_hour", e.picks_per_hour},
                             {"cycle_mean_s", e.cycle_mean_s},
                             {"perception_per_pick_ms", e.perception_per_pick_ms},
@@ -78,7 +81,10 @@ int print_pallets(const EvalCellOptions& o, const sim::PalletEval& e) {
     for (const std::string& d : e.left_details) std::printf("      %s\n", d.c_str());
   }
   if (e.sweeps > 0)
-    std::printf("  %d sweeps, image re-used after %d picks\n", e.sweeps, e.image_reuses);
+    std::printf(
+        "  %d sweeps, image re-used after %d picks; %d joint probes (%d leaked), %d picks "
+        "of boxes the joint probe verified\n",
+        e.sweeps, e.image_reuses, e.joint_probes, e.joint_probe_leaks, e.probed_picks);
   std::printf(
       "  %.0f picks per hour, cycle %.2f s per pick, perception %.3f ms per pick (%.3f%% "
       "of the time)\n",

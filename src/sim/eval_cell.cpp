@@ -138,6 +138,12 @@ PalletEval evaluate_pallets(PalletMode mode, int count, std::uint64_t seed,
         e.sweeps += st.kind == cell::StepKind::kScan;
         e.image_reuses += st.kind == cell::StepKind::kResult &&
                           st.detail.find("the image is re-used") != std::string::npos;
+        const bool probe =
+            st.kind == cell::StepKind::kTest && st.detail.find("joint probe") != std::string::npos;
+        e.joint_probes += probe;
+        e.joint_probe_leaks += probe && st.detail.find("leaking") != std::string::npos;
+        e.probed_picks += st.kind == cell::StepKind::kChoice &&
+                          st.detail.find("the joint probe ruled out") != std::string::npos;
       }
     for (const LeftBox& l : mode == PalletMode::sweep3d ? explain_left_boxes(*finished.cell)
                                                         : std::vector<LeftBox>{}) {

@@ -22,8 +22,9 @@ SimRun make_sim_run(PalletMode mode, const cell::CellConfig& config, const Scene
     run.log = &flow->log();
     run.flow = std::move(flow);
   } else {
-    auto flow = std::make_unique<cell::Sweep3dFlow>(c.config, cell::Sweep3dFlowConfig{}, c.robot,
-                                                    c.sweep_scanner, perception.sweep(c));
+    auto flow =
+        std::make_unique<cell::Sweep3dFlow>(c.config, cell::Sweep3dFlowConfig{}, c.robot, c.gripper,
+                                            c.sweep_scanner, perception.sweep(c));
     run.log = &flow->log();
     run.flow = std::move(flow);
   }

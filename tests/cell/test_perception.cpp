@@ -5,6 +5,8 @@
 #include "depal/sim/oracle_perception.hpp"
 #include "depal/sim/scenes3d.hpp"
 #include "depal/sim/sim_cell.hpp"
+#include "depal/sim/unload.hpp"
+#include "support/sim_fixtures.hpp"
 
 namespace depal::cell {
 namespace {
@@ -25,13 +27,57 @@ TEST(SweepDetector, FindsALoneBoxAtItsPoseInTheCellsSweeps) {
     b.model = models[static_cast<size_t>(model)].name;
     scene.boxes.push_back(b);
     sim::SimCell cell(c, scene, sim::CellTruth::from(c));
-    Sweep3dFlow flow(c, {}, cell.robot, cell.sweep_scanner, make_sweep_detector(models));
+    Sweep3dFlow flow(c, {}, cell.robot, cell.gripper, cell.sweep_scanner,
+                     make_sweep_detector(models));
     const NextPick n = flow.next_pick();
     ASSERT_TRUE(std::holds_alternative<Grasp>(n)) << b.model;
     const Iso3 T = c.T_base_pallet.inverse() * std::get<Grasp>(n).T_base_tool;
     // The bar: 5 mm on average, 15 mm at most.
     EXPECT_LT((T.translation() - Vec3(60, -40, b.box.size_mm.z())).norm(), 10.0) << b.model;
   }
+}
+
+// With the real detector: two trays touching without a gap, whose tops make a carton-sized face,
+// are never grasped as one carton (the detector refuses the face, or reports it for the joint
+// probe, whose cup across the joint leaks: at main fc0b2f0 that, then a help request that says
+// so), and a carton on two trays beside a carton on the pallet, whose top the detector cannot
+// tell from two trays by what it stands on, is unloaded, all of it, without a human (at fc0b2f0
+// the joint probe seals on it).
+TEST(SweepDetector, TouchingBoxesAreNeverGraspedAsOneAndOneBoxIsProbedFree) {
+  const auto models = sim::SceneGenConfig::default_models();
+  const CellConfig c = CellConfig::paper_setup();
+  const Vec3 tray(200, 300, 120), carton(400, 300, 180);
+  {
+    sim::Scene scene;
+    scene.boxes.push_back(test::scene_box(Vec3(-100, 50, 60), tray, Mat3::Identity(), "tray"));
+    scene.boxes.push_back(test::scene_box(Vec3(100, 50, 60), tray, Mat3::Identity(), "tray"));
+    sim::SimCell cell(c, scene, sim::CellTruth::from(c));
+    Sweep3dFlow flow(c, {}, cell.robot, cell.gripper, cell.sweep_scanner,
+                     make_sweep_detector(models));
+    const auto r = sim::unload(flow, flow.log(), c, cell.robot, cell.gripper, cell.scene);
+    EXPECT_EQ(r.failed, 0);
+    for (const std::string& why : r.intervention_reasons)
+      EXPECT_NE(why.find("leaked at the joint probe"), std::string::npos) << why;
+    for (const auto& p : r.picks) EXPECT_LT(p.grasp_offset_mm, 15.0);
+    for (const auto& st : flow.log().steps())
+      if (st.kind == StepKind::kChoice) {
+        EXPECT_EQ(st.detail.find("'carton'"), std::string::npos);
+      }
+  }
+  sim::Scene scene;
+  scene.boxes.push_back(test::scene_box(Vec3(-201, -20, 60), tray, Mat3::Identity(), "tray"));
+  scene.boxes.push_back(test::scene_box(Vec3(1, -20, 60), tray, Mat3::Identity(), "tray"));
+  scene.boxes.push_back(test::scene_box(Vec3(-100, -20, 210), carton, Mat3::Identity(), "carton"));
+  scene.boxes.push_back(test::scene_box(Vec3(256, 10, 90), carton, rot_z(kPi / 2), "carton"));
+  sim::SimCell cell(c, scene, sim::CellTruth::from(c));
+  Sweep3dFlow flow(c, {}, cell.robot, cell.gripper, cell.sweep_scanner,
+                   make_sweep_detector(models));
+  const auto r = sim::unload(flow, flow.log(), c, cell.robot, cell.gripper, cell.scene);
+  EXPECT_TRUE(r.pallet_empty);
+  EXPECT_EQ(r.picked, 4);
+  EXPECT_EQ(r.failed, 0);
+  EXPECT_EQ(r.interventions, 0);
+  for (const auto& p : r.picks) EXPECT_LT(p.grasp_offset_mm, 15.0);
 }
 
 TEST(SweepDetector, RefusesNoModels) {

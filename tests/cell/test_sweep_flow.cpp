@@ -7,6 +7,7 @@
 #include "depal/sim/oracle_perception.hpp"
 #include "depal/sim/scenes3d.hpp"
 #include "depal/sim/unload.hpp"
+#include "support/sim_fixtures.hpp"
 
 namespace depal::cell {
 namespace {
@@ -43,7 +44,8 @@ TEST(TopFace, FindsTheUpwardFaceOfAnyBoxOrientation) {
 
 TEST(Sweep3dFlow, EmptyPalletIsEmpty) {
   CellRig rig(sim::Scene{});
-  Sweep3dFlow flow(rig.config, {}, rig.robot, rig.scanner, sim::oracle_sweep_detector(rig.scene));
+  Sweep3dFlow flow(rig.config, {}, rig.robot, rig.gripper, rig.scanner,
+                   sim::oracle_sweep_detector(rig.scene));
   EXPECT_TRUE(std::holds_alternative<PalletEmpty>(flow.next_pick()));
   EXPECT_EQ(flow.log().steps().back().kind, StepKind::kEmpty);
 }
@@ -52,7 +54,8 @@ TEST(Sweep3dFlow, UnloadsJumbledPilesTopDown) {
   for (std::uint64_t seed : {1u, 2u}) {
     CellRig rig(jumbled_pile(8, seed));
     const int boxes = static_cast<int>(rig.scene.boxes.size());
-    Sweep3dFlow flow(rig.config, {}, rig.robot, rig.scanner, sim::oracle_sweep_detector(rig.scene));
+    Sweep3dFlow flow(rig.config, {}, rig.robot, rig.gripper, rig.scanner,
+                     sim::oracle_sweep_detector(rig.scene));
     const auto r = sim::unload(flow, flow.log(), rig.config, rig.robot, rig.gripper, rig.scene);
     EXPECT_TRUE(r.pallet_empty) << (r.intervention_reasons.empty() ? ""
                                                                    : r.intervention_reasons[0]);
@@ -80,7 +83,8 @@ TEST(Sweep3dFlow, ResweepsAfterLiftingABoxThatMayHaveHiddenOthers) {
   add(Vec3(150, 150, 100), 100);  // B
   add(Vec3(300, 300, 100), 200);  // C
   CellRig rig(s);
-  Sweep3dFlow flow(rig.config, {}, rig.robot, rig.scanner, sim::oracle_sweep_detector(rig.scene));
+  Sweep3dFlow flow(rig.config, {}, rig.robot, rig.gripper, rig.scanner,
+                   sim::oracle_sweep_detector(rig.scene));
   const auto r = sim::unload(flow, flow.log(), rig.config, rig.robot, rig.gripper, rig.scene);
   EXPECT_EQ(r.picked, 3);
   EXPECT_EQ(r.failed, 0);
@@ -96,7 +100,7 @@ TEST(Sweep3dFlow, ResweepsAfterLiftingABoxThatMayHaveHiddenOthers) {
 
 TEST(Sweep3dFlow, UnverifiedDetectionsAreNeverActedOn) {
   CellRig rig(jumbled_pile(3, 5));
-  Sweep3dFlow flow(rig.config, {}, rig.robot, rig.scanner,
+  Sweep3dFlow flow(rig.config, {}, rig.robot, rig.gripper, rig.scanner,
                    [&](const OrganizedCloud& c, const SweepView& v) {
                      auto d = sim::oracle_sweep_detector(rig.scene)(c, v);
                      for (auto& b : d) b.verified = false;
@@ -112,7 +116,7 @@ TEST(Sweep3dFlow, UnverifiedDetectionsAreNeverActedOn) {
 TEST(Sweep3dFlow, TriesEveryViewDirectionAndPassesEachSweepsGeometry) {
   CellRig rig(jumbled_pile(3, 5));
   std::vector<SweepView> seen;
-  Sweep3dFlow flow(rig.config, {}, rig.robot, rig.scanner,
+  Sweep3dFlow flow(rig.config, {}, rig.robot, rig.gripper, rig.scanner,
                    [&](const OrganizedCloud&, const SweepView& v) {
                      seen.push_back(v);
                      return std::vector<BoxDetection>{};
@@ -146,7 +150,7 @@ TEST(Sweep3dFlow, PicksFromTheViewThatVerifiesAndNeverGraspsACoveredBox) {
   CellRig rig(jumbled_pile(4, 3));
   std::vector<double> view_y;
   bool covered = false;
-  Sweep3dFlow flow(rig.config, {}, rig.robot, rig.scanner,
+  Sweep3dFlow flow(rig.config, {}, rig.robot, rig.gripper, rig.scanner,
                    [&](const OrganizedCloud& c, const SweepView& v) {
                      view_y.push_back(v.motion().y());
                      auto d = sim::oracle_sweep_detector(rig.scene)(c, v);
@@ -173,6 +177,89 @@ TEST(Sweep3dFlow, PicksFromTheViewThatVerifiesAndNeverGraspsACoveredBox) {
   for (const auto& st : flow.log().steps())
     said = said || st.detail.find("sees something above it") != std::string::npos;
   EXPECT_TRUE(said);
+}
+
+// A detector that verifies every box (ground truth) but the boxes under one face, which it
+// reports instead, unverified, with its joint-probe points: touching boxes could make it.
+SweepDetector unsure_of(const sim::Scene& scene, const BoxDetection& face) {
+  return [&scene, face](const OrganizedCloud& c, const SweepView& v) {
+    auto d = sim::oracle_sweep_detector(scene)(c, v);
+    if (std::erase_if(d, [&](const BoxDetection& b) {
+          return (b.T_pallet_box.translation() - face.T_pallet_box.translation()).head<2>().norm() <
+                 250.0;
+        }) > 0)
+      d.push_back(face);
+    return d;
+  };
+}
+
+BoxDetection unverified_carton(const Vec3& centre) {
+  BoxDetection d;
+  d.T_pallet_box = make_pose(centre, Quat::Identity());
+  d.size_mm = Vec3(400, 300, 180);
+  d.model = "carton";
+  d.verified = false;
+  d.probe_points_pallet = {centre + Vec3(0, 0, 90)};  // where two trays would meet
+  return d;
+}
+
+int probes(const FlowLog& log, const std::string& outcome) {
+  int n = 0;
+  for (const auto& st : log.steps())
+    n += st.kind == StepKind::kTest && st.detail.find("joint probe") != std::string::npos &&
+         st.detail.find(outcome) != std::string::npos;
+  return n;
+}
+
+// One carton whose top the detector cannot tell from two touching trays: the cup seals where
+// their joint would run, so it is one box, and it is unloaded without a human.
+TEST(Sweep3dFlow, GraspsAFaceTheJointProbeShowsToBeOneBox) {
+  sim::Scene s;
+  s.boxes.push_back(test::scene_box(Vec3(50, 20, 90), Vec3(400, 300, 180)));
+  CellRig rig(s);
+  Sweep3dFlow flow(rig.config, {}, rig.robot, rig.gripper, rig.scanner,
+                   unsure_of(rig.scene, unverified_carton(Vec3(50, 20, 90))));
+  const auto r = sim::unload(flow, flow.log(), rig.config, rig.robot, rig.gripper, rig.scene);
+  EXPECT_EQ(r.picked, 1);
+  EXPECT_EQ(r.failed, 0);
+  EXPECT_EQ(r.interventions, 0);
+  EXPECT_TRUE(r.pallet_empty);
+  EXPECT_EQ(probes(flow.log(), "no joint under the cup"), 1);
+}
+
+// Two touching trays (2 mm apart) whose tops make a carton-sized face that the detector reports
+// as an unverified carton: the cup across their joint leaks, so nothing is grasped and the help
+// request says why. With the probe switched off the face is not acted on either.
+TEST(Sweep3dFlow, NeverGraspsTouchingBoxesWhoseJointLeaks) {
+  for (const bool probing : {true, false}) {
+    sim::Scene s;
+    s.boxes.push_back(test::scene_box(Vec3(-51, 0, 60), Vec3(200, 300, 120)));
+    s.boxes.push_back(test::scene_box(Vec3(151, 0, 60), Vec3(200, 300, 120)));
+    CellRig rig(s);
+    Sweep3dFlowConfig config;
+    config.joint_probes = probing;
+    Sweep3dFlow flow(rig.config, config, rig.robot, rig.gripper, rig.scanner,
+                     unsure_of(rig.scene, unverified_carton(Vec3(50, 0, 30))));
+    const NextPick n = flow.next_pick();
+    ASSERT_TRUE(std::holds_alternative<HumanIntervention>(n)) << probing;
+    const std::string& why = std::get<HumanIntervention>(n).reason;
+    EXPECT_EQ(why.find("leaked at the joint probe") != std::string::npos, probing) << why;
+    EXPECT_EQ(probes(flow.log(), "leaking"), probing ? 1 : 0);
+    for (const auto& b : rig.scene.boxes) EXPECT_TRUE(b.present);
+    for (const auto& st : flow.log().steps()) EXPECT_NE(st.kind, StepKind::kChoice);
+  }
+  // The leak is the physics of the joint, not a missed face: at the probe the cup is in contact,
+  // half on each tray.
+  sim::Scene s;
+  s.boxes.push_back(test::scene_box(Vec3(-51, 0, 60), Vec3(200, 300, 120)));
+  s.boxes.push_back(test::scene_box(Vec3(151, 0, 60), Vec3(200, 300, 120)));
+  CellRig rig(s);
+  ASSERT_TRUE(
+      rig.robot.move_linear(rig.config.T_base_pallet * tool_down_pose(Vec3(50, 0, 120), 0)).ok);
+  const auto [box, on_face] = rig.gripper.contact();
+  EXPECT_GE(box, 0);
+  EXPECT_NEAR(on_face, 0.5, 0.05);
+  EXPECT_LT(rig.gripper.vacuum_kpa(), 0.1 * rig.config.gripper.vacuum_threshold_kpa);
 }
 
 }  // namespace

@@ -63,7 +63,7 @@ TEST(EvalCell, ExplainsEveryLeftBoxFromTheSweepsOfTheFinalScene) {
       models,
       [&](const algo::Detect3dResult& r, const cell::SweepView& v,
           const std::shared_ptr<const algo::ModelDatabase>& db) { sim.record_sweep(r, v, db); });
-  cell::Sweep3dFlow flow(c, {}, sim.robot, sim.sweep_scanner,
+  cell::Sweep3dFlow flow(c, {}, sim.robot, sim.gripper, sim.sweep_scanner,
                          [&](const OrganizedCloud& cloud, const cell::SweepView& v) {
                            detector(cloud, v);
                            return std::vector<cell::BoxDetection>{};

@@ -79,6 +79,10 @@ struct RecognitionConfig {
   double min_support_fraction = 0.3;   ///< ... and this fraction of the side's lower pixels
   int alternative_support_pixels = 3;  ///< pixels at the tiling boxes' height on any side ...
   double alternative_support_fraction = 0.1;  ///< ... and this fraction refute the hypothesis
+  /// false: such a face is verified with DetectedBox::may_be_touching_boxes set instead of
+  /// refused, for a caller that can rule the touching boxes out by other means (the cell's
+  /// vacuum probe across the joints they would have).
+  bool refuse_ambiguous_tiling = true;
   double lower_pixel_depth_mm = 20.0;
   /// A face whose size is near another model face's (within tiling_tolerance_mm) is accepted
   /// only when its measured extent is this much nearer its own size.
@@ -106,6 +110,10 @@ struct DetectedBox {
   double contradiction_fraction = 0.0;
   double plane_rms_mm = 0.0;
   double min_side_support = 0.0;
+  /// Verified with the tiling refusal deferred (RecognitionConfig::refuse_ambiguous_tiling =
+  /// false): touching boxes of the models could make this face, and the image does not show that
+  /// it is one box. Never set with the default config.
+  bool may_be_touching_boxes = false;
 };
 
 /// One hypothesis that reached the image tests, and how far it got (diagnostics: which test

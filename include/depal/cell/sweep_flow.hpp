@@ -23,7 +23,13 @@ struct BoxDetection {
   Iso3 T_pallet_box = Iso3::Identity();  ///< box centre and axes
   Vec3 size_mm = Vec3::Zero();           ///< full edge lengths along the box axes
   std::string model;
-  bool verified = false;  ///< passed the detector's verification: only these are acted on
+  /// Passed the detector's verification: only these, and those the cell's vacuum probe verifies
+  /// (probe_points_pallet), are acted on.
+  bool verified = false;
+  /// Not verified (verified == false), though every other test of the detector passed, because
+  /// touching boxes could make its grasp face: where their joints would run on the face (pallet
+  /// frame, cell::joint_probe_points). The cell grasps it only after the cup sealed at each.
+  std::vector<Vec3> probe_points_pallet;
   /// The detector saw nothing above the grasp face (no occluding points in front of it); a
   /// covered box is never grasped, whatever else lies on it.
   bool free = true;
@@ -65,12 +71,17 @@ struct Sweep3dFlowConfig {
   /// motion, which it needs to rule one out). After a pick the view that last found boxes goes
   /// first.
   std::vector<double> view_angles_deg{0.0, 90.0, 45.0, -45.0, 22.5, -67.5, 67.5, -22.5};
+  /// When no verified box is graspable, a box the detector refused only because touching boxes
+  /// could make its face (BoxDetection::probe_points_pallet) is tested with the cup before more
+  /// re-views: touched at each point where their joints would run, grasped only when the vacuum
+  /// reaches the gripper's seal threshold at all (a joint under the cup leaks). false: never.
+  bool joint_probes = true;
 };
 
 class Sweep3dFlow : public PickService {
  public:
   Sweep3dFlow(const CellConfig& cell, const Sweep3dFlowConfig& config, Robot& robot,
-              SweepScanner& scanner, SweepDetector detector);
+              Gripper& gripper, SweepScanner& scanner, SweepDetector detector);
 
   NextPick next_pick() override;
   void report_result(std::uint64_t id, bool ok, std::optional<double> vacuum_kpa) override;
@@ -90,19 +101,30 @@ class Sweep3dFlow : public PickService {
   };
   Vec3 view_motion(int view) const;
   bool sweep_and_detect(int view);
-  Choice choose();
+  /// The highest graspable verified detection (probe_candidates: the highest graspable one that
+  /// needs the joint probe instead).
+  Choice choose(bool probe_candidates);
+  /// choose(false), else each probe candidate in turn until one passes the joint probe.
+  Choice choose_or_probe();
+  /// Touches the face of the chosen candidate at its probe points; true when it sealed at all.
+  bool joint_probe(const Choice& c);
   NextPick intervention(std::string reason);
 
   CellConfig cell_;
   Sweep3dFlowConfig config_;
   Robot& robot_;
+  Gripper& gripper_;
   SweepScanner& scanner_;
   SweepDetector detector_;
   FlowLog log_;
   CellMotion motion_;
   PickCounters counters_;
-  std::vector<BoxDetection> detections_;  ///< current image's verified, not yet picked boxes
-  int load_points_ = 0;                   ///< points above the pallet in the current image
+  /// Current image's verified boxes and probe candidates, not yet picked.
+  std::vector<BoxDetection> detections_;
+  /// Top-face centres (pallet frame) where a joint probe leaked since the last pick: touching
+  /// boxes, not probed again until something is lifted.
+  std::vector<Vec3> leaking_faces_;
+  int load_points_ = 0;  ///< points above the pallet in the current image
   bool image_valid_ = false;
   bool empty_ = false;
   std::uint64_t next_id_ = 1;

@@ -39,6 +39,9 @@ struct PalletEval {
   std::vector<std::string> left_details;            ///< "seed S box I: reason: detail" each
   int sweeps = 0;               ///< sweep3d: sweeps taken (re-view sweeps included)
   int image_reuses = 0;         ///< sweep3d: picks after which the image was re-used (no re-sweep)
+  int joint_probes = 0;         ///< sweep3d: cup touches where touching boxes would have a joint
+  int joint_probe_leaks = 0;    ///< ... of which leaked (a joint: touching boxes, not grasped)
+  int probed_picks = 0;         ///< sweep3d: grasps of boxes verified by the joint probe
   double picks_per_hour = 0.0;  ///< over all pallets: picks / (robot + perception time)
   double cycle_mean_s = 0.0;    ///< mean cycle time per pick
   double perception_per_pick_ms = 0.0;
