@@ -122,6 +122,7 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
       const int idx = r * w + col;
       if (ws.stamp[static_cast<size_t>(idx)] != id) {
         ws.stamp[static_cast<size_t>(idx)] = id;
+        ws.face[static_cast<size_t>(idx)] = 0;
         enqueue_if_in_region(idx);
       }
     }
@@ -131,7 +132,6 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
   // Flood fill over the region, classifying every pixel along its ray.
   for (size_t head = 0; head < ws.queue.size(); ++head) {
     const int idx = ws.queue[head];
-    ws.face[static_cast<size_t>(idx)] = 0;
     const Vec3 o_b = ws.rays[head].origin_box, d_b = ws.rays[head].direction_box;
     const double s = ws.rays[head].range;
     if (const auto ex = slab(o_b, d_b, half)) {
@@ -159,6 +159,7 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
       const int qi = q[0] * w + q[1];
       if (ws.stamp[static_cast<size_t>(qi)] == id) continue;
       ws.stamp[static_cast<size_t>(qi)] = id;
+      ws.face[static_cast<size_t>(qi)] = 0;
       enqueue_if_in_region(qi);
     }
   }

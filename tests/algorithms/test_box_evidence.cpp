@@ -70,5 +70,88 @@ TEST(BoxEvidence, FaceEdgesFindWhereTheFaceEnds) {
   EXPECT_FALSE(face_edges(flat, 2.0, 15.0)[0].has_value());
 }
 
+OrientedBox box_at(const Vec3& size, const Vec3& centre) {
+  OrientedBox b;
+  b.size_mm = size;
+  b.T_world_box.translation() = centre;
+  return b;
+}
+
+// The pixel (col, row) of face_on_floor nearest to (x, y).
+Vec2 pixel_of(double x, double y) {
+  return Vec2((x + 149.5) / 2.0, (y + 119.5) / 2.0);
+}
+
+TEST(BoxEvidence, MeasureBoxOnTheTrueBox) {
+  // The 100 x 60 face (1500 pixels, 2 mm grid) of a 180 mm box standing on the floor, seen by
+  // parallel rays from above: all of it is support on the grasp face (+z), nothing is seen
+  // through or above the box, and every side drops to the floor. The region (rays through the
+  // box grown by 15 mm) is 65 x 45 pixels.
+  EvidenceWorkspace ws;
+  const BoxEvidence ev =
+      measure_box(face_on_floor(), box_at(Vec3(100, 60, 180), Vec3(0, 0, -40)), pixel_of(10, 5),
+                  SensorRays::parallel(-Vec3::UnitZ()), EvidenceConfig{}, ws);
+  EXPECT_TRUE(ev.seeded);
+  EXPECT_EQ(ev.grasp_face, 5);
+  EXPECT_EQ(ev.region_pixels, 65 * 45);
+  EXPECT_EQ(ev.row_min, 38);
+  EXPECT_EQ(ev.row_max, 82);
+  EXPECT_EQ(ev.col_min, 43);
+  EXPECT_EQ(ev.col_max, 107);
+  EXPECT_EQ(ev.support, 1500);
+  EXPECT_EQ(ev.face_points, 1500);
+  EXPECT_EQ(ev.contradictions, 0);
+  EXPECT_EQ(ev.on_top, 0);
+  EXPECT_DOUBLE_EQ(ev.coverage, 1.0);
+  ASSERT_TRUE(ev.face_plane.has_value());
+  EXPECT_NEAR(ev.face_plane->rms, 0.0, 1e-9);
+  for (double support : ev.side_support) EXPECT_DOUBLE_EQ(support, 1.0);
+  // A box 40 mm higher: the face's rays pass through its volume.
+  const BoxEvidence high =
+      measure_box(face_on_floor(), box_at(Vec3(100, 60, 180), Vec3(0, 0, 0)), pixel_of(10, 5),
+                  SensorRays::parallel(-Vec3::UnitZ()), EvidenceConfig{}, ws);
+  EXPECT_EQ(high.support, 0);
+  EXPECT_EQ(high.contradictions, 35 * 15);  // within the box shrunk by the 15 mm margin
+}
+
+void expect_same_evidence(const BoxEvidence& a, const BoxEvidence& b) {
+  EXPECT_EQ(a.seeded, b.seeded);
+  EXPECT_EQ(a.region_pixels, b.region_pixels);
+  EXPECT_EQ(a.support, b.support);
+  EXPECT_EQ(a.contradictions, b.contradictions);
+  EXPECT_EQ(a.on_top, b.on_top);
+  EXPECT_EQ(a.face_points, b.face_points);
+  EXPECT_EQ(a.coverage, b.coverage);
+  EXPECT_EQ(a.side_support, b.side_support);
+  EXPECT_EQ(a.row_min, b.row_min);
+  EXPECT_EQ(a.row_max, b.row_max);
+  EXPECT_EQ(a.col_min, b.col_min);
+  EXPECT_EQ(a.col_max, b.col_max);
+  ASSERT_EQ(a.face_plane.has_value(), b.face_plane.has_value());
+  if (a.face_plane) {
+    EXPECT_EQ(a.face_plane->rms, b.face_plane->rms);
+  }
+  for (size_t sd = 0; sd < 4; ++sd) EXPECT_EQ(a.side_points[sd], b.side_points[sd]) << sd;
+}
+
+TEST(BoxEvidence, AReusedWorkspaceGivesTheSameEvidenceAsAFreshOne) {
+  // First a box whose grasp face is the floor just beyond the face's +x side, then the true box
+  // with a 0.2 mm margin, so the first floor pixel beyond that side lies outside its region:
+  // what the first measurement found there must not leak into the second.
+  const OrganizedCloud cloud = face_on_floor();
+  const SensorRays rays = SensorRays::parallel(-Vec3::UnitZ());
+  EvidenceConfig config;
+  config.margin_mm = 0.2;
+  const OrientedBox truth = box_at(Vec3(100, 60, 180), Vec3(0, 0, -40));
+  const OrientedBox floor = box_at(Vec3(60, 60, 50), Vec3(80, 0, -155));
+  EvidenceWorkspace fresh, reused;
+  const BoxEvidence before = measure_box(cloud, floor, pixel_of(80, 0), rays, config, reused);
+  EXPECT_GT(before.face_points, 0);
+  const BoxEvidence a = measure_box(cloud, truth, pixel_of(10, 5), rays, config, fresh);
+  const BoxEvidence b = measure_box(cloud, truth, pixel_of(10, 5), rays, config, reused);
+  expect_same_evidence(a, b);
+  for (double support : a.side_support) EXPECT_DOUBLE_EQ(support, 1.0);
+}
+
 }  // namespace
 }  // namespace depal::algo

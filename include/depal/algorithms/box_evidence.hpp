@@ -42,7 +42,8 @@ struct EvidenceConfig {
 /// Reusable buffers (sized to the image on first use); not shared between threads.
 struct EvidenceWorkspace {
   std::vector<int> stamp;  ///< per pixel: id of the last measurement that visited it
-  std::vector<char> face;  ///< per pixel: 1 = grasp-face support in the current measurement
+  /// per pixel, valid where stamp = id: 1 = grasp-face support in the current measurement
+  std::vector<char> face;
   std::vector<int> queue;
   struct Ray {  ///< a pixel's ray in the box frame
     Vec3 origin_box, direction_box;
