@@ -51,25 +51,62 @@ SensorRays SensorRays::transformed(const Iso3& T) const {
   return r;
 }
 
+namespace {
+
+// The valid pixel of the rectangle [x0, x1] x [y0, y1] (clipped to the image) whose ray passes
+// nearest to p, and its squared distance.
+struct NearestRay {
+  const OrganizedCloud& cloud;
+  const SensorRays& rays;
+  const Vec3& p;
+  std::optional<Vec2> best;
+  double best_d2 = 0.0;
+
+  void search(int x0, int y0, int x1, int y1) {
+    for (int y = std::max(0, y0); y <= std::min(cloud.height - 1, y1); ++y) {
+      for (int x = std::max(0, x0); x <= std::min(cloud.width - 1, x1); ++x) {
+        const Vec3& q = cloud.at(y, x);
+        if (!OrganizedCloud::valid(q)) continue;
+        const Vec3 ray = q - rays.origin_for(q);
+        const double n2 = ray.squaredNorm();
+        if (n2 < 1e-12) continue;
+        const double d2 = (p - q).cross(ray).squaredNorm() / n2;  // p to the pixel's ray line
+        if (!best || d2 < best_d2) best = Vec2(x, y), best_d2 = d2;
+      }
+    }
+  }
+};
+
+}  // namespace
+
 std::optional<Vec2> pixel_nearest_ray(const OrganizedCloud& cloud, const SensorRays& rays,
                                       const Vec3& p, const Vec2& guess, int window_px) {
   if (!guess.allFinite()) return std::nullopt;
-  const int x0 = static_cast<int>(std::lround(guess.x())),
-            y0 = static_cast<int>(std::lround(guess.y()));
-  std::optional<Vec2> best;
-  double best_d2 = 0.0;
-  for (int y = std::max(0, y0 - window_px); y <= std::min(cloud.height - 1, y0 + window_px); ++y) {
-    for (int x = std::max(0, x0 - window_px); x <= std::min(cloud.width - 1, x0 + window_px); ++x) {
-      const Vec3& q = cloud.at(y, x);
-      if (!OrganizedCloud::valid(q)) continue;
-      const Vec3 ray = q - rays.origin_for(q);
-      const double n2 = ray.squaredNorm();
-      if (n2 < 1e-12) continue;
-      const double d2 = (p - q).cross(ray).squaredNorm() / n2;  // p to the pixel's ray line
-      if (!best || d2 < best_d2) best = Vec2(x, y), best_d2 = d2;
+  const int gx = static_cast<int>(std::lround(guess.x())),
+            gy = static_cast<int>(std::lround(guess.y()));
+  const int wx0 = gx - window_px, wx1 = gx + window_px, wy0 = gy - window_px, wy1 = gy + window_px;
+  // The ray distance falls steadily toward p's projection, so a block of kBlock pixels around
+  // the current best, moved while the best lies on its border, finds the window's minimum with
+  // a fraction of the work of searching a large window whole (which stays the fallback when
+  // the first block holds no valid pixel).
+  constexpr int kBlock = 8;
+  NearestRay n{cloud, rays, p, std::nullopt, 0.0};
+  int cx = gx, cy = gy;
+  for (;;) {
+    const int x0 = std::max(wx0, cx - kBlock), x1 = std::min(wx1, cx + kBlock);
+    const int y0 = std::max(wy0, cy - kBlock), y1 = std::min(wy1, cy + kBlock);
+    n.search(x0, y0, x1, y1);
+    if (!n.best) {
+      n.search(wx0, wy0, wx1, wy1);
+      return n.best;
     }
+    const int bx = static_cast<int>(n.best->x()), by = static_cast<int>(n.best->y());
+    const bool on_border = (bx == x0 && x0 > wx0) || (bx == x1 && x1 < wx1) ||
+                           (by == y0 && y0 > wy0) || (by == y1 && y1 < wy1);
+    if (!on_border || (bx == cx && by == cy)) return n.best;
+    cx = bx;
+    cy = by;
   }
-  return best;
 }
 
 std::optional<Vec3> row_direction(const OrganizedCloud& cloud, double max_step_mm) {

@@ -159,7 +159,7 @@ algo::Detect3dResult features_of(const OrganizedCloud& cloud) {
 // Issue 3's real-data bar: every mOSD cloud runs through edges, lines and vertices, and at least
 // 80 % of the vertices lie within 3 px of a boundary between different labels (object / object or
 // object / table), an object's edge against its structured-light shadow counting as its boundary
-// with what is behind it (label_boundary.hpp). Measured 64 / 76 = 84 % (docs/detect3d.md); the
+// with what is behind it (label_boundary.hpp). Measured 65 / 76 = 86 % (docs/detect3d.md); the
 // strict score (shadow strips belong to no class) is 45 / 76 = 59 % and is held as a regression
 // floor. The vertex count is held too: a detector keeping only a few sure vertices is no answer.
 TEST(LabelBoundaryRealData, MosdVerticesNearObjectBoundaries) {

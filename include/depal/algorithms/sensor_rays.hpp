@@ -27,7 +27,9 @@ struct SensorRays {
 
 /// The image position (x = column, y = row) of the valid pixel within window_px (Chebyshev) of
 /// `guess` whose ray passes nearest to p: where p is seen, or would be seen were it not occluded
-/// or missing. nullopt when the window holds no valid pixel.
+/// or missing. nullopt when the window holds no valid pixel. Searched in 17 x 17 blocks moved
+/// toward the best pixel (the ray distance falls steadily toward p's projection), so a wide
+/// window costs little more than a small one.
 std::optional<Vec2> pixel_nearest_ray(const OrganizedCloud& cloud, const SensorRays& rays,
                                       const Vec3& p, const Vec2& guess, int window_px);
 
