@@ -50,6 +50,52 @@ double distance_to_chord_sq(const Vec2& p, const Vec2& a, const Vec2& b) {
   return cross * cross / len2;
 }
 
+/// The k-th smallest (0-based) of v by quickselect with branch-free partitions (reorders v):
+/// the noise samples come in no useful order, so the branches of std::nth_element mispredict.
+double kth_smallest(std::vector<double>& v, size_t k) {
+  size_t lo = 0, hi = v.size();  // the answer is in v[lo, hi)
+  while (hi - lo > 1) {
+    const double x0 = v[lo], x1 = v[lo + (hi - lo) / 2], x2 = v[hi - 1];
+    const double pivot = std::max(std::min(x0, x1), std::min(std::max(x0, x1), x2));
+    // [lo, less) < pivot, then [less, equal) == pivot; the pivot is an element, so
+    // equal > less and every round shrinks the range.
+    size_t less = lo;
+    for (size_t j = lo; j < hi; ++j) {
+      const double t = v[j];
+      v[j] = v[less];
+      v[less] = t;
+      less += t < pivot;
+    }
+    if (k < less) {
+      hi = less;
+      continue;
+    }
+    size_t equal = less;
+    for (size_t j = less; j < hi; ++j) {
+      const double t = v[j];
+      v[j] = v[equal];
+      v[equal] = t;
+      equal += t <= pivot;
+    }
+    if (k < equal) return pivot;
+    lo = equal;
+  }
+  return v[lo];
+}
+
+/// Sum of the `keep` smallest values of v (reorders v).
+double sum_of_smallest(std::vector<double>& v, size_t keep) {
+  const double cut = kth_smallest(v, keep - 1);
+  double sum = 0.0;
+  size_t below = 0;
+  for (const double x : v) {
+    const bool in = x < cut;
+    sum += in ? x : 0.0;
+    below += in;
+  }
+  return sum + static_cast<double>(keep - below) * cut;  // the ties at the cut
+}
+
 /// Orients the line's normal toward the sensor (against the depth direction at its centroid).
 void orient_toward_sensor(Line2& line, DepthAxis axis) {
   if (line.normal.dot(depth_direction(line.point, axis)) > 0.0) {
@@ -131,10 +177,7 @@ class Segmenter {
     if (robust_ && !ws_.scratch.empty()) {
       // scratch holds squared distances: the 90 % cut and the RMS work on them directly.
       const auto keep = std::max<size_t>(1, ws_.scratch.size() * 9 / 10);
-      auto cut = ws_.scratch.begin() + static_cast<std::ptrdiff_t>(keep - 1);
-      std::nth_element(ws_.scratch.begin(), cut, ws_.scratch.end());
-      double sq = 0.0;
-      for (auto it = ws_.scratch.begin(); it <= cut; ++it) sq += *it;
+      const double sq = sum_of_smallest(ws_.scratch, keep);
       // Var of N(0, 1) truncated to +-1.645 is 0.6232.
       out_.noise_sigma_mm = std::sqrt(sq / static_cast<double>(keep) / (0.6232 * 1.5));
       out_.t_split_mm =

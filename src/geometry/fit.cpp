@@ -8,25 +8,6 @@ namespace depal {
 
 namespace {
 
-/// The principal axis of the 2x2 scatter matrix about centroid c, in closed form without
-/// trigonometry or square roots but one: the eigenvector of the largest eigenvalue from the
-/// better conditioned of its two formulas, unnormalised, x >= 0.
-std::optional<LineAxis> axis_from_scatter(const Vec2& c, double sxx, double sxy, double syy) {
-  if (sxx + syy <= 1e-18) return std::nullopt;
-  const double tr = sxx + syy;
-  const double det = sxx * syy - sxy * sxy;
-  const double disc = std::sqrt(std::max(0.0, tr * tr - 4.0 * det));
-  LineAxis a;
-  a.centroid = c;
-  a.lmax = 0.5 * (tr + disc);
-  a.lmin = 0.5 * (tr - disc);
-  const Vec2 v1(a.lmax - syy, sxy), v2(sxy, a.lmax - sxx);
-  a.axis = v1.squaredNorm() >= v2.squaredNorm() ? v1 : v2;
-  if (a.axis.squaredNorm() <= 1e-300) a.axis = sxx >= syy ? Vec2::UnitX() : Vec2::UnitY();
-  if (a.axis.x() < 0.0 || (a.axis.x() == 0.0 && a.axis.y() < 0.0)) a.axis = -a.axis;
-  return a;
-}
-
 /// The line of an axis (the hot path of the scan-line segmentation), direction.x >= 0.
 Line2 line_from_axis(const LineAxis& a, double wsum) {
   Vec2 d = a.axis.normalized();
@@ -43,7 +24,7 @@ Line2 line_from_axis(const LineAxis& a, double wsum) {
 
 std::optional<Line2> line_from_scatter(const Vec2& c, double sxx, double sxy, double syy,
                                        double wsum) {
-  const auto a = axis_from_scatter(c, sxx, sxy, syy);
+  const auto a = LineAxis::of_scatter(c, sxx, sxy, syy);
   if (!a) return std::nullopt;
   return line_from_axis(*a, wsum);
 }
@@ -89,15 +70,6 @@ std::optional<Line2> fit_line2(std::span<const Vec2> points, std::span<const dou
     syy += w * d.y() * d.y();
   }
   return line_from_scatter(c, sxx, sxy, syy, wsum);
-}
-
-std::optional<LineAxis> LineMoments::axis() const {
-  if (w <= 0.0) return std::nullopt;
-  const double mx = sx / w, my = sy / w;
-  const double cxx = sxx - w * mx * mx, cxy = sxy - w * mx * my, cyy = syy - w * my * my;
-  // Coincident points: the centred scatter is only rounding noise of the raw sums.
-  if (cxx + cyy <= 1e-12 * (sxx + syy)) return std::nullopt;
-  return axis_from_scatter(ref + Vec2(mx, my), cxx, cxy, cyy);
 }
 
 std::optional<Line2> LineMoments::line() const {

@@ -2,6 +2,8 @@
 // Least-squares fits shared by every algorithm: 2D lines, 3D lines, planes, rigid transforms.
 // All fits are total least squares (orthogonal distances), units follow the input (mm).
 
+#include <algorithm>
+#include <cmath>
 #include <optional>
 #include <span>
 #include <vector>
@@ -32,6 +34,9 @@ struct LineAxis {
   Vec2 axis = Vec2::UnitX();  ///< unnormalised, oriented like Line2::direction (x >= 0)
   double lmax = 0.0;          ///< scatter along the line: sum of squared offsets along it
   double lmin = 0.0;          ///< sum of squared orthogonal residuals (>= 0 up to rounding)
+  /// The principal axis of the centred 2x2 scatter (sxx, sxy, syy) about centroid c; nullopt
+  /// when the scatter vanishes.
+  static std::optional<LineAxis> of_scatter(const Vec2& c, double sxx, double sxy, double syy);
 };
 
 /// Running weighted sums for the same orthogonal least-squares line in one pass (points added
@@ -55,6 +60,36 @@ struct LineMoments {
   /// square roots. nullopt exactly when line() is.
   std::optional<LineAxis> axis() const;
 };
+
+// Inline: called per point in hot loops (corners' local side fits).
+
+/// In closed form without trigonometry and with one square root: the eigenvector of the largest
+/// eigenvalue from the better conditioned of its two formulas, x >= 0.
+inline std::optional<LineAxis> LineAxis::of_scatter(const Vec2& c, double sxx, double sxy,
+                                                    double syy) {
+  if (sxx + syy <= 1e-18) return std::nullopt;
+  const double tr = sxx + syy;
+  const double det = sxx * syy - sxy * sxy;
+  const double disc = std::sqrt(std::max(0.0, tr * tr - 4.0 * det));
+  LineAxis a;
+  a.centroid = c;
+  a.lmax = 0.5 * (tr + disc);
+  a.lmin = 0.5 * (tr - disc);
+  const Vec2 v1(a.lmax - syy, sxy), v2(sxy, a.lmax - sxx);
+  a.axis = v1.squaredNorm() >= v2.squaredNorm() ? v1 : v2;
+  if (a.axis.squaredNorm() <= 1e-300) a.axis = sxx >= syy ? Vec2::UnitX() : Vec2::UnitY();
+  if (a.axis.x() < 0.0 || (a.axis.x() == 0.0 && a.axis.y() < 0.0)) a.axis = -a.axis;
+  return a;
+}
+
+inline std::optional<LineAxis> LineMoments::axis() const {
+  if (w <= 0.0) return std::nullopt;
+  const double mx = sx / w, my = sy / w;
+  const double cxx = sxx - w * mx * mx, cxy = sxy - w * mx * my, cyy = syy - w * my * my;
+  // Coincident points: the centred scatter is only rounding noise of the raw sums.
+  if (cxx + cyy <= 1e-12 * (sxx + syy)) return std::nullopt;
+  return LineAxis::of_scatter(ref + Vec2(mx, my), cxx, cxy, cyy);
+}
 
 /// Intersection of two infinite lines; nullopt when they are parallel within 1e-9 rad.
 std::optional<Vec2> intersect(const Line2& a, const Line2& b);
