@@ -12,18 +12,30 @@ struct Slab {
   int face;  // entry face 0..5
 };
 
-// Entry / exit of the infinite ray o + t d (box frame) through the box |x_i| <= h_i.
-std::optional<Slab> slab(const Vec3& o, const Vec3& d, const Vec3& h) {
+// A pixel's ray in the box frame.
+struct BoxRay {
+  Vec3 origin_box;
+  Vec3 inv_direction_box;  // 1 / the unit direction's components (0: parallel to that axis)
+  double range;            // the point's distance along the ray
+};
+
+// EvidenceWorkspace::mark bits.
+constexpr char kRegionMark = 1, kFaceMark = 2, kFilledMark = 4;
+
+// Entry / exit of the infinite ray through the box |x_i| <= h_i.
+std::optional<Slab> slab(const BoxRay& ray, const Vec3& h) {
+  const Vec3& o = ray.origin_box;
+  const Vec3& inv = ray.inv_direction_box;
   double t_in = -1e300, t_out = 1e300;
   int face = 0;
   for (int i = 0; i < 3; ++i) {
-    if (std::abs(d[i]) < 1e-12) {
+    if (inv[i] == 0.0) {
       if (std::abs(o[i]) > h[i]) return std::nullopt;
       continue;
     }
-    double t0 = (-h[i] - o[i]) / d[i], t1 = (h[i] - o[i]) / d[i];
+    double t0 = (-h[i] - o[i]) * inv[i], t1 = (h[i] - o[i]) * inv[i];
     if (t0 > t1) std::swap(t0, t1);
-    if (t0 > t_in) t_in = t0, face = 2 * i + (d[i] < 0.0 ? 1 : 0);
+    if (t0 > t_in) t_in = t0, face = 2 * i + (inv[i] < 0.0 ? 1 : 0);
     t_out = std::min(t_out, t1);
   }
   if (t_in > t_out || t_out < 0.0) return std::nullopt;
@@ -72,7 +84,7 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
   const size_t n = cloud.points_mm.size();
   if (ws.stamp.size() != n) {
     ws.stamp.assign(n, 0);
-    ws.face.assign(n, 0);
+    ws.mark.assign(n, 0);
     ws.id = 0;
   }
   const int id = ++ws.id;
@@ -85,86 +97,96 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
   const Vec3 shrunk = (half - Vec3::Constant(config.margin_mm)).cwiseMax(1.0);
   const double tol = config.surface_tolerance_mm;
 
-  // Ray of pixel p in the box frame; s = the point's distance along it.
-  auto ray = [&](const Vec3& p, Vec3& o_b, Vec3& d_b, double& s) {
+  // Central rays share one origin: its box-frame position is computed once.
+  const bool central = rays.kind == SensorRays::Kind::kCentral;
+  const Vec3 origin_central_box = Rt * (rays.point - c);
+  // Whether the pixel's ray meets the grown box (the region); if so, it is classified along its
+  // ray: support (on the box's visible surface), through the box volume, or in front of it.
+  auto classify = [&](size_t i) -> char {
+    const Vec3& p = cloud.points_mm[i];
+    if (!OrganizedCloud::valid(p)) return 0;
     const Vec3 o = rays.origin_for(p);
-    Vec3 d = p - o;
-    s = d.norm();
-    if (s < 1e-9) return false;
-    d /= s;
-    o_b = Rt * (o - c);
-    d_b = Rt * d;
-    return true;
+    const Vec3 d = p - o;
+    BoxRay q;
+    q.range = d.norm();
+    if (q.range < 1e-9) return 0;
+    q.origin_box = central ? origin_central_box : Vec3(Rt * (o - c));
+    // 1 / the unit direction's components, s / d_i (0: parallel to that axis' faces).
+    const Vec3 d_box = Rt * d;
+    for (int k = 0; k < 3; ++k)
+      q.inv_direction_box[k] = std::abs(d_box[k]) >= 1e-12 * q.range ? q.range / d_box[k] : 0.0;
+    if (!slab(q, grown)) return 0;
+    ++ev.region_pixels;
+    const double s = q.range;
+    if (const auto ex = slab(q, half)) {
+      if (s < ex->t_in - tol) {
+        if (ex->face == ev.grasp_face) ++ev.on_top;
+      } else if (s <= ex->t_in + tol) {
+        ++ev.support;
+        if (ex->face == ev.grasp_face) {
+          ws.face_pixels.push_back(static_cast<int>(i));
+          return kFaceMark;
+        }
+      } else if (const auto sh = slab(q, shrunk); sh && s > sh->t_in + tol) {
+        ++ev.contradictions;
+      }
+    }
+    return kRegionMark;
   };
-  // Queues the pixel when its ray meets the grown box, with its ray (used again when it is
-  // classified).
-  auto enqueue_if_in_region = [&](int idx) {
-    const Vec3& p = cloud.points_mm[static_cast<size_t>(idx)];
-    if (!OrganizedCloud::valid(p)) return;
-    EvidenceWorkspace::Ray q;
-    if (!ray(p, q.origin_box, q.direction_box, q.range) ||
-        !slab(q.origin_box, q.direction_box, grown))
-      return;
-    ws.queue.push_back(idx);
-    ws.rays.push_back(q);
+  // In the region? Each pixel is classified once per measurement.
+  auto in_region = [&](int row, int col) {
+    const auto i = static_cast<size_t>(row * w + col);
+    if (ws.stamp[i] != id) {
+      ws.stamp[i] = id;
+      ws.mark[i] = classify(i);
+    }
+    return ws.mark[i] != 0;
+  };
+  auto filled = [&](int row, int col) {
+    return (ws.mark[static_cast<size_t>(row * w + col)] & kFilledMark) != 0;
   };
 
   // Seeds: region pixels near the seed position.
   ws.queue.clear();
-  ws.rays.clear();
   ws.face_pixels.clear();
   const int sc = static_cast<int>(std::lround(seed_pixel.x())),
             sr = static_cast<int>(std::lround(seed_pixel.y()));
   for (int r = std::max(0, sr - config.seed_window_px);
        r <= std::min(h - 1, sr + config.seed_window_px); ++r)
     for (int col = std::max(0, sc - config.seed_window_px);
-         col <= std::min(w - 1, sc + config.seed_window_px); ++col) {
-      const int idx = r * w + col;
-      if (ws.stamp[static_cast<size_t>(idx)] != id) {
-        ws.stamp[static_cast<size_t>(idx)] = id;
-        ws.face[static_cast<size_t>(idx)] = 0;
-        enqueue_if_in_region(idx);
-      }
-    }
+         col <= std::min(w - 1, sc + config.seed_window_px); ++col)
+      if (in_region(r, col)) ws.queue.push_back(r * w + col);
   ev.seeded = !ws.queue.empty();
   ev.row_min = h;
   ev.col_min = w;
-  // Flood fill over the region, classifying every pixel along its ray.
-  for (size_t head = 0; head < ws.queue.size(); ++head) {
-    const int idx = ws.queue[head];
-    const Vec3 o_b = ws.rays[head].origin_box, d_b = ws.rays[head].direction_box;
-    const double s = ws.rays[head].range;
-    if (const auto ex = slab(o_b, d_b, half)) {
-      if (s < ex->t_in - tol) {
-        if (ex->face == ev.grasp_face) ++ev.on_top;
-      } else if (s <= ex->t_in + tol) {
-        ++ev.support;
-        if (ex->face == ev.grasp_face) {
-          ws.face[static_cast<size_t>(idx)] = 1;
-          ws.face_pixels.push_back(idx);
-        }
-      } else if (const auto sh = slab(o_b, d_b, shrunk); sh && s > sh->t_in + tol) {
-        ++ev.contradictions;
-      }
-    }
-    if (static_cast<int>(ws.queue.size()) >= config.max_region_pixels) continue;
-    const int r = idx / w, col = idx % w;
+  // Flood fill over the region (4-connected), by row spans: each seed's run of region pixels
+  // along its row is filled, the rows above and below it give the next seeds.
+  int filled_pixels = 0;
+  while (!ws.queue.empty() && filled_pixels < config.max_region_pixels) {
+    const int seed = ws.queue.back();
+    ws.queue.pop_back();
+    const int r = seed / w;
+    if (filled(r, seed % w)) continue;
+    int c0 = seed % w, c1 = c0;
+    while (c0 > 0 && in_region(r, c0 - 1)) --c0;
+    while (c1 + 1 < w && in_region(r, c1 + 1)) ++c1;
+    for (int col = c0; col <= c1; ++col) ws.mark[static_cast<size_t>(r * w + col)] |= kFilledMark;
+    filled_pixels += c1 - c0 + 1;
     ev.row_min = std::min(ev.row_min, r);
     ev.row_max = std::max(ev.row_max, r);
-    ev.col_min = std::min(ev.col_min, col);
-    ev.col_max = std::max(ev.col_max, col);
-    const int nbr[4][2] = {{r, col - 1}, {r, col + 1}, {r - 1, col}, {r + 1, col}};
-    for (const auto& q : nbr) {
-      if (q[0] < 0 || q[1] < 0 || q[0] >= h || q[1] >= w) continue;
-      const int qi = q[0] * w + q[1];
-      if (ws.stamp[static_cast<size_t>(qi)] == id) continue;
-      ws.stamp[static_cast<size_t>(qi)] = id;
-      ws.face[static_cast<size_t>(qi)] = 0;
-      enqueue_if_in_region(qi);
+    ev.col_min = std::min(ev.col_min, c0);
+    ev.col_max = std::max(ev.col_max, c1);
+    for (const int rr : {r - 1, r + 1}) {
+      if (rr < 0 || rr >= h) continue;
+      bool run = false;  // inside a run of region pixels that has a seed
+      for (int col = c0; col <= c1; ++col) {
+        const bool in = in_region(rr, col) && !filled(rr, col);
+        if (in && !run) ws.queue.push_back(rr * w + col);
+        run = in;
+      }
     }
   }
-  ev.region_pixels = static_cast<int>(ws.queue.size());
-  if (ev.region_pixels == 0) ev.row_min = 0, ev.col_min = 0;
+  if (ev.row_max < ev.row_min) ev.row_min = 0, ev.col_min = 0;
   ev.face_points = static_cast<int>(ws.face_pixels.size());
 
   // Grasp face: coverage grid, plane fit, sides backed by a height step just outside.
@@ -213,7 +235,9 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
           if (!OrganizedCloud::valid(q)) continue;
           const Vec3 dq = q - p;
           if (dq.dot(outward) <= 0.0) break;
-          if (ws.stamp[static_cast<size_t>(qi)] == id && ws.face[static_cast<size_t>(qi)]) break;
+          if (ws.stamp[static_cast<size_t>(qi)] == id &&
+              (ws.mark[static_cast<size_t>(qi)] & kFaceMark))
+            break;
           const double dz = dq.dot(ff.normal);
           const Vec3 dqc = q - ff.centre;
           const double q_out = sign * (sd < 2 ? dqc.dot(ff.u) : dqc.dot(ff.v)) - lim;

@@ -78,9 +78,14 @@ Detect3dResult detect_features(const OrganizedCloud& cloud, const Detect3dConfig
   OrganizedCloud rotated;
   rotated.width = cloud.width;
   rotated.height = cloud.height;
-  rotated.points_mm.resize(cloud.points_mm.size());
   const Mat3 R = out.T_detect_cloud.linear();
-  for (size_t i = 0; i < cloud.points_mm.size(); ++i) rotated.points_mm[i] = R * cloud.points_mm[i];
+  if (R == Mat3::Identity()) {
+    rotated.points_mm = cloud.points_mm;  // up is +z already: a plain copy for the in-place filter
+  } else {
+    rotated.points_mm.resize(cloud.points_mm.size());
+    for (size_t i = 0; i < cloud.points_mm.size(); ++i)
+      rotated.points_mm[i] = R * cloud.points_mm[i];
+  }
   out.timing.rotate = ms_since(t0);
 
   auto filtered = filter_range_image(std::move(rotated), config.filter);

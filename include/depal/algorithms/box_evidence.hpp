@@ -42,14 +42,10 @@ struct EvidenceConfig {
 /// Reusable buffers (sized to the image on first use); not shared between threads.
 struct EvidenceWorkspace {
   std::vector<int> stamp;  ///< per pixel: id of the last measurement that visited it
-  /// per pixel, valid where stamp = id: 1 = grasp-face support in the current measurement
-  std::vector<char> face;
-  std::vector<int> queue;
-  struct Ray {  ///< a pixel's ray in the box frame
-    Vec3 origin_box, direction_box;
-    double range;  ///< the point's distance along the ray
-  };
-  std::vector<Ray> rays;  ///< per queued pixel
+  /// per pixel, valid where stamp = id: bits 1 = in the region, 2 = grasp-face support,
+  /// 4 = reached by the flood fill
+  std::vector<char> mark;
+  std::vector<int> queue;  ///< flood fill seeds
   std::vector<int> face_pixels;
   std::vector<Vec3> points;
   std::vector<char> cells;
