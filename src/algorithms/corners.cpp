@@ -3,11 +3,16 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <optional>
 
 namespace depal::algo {
 
 namespace {
+
+double cross2(const Vec2& u, const Vec2& v) {
+  return u.x() * v.y() - u.y() * v.x();
+}
 
 /// Unit direction of `line` oriented from `corner` toward `far_end`.
 Vec2 side_direction(const Line2& line, const Vec2& corner, const Vec2& far_end) {
@@ -22,6 +27,8 @@ struct LocalSide {
   int count = 0;
   Vec2 near = Vec2::Zero();  ///< the accepted point nearest the corner (scan order)
   Vec2 far = Vec2::Zero();   ///< the accepted point farthest from the corner
+  int near_index = 0;        ///< index (into the points) of `near`
+  int far_index = 0;         ///< index of `far`
   double sigma2 = 1.0;       ///< orthogonal variance of one point (mm^2), for the joint fit
 };
 
@@ -55,29 +62,30 @@ bool outside_prediction(const LineAxis& a, double w, const Vec2& p, double var, 
 /// Grows the side of segment s from its corner end (its last point when from_last): a point
 /// joins while it lies within the prediction interval (local_sigmas) of the line through the
 /// points before it; two misses in a row on the same side of the line (a step to another face,
-/// not noise) end the side. Seeds at the first, second and third point (the first ones may lie
-/// on the other face, across the corner); the longest side wins. The incidence comes from the
-/// segment's line: a seed of three close points has no reliable direction.
+/// not noise) end the side. Seeds at every point within max_end_gap_mm of the end (the first
+/// ones may lie on the other face, across the corner); the longest side wins. The incidence
+/// comes from the segment's line: a seed of three close points has no reliable direction.
 std::optional<LocalSide> local_side(std::span<const Vec2> points, const ScanLineSegment& s,
                                     bool from_last, const CornerConfig& cfg) {
   const int n = s.last - s.first + 1;
-  const auto at = [&](int k) -> const Vec2& {
-    return points[static_cast<size_t>(from_last ? s.last - k : s.first + k)];
-  };
+  const auto index = [&](int k) { return from_last ? s.last - k : s.first + k; };
+  const auto at = [&](int k) -> const Vec2& { return points[static_cast<size_t>(index(k))]; };
   const double k2 = cfg.local_sigmas * cfg.local_sigmas;
   std::optional<LocalSide> best;
-  for (int start = 0; start < 3; ++start) {
-    // A side seeded at `start` has at most n - start points: once the best has that many, no
-    // later seed can win (the common case: the first seed grows over the whole segment).
-    if (best && best->count >= n - start) break;
+  // Seeds at every point within max_end_gap_mm of the segment's end: the corner may lie that
+  // far from a side's first point, and the points in between belong to the other side (the
+  // split gives the corner's neighbourhood to one segment) or are mixed pixels.
+  for (int start = 0; start < n && (at(start) - at(0)).norm() <= cfg.max_end_gap_mm; ++start) {
+    // Once a side has grown to the segment's far end, a later seed starts inside it and could
+    // add at most the few points it missed (the common case: the first seed grows over the
+    // whole segment).
+    if (best && best->far_index == index(n - 1)) break;
     // Seed: the first three points from `start`.
     LineMoments m{at(std::min(start, n - 1))};
-    int k = start, seeded = 0;
-    Vec2 near = Vec2::Zero(), far = Vec2::Zero();
+    int k = start, seeded = 0, far_k = start;
     for (; k < n && seeded < 3; ++k) {
-      if (seeded == 0) near = at(k);
       m.add(at(k));
-      far = at(k);
+      far_k = k;
       ++seeded;
     }
     if (seeded < 3) break;
@@ -103,7 +111,7 @@ std::optional<LocalSide> local_side(std::span<const Vec2> points, const ScanLine
       }
       last_miss = 0;
       m.add(at(k));
-      far = at(k);
+      far_k = k;
       if (const auto next = m.axis()) fit = *next;
     }
     if (const auto current = m.line()) line = current;
@@ -112,8 +120,10 @@ std::optional<LocalSide> local_side(std::span<const Vec2> points, const ScanLine
     out.count = static_cast<int>(m.w);
     out.mean = m.ref + Vec2(m.sx, m.sy) / m.w;
     out.scatter = centred_scatter(m);
-    out.near = near;
-    out.far = far;
+    out.near = at(start);
+    out.far = at(far_k);
+    out.near_index = index(start);
+    out.far_index = index(far_k);
     out.sigma2 = orthogonal_var(cfg, line->normal, out.mean);
     if (!best || out.count > best->count) best = out;
   }
@@ -137,84 +147,452 @@ std::pair<Vec2, Vec2> square_fit(const LocalSide& a, const LocalSide& b, const V
   return {Vec2(c1 * n + c2 * m), n};
 }
 
+/// The other side of a corner hypothesised at the corner end of side `a` (a box is a cuboid: the
+/// other side is perpendicular to a): the points from index `start` on, stepping by `dir` away
+/// from a, are tested against the line perpendicular to a, { p : d . p = t0 }, d = a's direction
+/// pointing past the corner. Only t0 is estimated (the weighted mean of d . p over the accepted
+/// points), so a side seen at grazing incidence by a few widely spaced beams needs no
+/// well-conditioned line fit of its own. A point's variance along d is its range error projected
+/// on d (small at grazing incidence: the range error lies along the side), the floor, and a's
+/// direction uncertainty times the point's distance behind a's line. The first point must lie
+/// within `gap` past a's last point; two misses in a row on the same side of the line end the
+/// side (a jump to another surface), up to two leading misses are skipped (mixed pixels).
+std::optional<LocalSide> perpendicular_side(std::span<const Vec2> points, const LocalSide& a,
+                                            int start, int dir, double gap,
+                                            const CornerConfig& cfg) {
+  Vec2 d = a.line.direction;
+  if (d.dot(a.near - a.far) < 0.0) d = -d;
+  Vec2 n = a.line.normal;  // toward the sensor: behind the line is -n
+  if (n.dot(a.mean) > 0.0) n = -n;
+  const double sxx = d.dot(a.scatter * d);
+  const double dir_var = sxx > 0.0 ? a.sigma2 / sxx : 0.0;  // of a's direction (rad^2)
+  const double k2 = cfg.local_sigmas * cfg.local_sigmas;
+  const double t_near = d.dot(a.near), floor2 = cfg.local_floor_mm * cfg.local_floor_mm;
+  LocalSide b;
+  LineMoments m;
+  double sw = 0.0, swt = 0.0, sv = 0.0;
+  int leading = 0, last_miss = 0;
+  const int count = static_cast<int>(points.size());
+  for (int k = start; k >= 0 && k < count; k += dir) {
+    const Vec2& q = points[static_cast<size_t>(k)];
+    const double t = d.dot(q), behind = n.dot(a.mean - q);
+    const double along = cfg.range_sigma_mm * d.dot(q.normalized());
+    const double var = along * along + floor2 + dir_var * behind * behind;
+    bool ok;
+    double miss = 0.0;
+    if (b.count == 0) {
+      ok = t >= t_near - cfg.local_sigmas * std::sqrt(var) && t <= t_near + gap &&
+           behind >= -cfg.local_sigmas * std::sqrt(a.sigma2);
+      miss = t - t_near;
+    } else {
+      const double mean = swt / sw;
+      miss = t - mean;
+      ok = miss * miss <= k2 * (var + 1.0 / sw);
+      // A face is sampled densely where the beams meet it steeply and sparsely at grazing
+      // incidence; a step far beyond that spacing (e.g. onto a wall behind, which the wide
+      // tolerance of a long lever arm would let in) is a jump to another surface.
+      const double cos_i = std::max(std::abs(d.dot(q.normalized())), 0.02);
+      const double beam_step = std::abs(std::atan2(cross2(b.far, q), b.far.dot(q)));
+      const double spacing = q.norm() * beam_step / cos_i;
+      if ((q - b.far).norm() > 2.0 * spacing + cfg.local_sigmas * cfg.range_sigma_mm) break;
+    }
+    if (!ok) {
+      if (b.count == 0) {
+        if (++leading > 2) break;
+        continue;
+      }
+      const int sign = miss > 0.0 ? 1 : -1;
+      if (sign == last_miss) break;
+      last_miss = sign;
+      continue;
+    }
+    last_miss = 0;
+    if (b.count == 0) {
+      m.ref = q;
+      b.near = q;
+      b.near_index = k;
+    }
+    m.add(q);
+    sw += 1.0 / var;
+    swt += t / var;
+    sv += var;
+    ++b.count;
+    b.far = q;
+    b.far_index = k;
+  }
+  if (b.count < 2) return std::nullopt;
+  const auto line = m.line();
+  if (!line) return std::nullopt;
+  b.line = *line;
+  b.mean = m.ref + Vec2(m.sx, m.sy) / m.w;
+  b.scatter = centred_scatter(m);
+  b.sigma2 = sv / b.count;
+  return b;
+}
+
+/// Whether perpendicular_side, run with segment s's own line (instead of its local side fit)
+/// from the points within max_end_gap_mm of its end, finds at least min_side_points - 1
+/// points: a necessary-in-practice pre-test that spares the local refit at most segment ends.
+bool perpendicular_side_possible(std::span<const Vec2> points, const ScanLineSegment& s,
+                                 bool from_last, const CornerConfig& cfg) {
+  const int end = from_last ? s.last : s.first, other = from_last ? s.first : s.last;
+  const int dir = from_last ? 1 : -1;
+  int start = end;
+  while (start != other &&
+         (points[static_cast<size_t>(start - dir)] - points[static_cast<size_t>(end)]).norm() <=
+             cfg.max_end_gap_mm)
+    start -= dir;
+  LocalSide coarse;
+  coarse.line = s.line;
+  coarse.count = s.support;
+  coarse.near = points[static_cast<size_t>(start)];
+  coarse.far = points[static_cast<size_t>(other)];
+  coarse.near_index = start;
+  coarse.far_index = other;
+  coarse.mean = s.line.point;
+  const double len = s.length_mm();
+  coarse.scatter = (s.support * len * len / 12.0) * s.line.direction * s.line.direction.transpose();
+  coarse.sigma2 = orthogonal_var(cfg, s.line.normal, s.line.point);
+  const double gap = 2.0 * cfg.max_end_gap_mm + len / std::max(1, s.support - 1);
+  const auto b = perpendicular_side(points, coarse, start + dir, dir, gap, cfg);
+  return b && b->count >= cfg.min_side_points - 1;
+}
+
+/// Free space: a beam (points [lo, hi]) whose ray enters the claimed box through one of its two
+/// sides (corner c, unit directions s, seen lengths len) but returns from farther than that
+/// entry by more than cfg.see_through_mm, and from behind that side by more than the noise
+/// (cfg.local_sigmas orthogonal sigmas), went through where the box would be: that side ends
+/// before it. Each side's length is cut back to its farthest point (`side_points`, index
+/// ranges) before the first such beam; a side without one keeps its length.
+void clip_by_free_space(std::span<const Vec2> points, int lo, int hi, const Vec2& c,
+                        const std::array<Vec2, 2>& s, std::array<double, 2>& len,
+                        const std::array<std::pair<int, int>, 2>& side_points,
+                        const CornerConfig& cfg) {
+  std::array<double, 2> clip{std::numeric_limits<double>::infinity(),
+                             std::numeric_limits<double>::infinity()};
+  for (int k = std::max(0, lo); k <= hi && k < static_cast<int>(points.size()); ++k) {
+    const Vec2& p = points[static_cast<size_t>(k)];
+    const double r = p.norm();
+    if (r <= 0.0) continue;
+    const Vec2 b = p / r;
+    double entry = std::numeric_limits<double>::infinity(), at_u = 0.0;
+    size_t side = 0;
+    for (size_t i = 0; i < 2; ++i) {
+      const double den = cross2(b, s[i]);
+      if (std::abs(den) < 1e-9) continue;
+      const double at = cross2(c, s[i]) / den, u = cross2(c, b) / den;
+      if (at > 0.0 && u >= 0.0 && u <= len[i] && at < entry) {
+        entry = at;
+        at_u = u;
+        side = i;
+      }
+    }
+    if (!(r > entry + cfg.see_through_mm)) continue;
+    // Behind side i is along the other side's direction.
+    const Vec2& inward = s[1 - side];
+    const double depth = inward.dot(p - c);
+    const Vec2 normal(-s[side].y(), s[side].x());
+    if (depth * depth <= cfg.local_sigmas * cfg.local_sigmas * orthogonal_var(cfg, normal, p))
+      continue;
+    clip[side] = std::min(clip[side], at_u);
+  }
+  for (size_t i = 0; i < 2; ++i) {
+    if (!(clip[i] < len[i])) continue;
+    const auto [from, to] = side_points[i];
+    double seen = 0.0;
+    for (int k = std::min(from, to); k <= std::max(from, to); ++k) {
+      const double u = s[i].dot(points[static_cast<size_t>(k)] - c);
+      if (u < clip[i]) seen = std::max(seen, u);
+    }
+    len[i] = seen;
+  }
+}
+
+/// True when more than half of the points [from, to] within `len` of c lie off the side through c
+/// along unit s by more than cfg.line_sigmas times their noise, (range_sigma_mm * cos i)^2 +
+/// line_floor_mm^2: the range error along the beam projected across the side. A real face's
+/// points scatter along their beams by the range error; a "line" through points of different
+/// surfaces (a mixed pixel and a far return next to a face's end) can be straight across itself
+/// within local_floor_mm at grazing incidence, but not within its range noise.
+bool not_a_line(std::span<const Vec2> points, int from, int to, const Vec2& c, const Vec2& s,
+                double len, const CornerConfig& cfg) {
+  const Vec2 normal(-s.y(), s.x());
+  int total = 0, off = 0;
+  for (int k = std::min(from, to); k <= std::max(from, to); ++k) {
+    const Vec2& p = points[static_cast<size_t>(k)];
+    if (s.dot(p - c) > len) continue;
+    const double cos_i = std::abs(normal.dot(p.normalized()));
+    const double sd = std::hypot(cfg.range_sigma_mm * cos_i, cfg.line_floor_mm);
+    ++total;
+    off += std::abs(normal.dot(p - c)) > cfg.line_sigmas * sd;
+  }
+  return 2 * off > total;
+}
+
+/// Refits `side` from its points [near, far] that lie on the side through c along unit s within
+/// `len` of c and within the noise of that line; false when fewer than 3 remain.
+bool clip_side(std::span<const Vec2> points, const Vec2& c, const Vec2& s, double len,
+               const CornerConfig& cfg, LocalSide& side) {
+  const Vec2 normal(-s.y(), s.x());
+  const double k2 = cfg.local_sigmas * cfg.local_sigmas;
+  LineMoments m{c};
+  LocalSide out;
+  double near_u = std::numeric_limits<double>::infinity(), far_u = -near_u;
+  for (int k = std::min(side.near_index, side.far_index);
+       k <= std::max(side.near_index, side.far_index); ++k) {
+    const Vec2& p = points[static_cast<size_t>(k)];
+    const double u = s.dot(p - c), d = normal.dot(p - c);
+    if (u > len || d * d > k2 * orthogonal_var(cfg, normal, p)) continue;
+    m.add(p);
+    ++out.count;
+    if (u < near_u) near_u = u, out.near = p, out.near_index = k;
+    if (u > far_u) far_u = u, out.far = p, out.far_index = k;
+  }
+  const auto line = m.line();
+  if (out.count < cfg.min_side_points || !line) return false;
+  out.line = *line;
+  out.mean = m.ref + Vec2(m.sx, m.sy) / m.w;
+  out.scatter = centred_scatter(m);
+  out.sigma2 = orthogonal_var(cfg, line->normal, out.mean);
+  side = out;
+  return true;
+}
+
+/// The corner of sides a (earlier in scan order) and b, or the reason it is refused. Both sides
+/// are the free local fits (magnitude_rad compares them); position and directions come from the
+/// joint square fit when configured.
+CornerRefusal assemble(std::span<const Vec2> points, const LocalSide& side_a,
+                       const LocalSide& side_b, const CornerConfig& config, Corner& k) {
+  if (side_a.count < config.min_side_points || side_b.count < config.min_side_points)
+    return CornerRefusal::kFewPoints;
+  std::array<LocalSide, 2> sides{side_a, side_b};
+  for (int pass = 0;; ++pass) {
+    const LocalSide &a = sides[0], &b = sides[1];
+    const double crease = rad2deg(std::acos(std::abs(a.line.normal.dot(b.line.normal))));
+    if (std::abs(crease - 90.0) > config.right_angle_tolerance_deg)
+      return CornerRefusal::kNotSquare;
+    const auto x = intersect(a.line, b.line);
+    if (!x) return CornerRefusal::kNotSquare;
+    Vec2 c = *x;
+    const Vec2 e1 = side_direction(a.line, c, a.far), e2 = side_direction(b.line, c, b.far);
+    k.magnitude_rad = std::acos(std::clamp(e1.dot(e2), -1.0, 1.0));
+    k.crease_deg = crease;
+    Vec2 s1 = e1, s2 = e2;
+    if (config.square_fit) {
+      const auto [corner, n] = square_fit(a, b, a.line.normal);
+      c = corner;
+      // Side 1 runs along line 1 (perpendicular to n), side 2 along n.
+      s1 = Vec2(n.y(), -n.x());
+      if (s1.dot(e1) < 0) s1 = -s1;
+      s2 = e2.dot(n) >= 0 ? n : Vec2(-n);
+    }
+    // The corner must lie where the sides begin: within the end gap (plus one point spacing of
+    // a sparse, grazing side) of each side's first point.
+    const auto spacing = [](const LocalSide& side) {
+      return (side.far - side.near).norm() / std::max(1, side.count - 1);
+    };
+    if ((c - a.near).norm() > config.max_end_gap_mm + spacing(a) ||
+        (c - b.near).norm() > config.max_end_gap_mm + spacing(b))
+      return CornerRefusal::kOffSides;
+    const std::array<Vec2, 2> dirs{s1, s2};
+    std::array<double, 2> len{s1.dot(a.far - c), s2.dot(b.far - c)};
+    if (len[0] < config.min_side_mm || len[1] < config.min_side_mm)
+      return CornerRefusal::kShortSide;
+    // Both faces must face the sensor (at the origin): face 1's outward normal is -s2, so the
+    // sensor sees it when (0 - c) . (-s2) > 0; likewise face 2.
+    if (s2.dot(c) <= 0.0 || s1.dot(c) <= 0.0) return CornerRefusal::kNotConvex;
+    const std::array<double, 2> before = len;
+    const int lo = std::min(a.far_index, b.far_index), hi = std::max(a.far_index, b.far_index);
+    clip_by_free_space(points, lo, hi, c, dirs, len,
+                       {{{a.near_index, a.far_index}, {b.near_index, b.far_index}}}, config);
+    if (len[0] < config.min_side_mm || len[1] < config.min_side_mm)
+      return CornerRefusal::kSeeThrough;
+    if (pass == 0 && (len[0] < before[0] || len[1] < before[1])) {
+      // A side ran on past where free space shows its face ends: refit it without those points.
+      bool ok = true;
+      for (size_t i = 0; i < 2; ++i)
+        if (len[i] < before[i]) ok &= clip_side(points, c, dirs[i], len[i], config, sides[i]);
+      if (!ok) return CornerRefusal::kSeeThrough;
+      continue;
+    }
+    for (size_t i = 0; i < 2; ++i)
+      if (not_a_line(points, sides[i].near_index, sides[i].far_index, c, dirs[i], len[i], config))
+        return CornerRefusal::kNotALine;
+    k.position = c;
+    k.side_rad = {std::atan2(s1.y(), s1.x()), std::atan2(s2.y(), s2.x())};
+    k.side_length_mm = len;
+    return CornerRefusal::kNone;
+  }
+}
+
+void refuse(std::vector<RefusedCorner>* refused, int left, int right, const Vec2& at,
+            CornerRefusal why) {
+  if (refused) refused->push_back({left, right, at, why});
+}
+
+/// Index of the segment holding point `index`, -1 when none does.
+int segment_of(const ScanLineResult& seg, int index) {
+  for (size_t i = 0; i < seg.segments.size(); ++i)
+    if (seg.segments[i].first <= index && index <= seg.segments[i].last) return static_cast<int>(i);
+  return -1;
+}
+
 }  // namespace
 
+const char* to_string(CornerRefusal r) {
+  switch (r) {
+    case CornerRefusal::kNone:
+      return "none";
+    case CornerRefusal::kJump:
+      return "jump";
+    case CornerRefusal::kEndGap:
+      return "end gap";
+    case CornerRefusal::kNotConvex:
+      return "not convex";
+    case CornerRefusal::kShortSide:
+      return "short side";
+    case CornerRefusal::kFewPoints:
+      return "few points";
+    case CornerRefusal::kNotSquare:
+      return "not square";
+    case CornerRefusal::kOffSides:
+      return "off sides";
+    case CornerRefusal::kSeeThrough:
+      return "see-through";
+    case CornerRefusal::kNotALine:
+      return "not a line";
+    case CornerRefusal::kDuplicate:
+      return "duplicate";
+  }
+  return "?";
+}
+
 void detect_corners(std::span<const Vec2> points, const ScanLineResult& seg,
-                    const CornerConfig& config, std::vector<Corner>& out) {
+                    const CornerConfig& config, std::vector<Corner>& out,
+                    std::vector<RefusedCorner>* refused) {
   out.clear();
+  if (refused) refused->clear();
   const bool robust = config.method == SegmentationMethod::kRobust;
+  // Robust: segment ends already forming a corner ([0]: the segment's first point end), and the
+  // local side fit of each end, computed once (the edge and the side-end hypotheses share it).
+  std::vector<std::array<bool, 2>> used(robust ? seg.segments.size() : 0, {false, false});
+  std::vector<std::array<std::optional<std::optional<LocalSide>>, 2>> sides(used.size());
+  const auto side_at = [&](int i, bool from_last) -> const std::optional<LocalSide>& {
+    auto& cached = sides[static_cast<size_t>(i)][from_last ? 1 : 0];
+    if (!cached)
+      cached = local_side(points, seg.segments[static_cast<size_t>(i)], from_last, config);
+    return *cached;
+  };
   for (const ScanLineEdge& e : seg.edges) {
     if (std::abs(e.crease_deg - 90.0) > config.right_angle_tolerance_deg) continue;
     const ScanLineSegment& l = seg.segments[static_cast<size_t>(e.left)];
     const ScanLineSegment& r = seg.segments[static_cast<size_t>(e.right)];
     Vec2 c = e.position;
-    if (!robust && e.jump_mm > config.max_jump_mm) continue;
+    if (!robust && e.jump_mm > config.max_jump_mm) {
+      refuse(refused, e.left, e.right, c, CornerRefusal::kJump);
+      continue;
+    }
     if (robust) {
       // eq. (3) is ill-conditioned for a side seen at grazing incidence: test the gap between
       // the two segments' ends instead.
-      if ((l.end - r.start).norm() > config.max_end_gap_mm) continue;
       const auto x = intersect(l.line, r.line);
-      if (!x) continue;
-      c = *x;
-      if ((c - l.end).norm() > config.max_end_gap_mm ||
-          (c - r.start).norm() > config.max_end_gap_mm)
+      if ((l.end - r.start).norm() > config.max_end_gap_mm || !x ||
+          (*x - l.end).norm() > config.max_end_gap_mm ||
+          (*x - r.start).norm() > config.max_end_gap_mm) {
+        refuse(refused, e.left, e.right, c, CornerRefusal::kEndGap);
         continue;
+      }
+      c = *x;
     }
     // Scan order: the left segment ends and the right one starts at the corner.
     const Vec2 far_l = l.start, far_r = r.end;
     // Convex: each far end lies behind the other side's (sensor-facing) line.
     const double behind = 0.5 * config.min_side_mm;
-    if (l.line.signed_distance(far_r) > -behind || r.line.signed_distance(far_l) > -behind)
+    if (l.line.signed_distance(far_r) > -behind || r.line.signed_distance(far_l) > -behind) {
+      refuse(refused, e.left, e.right, c, CornerRefusal::kNotConvex);
       continue;
-    const Vec2 d1 = side_direction(l.line, c, far_l), d2 = side_direction(r.line, c, far_r);
-    double len1 = d1.dot(far_l - c), len2 = d2.dot(far_r - c);
-    if (len1 < config.min_side_mm || len2 < config.min_side_mm) continue;
-    Corner k;
-    k.magnitude_rad = std::acos(std::clamp(d1.dot(d2), -1.0, 1.0));
-    Vec2 s1 = d1, s2 = d2;
-    if (robust) {
-      const auto ls = local_side(points, l, true, config);
-      const auto rs = local_side(points, r, false, config);
-      if (!ls || !rs || ls->count < config.min_side_points || rs->count < config.min_side_points)
-        continue;
-      const double crease = rad2deg(std::acos(std::abs(ls->line.normal.dot(rs->line.normal))));
-      if (std::abs(crease - 90.0) > config.right_angle_tolerance_deg) continue;
-      const auto x = intersect(ls->line, rs->line);
-      if (!x) continue;
-      c = *x;
-      const Vec2 e1 = side_direction(ls->line, c, ls->far),
-                 e2 = side_direction(rs->line, c, rs->far);
-      k.magnitude_rad = std::acos(std::clamp(e1.dot(e2), -1.0, 1.0));
-      s1 = e1;
-      s2 = e2;
-      if (config.square_fit) {
-        const auto [corner, n] = square_fit(*ls, *rs, ls->line.normal);
-        c = corner;
-        // Side 1 runs along line 1 (perpendicular to n), side 2 along n.
-        s1 = Vec2(n.y(), -n.x());
-        if (s1.dot(e1) < 0) s1 = -s1;
-        s2 = e2.dot(n) >= 0 ? n : Vec2(-n);
-      }
-      // The corner must lie where the sides begin: within the end gap (plus one point spacing
-      // of a sparse, grazing side) of each side's first point.
-      const auto spacing = [](const LocalSide& side) {
-        return (side.far - side.near).norm() / std::max(1, side.count - 1);
-      };
-      if ((c - ls->near).norm() > config.max_end_gap_mm + spacing(*ls) ||
-          (c - rs->near).norm() > config.max_end_gap_mm + spacing(*rs))
-        continue;
-      len1 = s1.dot(ls->far - c);
-      len2 = s2.dot(rs->far - c);
-      if (len1 < config.min_side_mm || len2 < config.min_side_mm) continue;
     }
-    k.position = c;
-    k.side_rad = {std::atan2(s1.y(), s1.x()), std::atan2(s2.y(), s2.x())};
-    k.side_length_mm = {len1, len2};
+    const Vec2 d1 = side_direction(l.line, c, far_l), d2 = side_direction(r.line, c, far_r);
+    const double len1 = d1.dot(far_l - c), len2 = d2.dot(far_r - c);
+    if (len1 < config.min_side_mm || len2 < config.min_side_mm) {
+      refuse(refused, e.left, e.right, c, CornerRefusal::kShortSide);
+      continue;
+    }
+    Corner k;
+    if (robust) {
+      const auto& ls = side_at(e.left, true);
+      const auto& rs = side_at(e.right, false);
+      const CornerRefusal why =
+          ls && rs ? assemble(points, *ls, *rs, config, k) : CornerRefusal::kFewPoints;
+      if (why != CornerRefusal::kNone) {
+        refuse(refused, e.left, e.right, c, why);
+        continue;
+      }
+      used[static_cast<size_t>(e.left)][1] = used[static_cast<size_t>(e.right)][0] = true;
+    } else {
+      k.magnitude_rad = std::acos(std::clamp(d1.dot(d2), -1.0, 1.0));
+      k.position = c;
+      k.side_rad = {std::atan2(d1.y(), d1.x()), std::atan2(d2.y(), d2.x())};
+      k.side_length_mm = {len1, len2};
+      k.crease_deg = e.crease_deg;
+    }
     k.left_segment = e.left;
     k.right_segment = e.right;
     k.jump_mm = e.jump_mm;
-    k.crease_deg = e.crease_deg;
     out.push_back(k);
+  }
+  if (!robust) return;
+  // Robust: a corner hypothesis at every other end of a well-supported side, whose other side
+  // is read off the points past that end (perpendicular_side), whether the segmentation made a
+  // segment of them or not (a side seen at grazing incidence by a few widely spaced beams).
+  const size_t edge_corners = out.size();
+  for (size_t i = 0; i < seg.segments.size(); ++i) {
+    for (const bool from_last : {true, false}) {
+      if (used[i][from_last ? 1 : 0]) continue;
+      const int dir = from_last ? 1 : -1;
+      // Cheap pre-test with the segment's own line (no local refit): most ends are the layer's
+      // outline or a jump to a farther face, past which no perpendicular side starts.
+      if (!perpendicular_side_possible(points, seg.segments[i], from_last, config)) continue;
+      const auto& a = side_at(static_cast<int>(i), from_last);
+      if (!a || a->count < config.min_long_side_points) continue;
+      const double gap =
+          config.max_end_gap_mm + (a->far - a->near).norm() / std::max(1, a->count - 1);
+      const auto b = perpendicular_side(points, *a, a->near_index + dir, dir, gap, config);
+      const int self = static_cast<int>(i);
+      if (!b) {
+        refuse(refused, from_last ? self : -1, from_last ? -1 : self, a->near,
+               CornerRefusal::kFewPoints);
+        continue;
+      }
+      const int other = segment_of(seg, b->near_index);
+      const int left = from_last ? self : other, right = from_last ? other : self;
+      Corner k;
+      const CornerRefusal why =
+          from_last ? assemble(points, *a, *b, config, k) : assemble(points, *b, *a, config, k);
+      if (why != CornerRefusal::kNone) {
+        refuse(refused, left, right, a->near, why);
+        continue;
+      }
+      // The same corner from the other side's end, or next to an edge corner.
+      const bool duplicate = std::any_of(out.begin(), out.end(), [&](const Corner& o) {
+        return (o.position - k.position).norm() <= config.max_end_gap_mm;
+      });
+      if (duplicate) {
+        refuse(refused, left, right, k.position, CornerRefusal::kDuplicate);
+        continue;
+      }
+      k.left_segment = left;
+      k.right_segment = right;
+      k.jump_mm = 0.0;
+      out.push_back(k);
+    }
+  }
+  if (out.size() > edge_corners) {
+    // Scan order: by the angle of the corner seen from the sensor.
+    std::sort(out.begin(), out.end(), [](const Corner& p, const Corner& q) {
+      return std::atan2(p.position.y(), p.position.x()) <
+             std::atan2(q.position.y(), q.position.x());
+    });
   }
 }
 

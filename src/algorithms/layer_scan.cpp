@@ -49,7 +49,8 @@ void analyse_layer_scan(const PolarScan& scan, const LayerScanConfig& config,
   out.beam_index.resize(count);
   segment_scan_line(out.points_sensor, config.segmentation, workspace, out.segmentation);
   const auto t1 = Clock::now();
-  detect_corners(out.points_sensor, out.segmentation, config.corners, out.corners);
+  detect_corners(out.points_sensor, out.segmentation, config.corners, out.corners,
+                 &out.refused_corners);
   const auto t2 = Clock::now();
   out.corners_us = std::chrono::duration<double, std::micro>(t2 - t1).count();
   out.total_us = std::chrono::duration<double, std::micro>(t2 - t0).count();

@@ -140,33 +140,49 @@ TEST(Corners, AngleAndSideLengthThresholds) {
   EXPECT_TRUE(detect_corners(wide, seg, CornerConfig{}).empty());
 }
 
+// A 300 x 200 x 150 box yawed by 35 deg whose 300 mm side is seen at `incidence_deg` from a
+// sensor 700 mm from the corner, looking back at it; the truth corner in the sensor frame.
+struct GrazingView {
+  sim::Scene scene;
+  Iso3 T_world_sensor = Iso3::Identity();
+  Vec2 corner_sensor = Vec2::Zero();
+};
+
+GrazingView grazing_view(double incidence_deg) {
+  GrazingView v;
+  v.scene.boxes.push_back(test::scene_box(Vec3(0, 0, 75), Vec3(300, 200, 150)));
+  const double yaw = deg2rad(35.0);
+  v.scene.boxes[0].box.T_world_box.linear() = rot_z(yaw);
+  const Vec3 corner = v.scene.boxes[0].box.T_world_box * Vec3(150, 100, 0);
+  const Vec3 side_normal = rot_z(yaw) * Vec3(0, 1, 0);
+  const Vec3 to_sensor = rot_z(deg2rad(-incidence_deg)) * side_normal;
+  v.T_world_sensor.translation() = corner + 700.0 * to_sensor;
+  v.T_world_sensor.linear() = rot_z(std::atan2(-to_sensor.y(), -to_sensor.x()));
+  v.corner_sensor = (v.T_world_sensor.inverse() * corner).head<2>();
+  return v;
+}
+
+/// The robust core on one LMS200 scan of the view (noise drawn from `seed`).
+LayerScanResult robust_scan(const GrazingView& v, std::uint64_t seed) {
+  sim::LmsConfig cfg = sim::LmsConfig::lms200_paper();
+  cfg.seed = seed;
+  sim::LmsScanner scanner(cfg);
+  return analyse_layer_scan(scanner.scan(v.scene, v.T_world_sensor),
+                            LayerScanConfig::for_method(SegmentationMethod::kRobust));
+}
+
 TEST(Corners, RobustFindsCornerWithGrazingSide) {
   // The box yawed so that its 300 mm side is seen at ~80 deg incidence by few, widely spaced
   // beams: under LMS200 noise the robust method still finds the corner, accurately (the grazing
   // side's points are precise across it: the range error lies almost along it).
-  sim::Scene s;
-  s.boxes.push_back(test::scene_box(Vec3(0, 0, 75), Vec3(300, 200, 150)));
-  const double yaw = deg2rad(35.0);
-  s.boxes[0].box.T_world_box.linear() = rot_z(yaw);
-  const Vec3 corner = s.boxes[0].box.T_world_box * Vec3(150, 100, 0);
-  Iso3 T = Iso3::Identity();
-  // Sensor on the line of the 300 mm side's normal turned by 80 deg: look back at the corner.
-  const Vec3 side_normal = rot_z(yaw) * Vec3(0, 1, 0);
-  const Vec3 to_sensor = rot_z(deg2rad(-80.0)) * side_normal;
-  T.translation() = corner + 700.0 * to_sensor;
-  T.linear() = rot_z(std::atan2(-to_sensor.y(), -to_sensor.x()));
-  const Vec2 truth = (T.inverse() * corner).head<2>();
+  const GrazingView v = grazing_view(80.0);
   int found = 0;
   for (std::uint64_t seed = 1; seed <= 20; ++seed) {
-    sim::LmsConfig cfg = sim::LmsConfig::lms200_paper();
-    cfg.seed = seed;
-    sim::LmsScanner scanner(cfg);
-    const auto r = analyse_layer_scan(scanner.scan(s, T),
-                                      LayerScanConfig::for_method(SegmentationMethod::kRobust));
+    const auto r = robust_scan(v, seed);
     ASSERT_LE(r.corners.size(), 1u) << seed;
     if (r.corners.empty()) continue;
     ++found;
-    EXPECT_LT((r.corners[0].position - truth).norm(), 5.0) << seed;
+    EXPECT_LT((r.corners[0].position - v.corner_sensor).norm(), 5.0) << seed;
     EXPECT_NEAR(rad2deg(r.corners[0].magnitude_rad), 90.0, 3.0) << seed;
   }
   EXPECT_GE(found, 18);
@@ -194,6 +210,57 @@ TEST(Corners, RobustSideStopsAtTheEndOfItsFace) {
   const auto lms = detect_corners(pts, seg, CornerConfig{});
   ASSERT_EQ(lms.size(), 1u);
   EXPECT_GT(std::max(lms[0].side_length_mm[0], lms[0].side_length_mm[1]), 350.0);
+}
+
+TEST(Corners, RobustFindsCornerWithSparseGrazingSide) {
+  // At 88 deg incidence the 300 mm side is seen by 3-5 beams 50-100 mm apart, mostly too few
+  // for a segment of its own: the corner is hypothesised at the end of the 200 mm side and its
+  // sparse side read off the beams past it as the perpendicular line. Truth from the simulator;
+  // tolerances: 5 mm position, magnitude (free fits) within 5 deg, the sparse side seen over
+  // most of its 300 mm. Measured: found in 14 of the 20 noise draws, 9 of them at a side's end
+  // (the others have fewer than 3 beams consistent with the side).
+  const GrazingView v = grazing_view(88.0);
+  int found = 0, at_side_end = 0;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    const auto r = robust_scan(v, seed);
+    ASSERT_LE(r.corners.size(), 1u) << seed;
+    if (r.corners.empty()) continue;
+    ++found;
+    const Corner& c = r.corners[0];
+    at_side_end += c.left_segment < 0 || c.right_segment < 0 || c.jump_mm == 0.0;
+    EXPECT_LT((c.position - v.corner_sensor).norm(), 5.0) << seed;
+    EXPECT_NEAR(rad2deg(c.magnitude_rad), 90.0, 5.0) << seed;
+    EXPECT_GE(std::min(c.side_length_mm[0], c.side_length_mm[1]), 180.0) << seed;
+  }
+  EXPECT_GE(found, 12);
+  EXPECT_GE(at_side_end, 5);  // the new path is exercised
+}
+
+TEST(Corners, RobustRefusesCornerThatBeamsSeeThrough) {
+  // A convex corner (sides 200 and 150 mm) with one beam of the 150 mm side returning from
+  // 300 mm behind it, 30 mm from the apex: that beam went through where the box would be, so the
+  // side cannot run on past it and the corner is refused (a box side seen over < 60 mm), with
+  // the reason. Without that beam the corner is found.
+  const Vec2 apex(700, 0);
+  const Vec2 u = Vec2(1, -1).normalized(), v = Vec2(1, 1).normalized();
+  const auto clean = polyline({apex + 200.0 * u, apex, apex + 150.0 * v}, 2.0);
+  const auto seg_clean = segment_scan_line(clean, noise_free(SegmentationMethod::kRobust));
+  ASSERT_EQ(detect_corners(clean, seg_clean, CornerConfig{}).size(), 1u);
+  auto pts = clean;
+  size_t k = 0;
+  for (size_t i = 0; i < pts.size(); ++i)
+    if (std::abs(v.dot(pts[i] - apex) - 30.0) < std::abs(v.dot(pts[k] - apex) - 30.0)) k = i;
+  pts[k] *= 1.0 + 300.0 / pts[k].norm();
+  const auto seg = segment_scan_line(pts, noise_free(SegmentationMethod::kRobust));
+  std::vector<Corner> corners;
+  std::vector<RefusedCorner> refused;
+  detect_corners(pts, seg, CornerConfig{}, corners, &refused);
+  EXPECT_TRUE(corners.empty());
+  const bool see_through = std::any_of(refused.begin(), refused.end(), [&](const RefusedCorner& r) {
+    return r.reason == CornerRefusal::kSeeThrough && (r.position - apex).norm() < 40.0;
+  });
+  EXPECT_TRUE(see_through);
+  EXPECT_STREQ(to_string(CornerRefusal::kSeeThrough), "see-through");
 }
 
 }  // namespace

@@ -240,16 +240,17 @@ TEST(Layer2dFlow, ScanPointsInsideAFootprintRuleOutItsCase) {
   EXPECT_EQ(refusals, detections);  // every view that saw the corner refused it
 }
 
-// A lone box turned 47.7 deg in the layer: from the corner view and both predefined re-view
-// moves one of its faces meets the beams at grazing incidence and the detector reports no
-// corner; the re-view aimed along the bisector of the longest face's end sees it.
+// A lone box turned 56 deg in the layer: from the corner view and both predefined re-view moves
+// one of its faces meets the beams at grazing incidence and the detector reports no corner; the
+// re-view aimed along the bisector of the longest face's end sees it. (At 47.7 deg, the pose
+// used before the 2D detector read sparse grazing sides, re-view move 1 finds the corner.)
 TEST(Layer2dFlow, AimedReviewFindsACornerThePredefinedViewsMiss) {
   for (const bool aimed : {false, true}) {
     sim::Scene s;
     sim::SceneBox b;
     b.box.size_mm = Vec3(433, 265, 161);
-    b.box.T_world_box = make_pose(Vec3(-303.7, -48.2, 80.5),
-                                  Quat(Eigen::AngleAxisd(deg2rad(47.65), Vec3::UnitZ())));
+    b.box.T_world_box =
+        make_pose(Vec3(-343.7, -48.2, 80.5), Quat(Eigen::AngleAxisd(deg2rad(56.0), Vec3::UnitZ())));
     s.boxes.push_back(b);
     sim::SimCell run(sim::fit_cell_to_scene(CellConfig::paper_setup(), s, sim::PalletMode::layer2d),
                      s, sim::CellTruth::from(CellConfig::paper_setup()));

@@ -23,8 +23,9 @@ struct LayerScanResult {
   std::vector<int> beam_index;      ///< beam index (into PolarScan::beams) of each point
   ScanLineResult segmentation;      ///< segment first/last index into points_sensor
   std::vector<Corner> corners;
-  double corners_us = 0.0;  ///< corner detection time (microseconds)
-  double total_us = 0.0;    ///< points + segmentation + corners (microseconds)
+  std::vector<RefusedCorner> refused_corners;  ///< corner candidates refused, with the reason
+  double corners_us = 0.0;                     ///< corner detection time (microseconds)
+  double total_us = 0.0;                       ///< points + segmentation + corners (microseconds)
 };
 
 /// Allocation-free once `workspace` and `out` have grown to the scan's size.
