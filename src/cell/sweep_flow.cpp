@@ -64,21 +64,29 @@ Vec3 Sweep3dFlow::view_motion(int view) const {
   return Vec3(std::cos(a), std::sin(a), 0.0);
 }
 
-Iso3 Sweep3dFlow::sweep_start(int view) const {
-  const Vec3 motion = view_motion(view);
+Iso3 Sweep3dFlow::path_start(const Vec3& motion, const Vec2& over, double height) const {
   Iso3 T = Iso3::Identity();
   T.linear().col(0) = -Vec3::UnitZ();  // beam at 0 deg looks straight down
   T.linear().col(2) = motion;
   T.linear().col(1) = T.linear().col(2).cross(T.linear().col(0));
-  T.translation() = -0.5 * sweep_length(view) * motion;
-  T.translation().z() = cell_.sweep_height_mm;
+  const Vec2 m = motion.head<2>();
+  const Vec2 side = over - over.dot(m) * m;  // the path passes over `over`
+  T.translation().head<2>() = side - 0.5 * path_length(motion) * m;
+  T.translation().z() = height;
   return T;
 }
 
-double Sweep3dFlow::sweep_length(int view) const {
-  const Vec3 m = view_motion(view);
+double Sweep3dFlow::path_length(const Vec3& m) const {
   return std::abs(m.x()) * cell_.pallet_size_mm.x() + std::abs(m.y()) * cell_.pallet_size_mm.y() +
          2.0 * config_.sweep_margin_mm;
+}
+
+Iso3 Sweep3dFlow::sweep_start(int view) const {
+  return path_start(view_motion(view), Vec2::Zero(), cell_.sweep_height_mm);
+}
+
+double Sweep3dFlow::sweep_length(int view) const {
+  return path_length(view_motion(view));
 }
 
 NextPick Sweep3dFlow::intervention(std::string reason) {
@@ -87,9 +95,8 @@ NextPick Sweep3dFlow::intervention(std::string reason) {
   return HumanIntervention{std::move(reason)};
 }
 
-bool Sweep3dFlow::sweep_and_detect(int view) {
-  const double length = sweep_length(view);
-  const Iso3 start = sweep_start(view);
+bool Sweep3dFlow::sweep_and_detect(const Iso3& start) {
+  const double length = path_length(start.linear().col(2));
   Iso3 end = start;
   end.translation() += length * start.linear().col(2);
   if (!motion_.move_sensor(start, "sweep start")) return false;
@@ -98,10 +105,13 @@ bool Sweep3dFlow::sweep_and_detect(int view) {
   robot_.dwell(length / cell_.sweep_speed_mm_s);
   if (!motion_.move_sensor(end, "sweep end")) return false;
   load_points_ = 0;
+  image_load_.clear();
   const Vec2 half = 0.5 * cell_.pallet_size_mm - Vec2::Constant(config_.occupied_inset_mm);
-  for (const Vec3& p : cloud.points_mm)
-    load_points_ += OrganizedCloud::valid(p) && p.z() > config_.occupied_height_mm &&
-                    std::abs(p.x()) <= half.x() && std::abs(p.y()) <= half.y();
+  for (const Vec3& p : cloud.points_mm) {
+    if (!OrganizedCloud::valid(p) || p.z() <= config_.occupied_height_mm) continue;
+    image_load_.push_back(p);
+    load_points_ += std::abs(p.x()) <= half.x() && std::abs(p.y()) <= half.y();
+  }
   motion_.note(StepKind::kScan,
                fmt("sweep of %.0f lines: %.0f points above the pallet", cloud.height, load_points_),
                load_points_);
@@ -118,6 +128,7 @@ bool Sweep3dFlow::sweep_and_detect(int view) {
     verified += d.verified;
     if (d.verified) centres_pallet.push_back(d.T_pallet_box.translation());
   }
+  image_boxes_ = detections_;
   motion_.note(StepKind::kDetect,
                fmt("%.0f boxes detected, %.0f verified, ", static_cast<double>(all.size()),
                    static_cast<double>(verified)) +
@@ -154,6 +165,12 @@ Sweep3dFlow::Choice Sweep3dFlow::choose(bool probe_candidates) {
       if (g.centre.z() > f.centre.z() + 5.0 && boxes_near(d, detections_[j], 5.0))
         why = "another detected box lies on it";
     }
+    if (why.empty())
+      if (const int n = unexplained_load_beside(i, f); n > 0)
+        why =
+            fmt("%.0f image points more than %.0f mm above its top within %.0f mm of its edge, "
+                "of no detected box: a box the detector missed may rest on it",
+                n, config_.neighbour_above_mm, config_.neighbour_band_mm);
     Iso3 T = Iso3::Identity();
     if (why.empty()) {
       // Tool z against the face normal, tool x along the face's long side.
@@ -183,6 +200,28 @@ Sweep3dFlow::Choice Sweep3dFlow::choose(bool probe_candidates) {
     }
   }
   return best;
+}
+
+int Sweep3dFlow::unexplained_load_beside(size_t index, const TopFace& f) const {
+  const BoxDetection& d = detections_[index];
+  const Vec3 across = f.normal.cross(f.long_axis).normalized();
+  const Vec2 half(0.5 * f.long_mm, 0.5 * f.short_mm);
+  const Vec2 outer = half + Vec2::Constant(config_.neighbour_band_mm);
+  int n = 0;
+  for (const Vec3& p : image_load_) {
+    const Vec3 q = p - f.centre;
+    if (q.dot(f.normal) <= config_.neighbour_above_mm) continue;
+    const Vec2 at(std::abs(q.dot(f.long_axis)), std::abs(q.dot(across)));
+    if (at.x() > outer.x() || at.y() > outer.y() || (at.x() <= half.x() && at.y() <= half.y()))
+      continue;
+    const bool explained =
+        std::any_of(image_boxes_.begin(), image_boxes_.end(), [&](const BoxDetection& b) {
+          return !(b.T_pallet_box.isApprox(d.T_pallet_box) && b.size_mm == d.size_mm) &&
+                 OrientedBox{b.T_pallet_box, b.size_mm}.contains(p, 15.0);
+        });
+    n += !explained;
+  }
+  return n >= config_.neighbour_min_points ? n : 0;
 }
 
 bool Sweep3dFlow::joint_probe(const Choice& c) {
@@ -240,18 +279,18 @@ NextPick Sweep3dFlow::next_pick() {
   Choice c;
   if (image_valid_ && !detections_.empty()) c = choose_or_probe();
   const int views = static_cast<int>(config_.view_angles_deg.size());
+  const int aimed = static_cast<int>(config_.aimed_view_angles_deg.size());
   int verified_sweeps = 0;
+  Vec2 load_centre = Vec2::Zero();
   for (int n = 0; c.index < 0; ++n) {
-    if (n >= views) {
+    if (n >= views + aimed) {
       image_valid_ = false;
+      const std::string sweeps =
+          fmt("%.0f sweeps (every view direction, %.0f over the load)", views + aimed, aimed);
       std::string why =
           verified_sweeps > 0
-              ? fmt("verified boxes but none graspable in %.0f sweeps (every view direction; "
-                    "see the refusals above)",
-                    views)
-              : fmt("%.0f points above the pallet but no verified box in %.0f sweeps (every "
-                    "view direction)",
-                    load_points_, views);
+              ? "verified boxes but none graspable in " + sweeps + "; see the refusals above"
+              : fmt("%.0f points above the pallet but no verified box in ", load_points_) + sweeps;
       if (!leaking_faces_.empty())
         why +=
             fmt("; %.0f faces the detector could not tell from touching boxes leaked at the "
@@ -259,12 +298,31 @@ NextPick Sweep3dFlow::next_pick() {
                 static_cast<double>(leaking_faces_.size()));
       return intervention(std::move(why));
     }
-    const int view = (first_view_ + n) % views;
-    if (n > 0)
-      motion_.note(StepKind::kReview,
-                   fmt("no graspable verified box: re-view sweep %.0f at %.0f deg", n,
-                       config_.view_angles_deg[static_cast<size_t>(view)]));
-    if (!sweep_and_detect(view)) return intervention("sweep poses refused (see the refusal above)");
+    Iso3 start;
+    std::string what;
+    if (n < views) {
+      const int view = (first_view_ + n) % views;
+      start = sweep_start(view);
+      what = fmt("re-view sweep %.0f at %.0f deg", n,
+                 config_.view_angles_deg[static_cast<size_t>(view)]);
+    } else {
+      // The path over the centre of the load the last image showed (the pallet-centred views
+      // see a load near the pallet's edge only obliquely).
+      if (n == views) {
+        Vec2 sum = Vec2::Zero();
+        for (const Vec3& p : image_load_) sum += p.head<2>();
+        if (!image_load_.empty()) load_centre = sum / static_cast<double>(image_load_.size());
+      }
+      const double a = deg2rad(config_.aimed_view_angles_deg[static_cast<size_t>(n - views)]);
+      const double height =
+          config_.aimed_height_mm > 0.0 ? config_.aimed_height_mm : cell_.sweep_height_mm;
+      start = path_start(Vec3(std::cos(a), std::sin(a), 0.0), load_centre, height);
+      what = fmt("re-view sweep %.0f over the load at (%.0f, ", n, load_centre.x()) +
+             fmt("%.0f) mm at %.0f deg", load_centre.y(), rad2deg(a));
+    }
+    if (n > 0) motion_.note(StepKind::kReview, "no graspable verified box: " + what);
+    if (!sweep_and_detect(start))
+      return intervention("sweep poses refused (see the refusal above)");
     if (detections_.empty() && load_points_ < config_.occupied_min_points) {
       empty_ = true;
       image_valid_ = false;
@@ -275,7 +333,7 @@ NextPick Sweep3dFlow::next_pick() {
     verified_sweeps += std::any_of(detections_.begin(), detections_.end(),
                                    [](const BoxDetection& d) { return d.verified; });
     c = choose_or_probe();
-    if (c.index >= 0) first_view_ = view;
+    if (c.index >= 0 && n < views) first_view_ = (first_view_ + n) % views;
   }
   outstanding_ = next_id_++;
   outstanding_index_ = c.index;

@@ -124,11 +124,12 @@ TEST(Sweep3dFlow, TriesEveryViewDirectionAndPassesEachSweepsGeometry) {
   const NextPick n = flow.next_pick();
   ASSERT_TRUE(std::holds_alternative<HumanIntervention>(n));
   const std::vector<double> angles = Sweep3dFlowConfig{}.view_angles_deg;
-  EXPECT_NE(std::get<HumanIntervention>(n).reason.find("no verified box in " +
-                                                       std::to_string(angles.size()) + " sweeps"),
+  const size_t aimed = Sweep3dFlowConfig{}.aimed_view_angles_deg.size();
+  EXPECT_NE(std::get<HumanIntervention>(n).reason.find(
+                "no verified box in " + std::to_string(angles.size() + aimed) + " sweeps"),
             std::string::npos);
-  ASSERT_EQ(seen.size(), angles.size());
-  for (size_t k = 0; k < seen.size(); ++k) {
+  ASSERT_EQ(seen.size(), angles.size() + aimed);
+  for (size_t k = 0; k < angles.size(); ++k) {
     const Iso3 start = flow.sweep_start(static_cast<int>(k));
     EXPECT_TRUE(seen[k].T_pallet_sensor_start.isApprox(start, 1e-9)) << k;
     EXPECT_DOUBLE_EQ(seen[k].length_mm, flow.sweep_length(static_cast<int>(k)));
@@ -141,7 +142,7 @@ TEST(Sweep3dFlow, TriesEveryViewDirectionAndPassesEachSweepsGeometry) {
   }
   int reviews = 0;
   for (const auto& st : flow.log().steps()) reviews += st.kind == StepKind::kReview;
-  EXPECT_EQ(reviews, static_cast<int>(angles.size()) - 1);
+  EXPECT_EQ(reviews, static_cast<int>(angles.size() + aimed) - 1);
 }
 
 // Boxes that only one view direction verifies are picked from that view, and the next cycle
@@ -171,7 +172,8 @@ TEST(Sweep3dFlow, PicksFromTheViewThatVerifiesAndNeverGraspsACoveredBox) {
   const NextPick second = flow.next_pick();
   ASSERT_TRUE(std::holds_alternative<HumanIntervention>(second));
   EXPECT_NE(std::get<HumanIntervention>(second).reason.find("none graspable"), std::string::npos);
-  ASSERT_EQ(view_y.size(), Sweep3dFlowConfig{}.view_angles_deg.size());
+  ASSERT_EQ(view_y.size(), Sweep3dFlowConfig{}.view_angles_deg.size() +
+                               Sweep3dFlowConfig{}.aimed_view_angles_deg.size());
   EXPECT_NEAR(view_y[0], 1.0, 1e-9);  // the view that verified last goes first
   bool said = false;
   for (const auto& st : flow.log().steps())
@@ -260,6 +262,76 @@ TEST(Sweep3dFlow, NeverGraspsTouchingBoxesWhoseJointLeaks) {
   EXPECT_GE(box, 0);
   EXPECT_NEAR(on_face, 0.5, 0.05);
   EXPECT_LT(rig.gripper.vacuum_kpa(), 0.1 * rig.config.gripper.vacuum_threshold_kpa);
+}
+
+// A box near the pallet's edge that the detector verifies only from a sweep whose path passes
+// within 30 mm of it: none of the pallet-centred views does (the nearest, at -22.5 deg, passes
+// 61 mm away), the sweep over the load does, and the box is unloaded without a human.
+TEST(Sweep3dFlow, ASweepOverTheLoadVerifiesWhatThePalletCentredViewsDoNot) {
+  sim::Scene s;
+  s.boxes.push_back(test::scene_box(Vec3(420, -240, 60), Vec3(200, 300, 120)));
+  CellRig rig(s);
+  Sweep3dFlow flow(rig.config, {}, rig.robot, rig.gripper, rig.scanner,
+                   [&](const OrganizedCloud& c, const SweepView& v) {
+                     auto d = sim::oracle_sweep_detector(rig.scene)(c, v);
+                     std::erase_if(d, [&](const BoxDetection& b) {
+                       const Vec3 off =
+                           b.T_pallet_box.translation() - v.T_pallet_sensor_start.translation();
+                       return (off - off.dot(v.motion()) * v.motion()).head<2>().norm() > 30.0;
+                     });
+                     return d;
+                   });
+  const auto r = sim::unload(flow, flow.log(), rig.config, rig.robot, rig.gripper, rig.scene);
+  EXPECT_EQ(r.picked, 1);
+  EXPECT_EQ(r.interventions, 0);
+  EXPECT_TRUE(r.pallet_empty);
+  ASSERT_EQ(r.picks.size(), 1u);
+  EXPECT_LT(r.picks[0].grasp_offset_mm, 1.0);
+  bool aimed = false;
+  for (const auto& st : flow.log().steps())
+    aimed = aimed || (st.kind == StepKind::kReview &&
+                      st.detail.find("over the load at") != std::string::npos);
+  EXPECT_TRUE(aimed);
+}
+
+// A tray with a taller carton 10 mm beside it. A carton the detector missed there could rest on
+// the tray's edge, so the tray is not grasped while that carton is unexplained; detected, the
+// carton goes first (the highest) and then the tray; 100 mm away it does not matter.
+TEST(Sweep3dFlow, NeverGraspsABoxThatAHigherUndetectedNeighbourMayRestOn) {
+  for (const double gap : {10.0, 100.0})
+    for (const bool carton_seen : {false, true}) {
+      sim::Scene s;
+      s.boxes.push_back(test::scene_box(Vec3(0, 0, 60), Vec3(300, 200, 120)));
+      s.boxes.push_back(test::scene_box(Vec3(150 + gap + 150, 0, 90), Vec3(300, 400, 180)));
+      CellRig rig(s);
+      Sweep3dFlowConfig config;
+      config.view_angles_deg = {0.0};
+      config.aimed_view_angles_deg = {};
+      Sweep3dFlow flow(rig.config, config, rig.robot, rig.gripper, rig.scanner,
+                       [&](const OrganizedCloud& c, const SweepView& v) {
+                         auto d = sim::oracle_sweep_detector(rig.scene)(c, v);
+                         if (!carton_seen)
+                           std::erase_if(d, [](const BoxDetection& b) {
+                             return b.T_pallet_box.translation().x() > 100.0;
+                           });
+                         return d;
+                       });
+      const NextPick n = flow.next_pick();
+      const std::string what =
+          "gap " + std::to_string(gap) + " seen " + std::to_string(carton_seen);
+      if (gap < 50.0 && !carton_seen) {
+        ASSERT_TRUE(std::holds_alternative<HumanIntervention>(n)) << what;
+        bool said = false;
+        for (const auto& st : flow.log().steps())
+          said = said ||
+                 st.detail.find("a box the detector missed may rest on it") != std::string::npos;
+        EXPECT_TRUE(said) << what;
+        continue;
+      }
+      ASSERT_TRUE(std::holds_alternative<Grasp>(n)) << what;
+      const Iso3 T = rig.config.T_base_pallet.inverse() * std::get<Grasp>(n).T_base_tool;
+      EXPECT_NEAR(T.translation().z(), carton_seen ? 180.0 : 120.0, 1.0) << what;
+    }
 }
 
 }  // namespace

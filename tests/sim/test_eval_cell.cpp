@@ -69,7 +69,8 @@ TEST(EvalCell, ExplainsEveryLeftBoxFromTheSweepsOfTheFinalScene) {
                            return std::vector<cell::BoxDetection>{};
                          });
   ASSERT_TRUE(std::holds_alternative<cell::HumanIntervention>(flow.next_pick()));
-  EXPECT_EQ(sim.sweeps_of_scene.size(), cell::Sweep3dFlowConfig{}.view_angles_deg.size());
+  EXPECT_EQ(sim.sweeps_of_scene.size(), cell::Sweep3dFlowConfig{}.view_angles_deg.size() +
+                                            cell::Sweep3dFlowConfig{}.aimed_view_angles_deg.size());
   const std::vector<LeftBox> left = explain_left_boxes(sim);
   ASSERT_EQ(left.size(), 2u);
   EXPECT_EQ(left[0].index, 0);

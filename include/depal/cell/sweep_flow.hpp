@@ -76,7 +76,28 @@ struct Sweep3dFlowConfig {
   /// re-views: touched at each point where their joints would run, grasped only when the vacuum
   /// reaches the gripper's seal threshold at all (a joint under the cup leaks). false: never.
   bool joint_probes = true;
+  /// Then sweeps in these directions (deg from the pallet's +x) with the path over the centre of
+  /// the load the last image showed (its points above the pallet), at aimed_height_mm above the
+  /// pallet top (0: the cell's sweep height): the pallet-centred views see a load near the
+  /// pallet's edge only obliquely. Empty: none.
+  std::vector<double> aimed_view_angles_deg{0.0, 90.0};
+  double aimed_height_mm = 0.0;
+  /// A box may carry a box the detector missed: image points more than neighbour_above_mm above
+  /// its top face's plane, within neighbour_band_mm outside the face's outline and not inside a
+  /// detected box (grown by 15 mm), at least neighbour_min_points of them, refuse it (something
+  /// higher stands right at its edge and may rest on it; the re-views may verify that box).
+  double neighbour_band_mm = 30.0;
+  double neighbour_above_mm = 20.0;
+  int neighbour_min_points = 10;
 };
+
+/// Top-face centre, outward normal and the long horizontal axis of a detected box (pallet frame)
+/// and the face's edge lengths (long, short).
+struct TopFace {
+  Vec3 centre, normal, long_axis;
+  double long_mm = 0.0, short_mm = 0.0;
+};
+TopFace top_face(const Iso3& T_pallet_box, const Vec3& size_mm);
 
 class Sweep3dFlow : public PickService {
  public:
@@ -100,7 +121,11 @@ class Sweep3dFlow : public PickService {
     Iso3 T_pallet_grasp = Iso3::Identity();
   };
   Vec3 view_motion(int view) const;
-  bool sweep_and_detect(int view);
+  /// Sensor pose at the start of a sweep along `motion` whose path passes over `over` (pallet
+  /// x-y) at `height` above the pallet top, covering the pallet along the motion.
+  Iso3 path_start(const Vec3& motion, const Vec2& over, double height) const;
+  double path_length(const Vec3& motion) const;
+  bool sweep_and_detect(const Iso3& start);
   /// The highest graspable verified detection (probe_candidates: the highest graspable one that
   /// needs the joint probe instead).
   Choice choose(bool probe_candidates);
@@ -108,6 +133,8 @@ class Sweep3dFlow : public PickService {
   Choice choose_or_probe();
   /// Touches the face of the chosen candidate at its probe points; true when it sealed at all.
   bool joint_probe(const Choice& c);
+  /// Image points that make detections_[index] refused by the neighbour rule (config), 0 = none.
+  int unexplained_load_beside(size_t index, const TopFace& face) const;
   NextPick intervention(std::string reason);
 
   CellConfig cell_;
@@ -121,6 +148,8 @@ class Sweep3dFlow : public PickService {
   PickCounters counters_;
   /// Current image's verified boxes and probe candidates, not yet picked.
   std::vector<BoxDetection> detections_;
+  std::vector<BoxDetection> image_boxes_;  ///< all the image's detections, picked ones included
+  std::vector<Vec3> image_load_;           ///< the image's points above the pallet (pallet frame)
   /// Top-face centres (pallet frame) where a joint probe leaked since the last pick: touching
   /// boxes, not probed again until something is lifted.
   std::vector<Vec3> leaking_faces_;
@@ -133,13 +162,5 @@ class Sweep3dFlow : public PickService {
   int failures_in_a_row_ = 0;
   int first_view_ = 0;  ///< the view whose sweep last found verified boxes
 };
-
-/// Top-face centre, outward normal and the long horizontal axis of a detected box (pallet frame)
-/// and the face's edge lengths (long, short).
-struct TopFace {
-  Vec3 centre, normal, long_axis;
-  double long_mm = 0.0, short_mm = 0.0;
-};
-TopFace top_face(const Iso3& T_pallet_box, const Vec3& size_mm);
 
 }  // namespace depal::cell
