@@ -302,6 +302,52 @@ std::array<std::vector<Vec2>, 4> side_profiles(const OrganizedCloud& cloud, cons
   return out;
 }
 
+SeamEvidence seam_evidence(const OrganizedCloud& cloud, const FaceFrame& face,
+                           const BoxEvidence& evidence, int axis, double offset_mm,
+                           const SeamConfig& config) {
+  SeamEvidence out;
+  if (evidence.row_max < evidence.row_min) return out;
+  int first_col = -1, last_col = -1;
+  const Vec3& across_dir = axis == 0 ? face.u : face.v;
+  const Vec3& along_dir = axis == 0 ? face.v : face.u;
+  const double along_lim = (axis == 0 ? face.half.y() : face.half.x()) - config.end_margin_mm;
+  for (int r = evidence.row_min; r <= evidence.row_max; ++r) {
+    // The row's pixels in the band, in column order: (column, across, depth below the plane).
+    int prev_col = -1;
+    double prev_across = 0.0, prev_depth = 0.0;
+    bool crossed = false, clean = false, dip = false;
+    int cross_col = -1;
+    for (int col = evidence.col_min; col <= evidence.col_max; ++col) {
+      const Vec3& p = cloud.at(r, col);
+      if (!OrganizedCloud::valid(p)) continue;
+      const Vec3 d = p - face.centre;
+      const double across = d.dot(across_dir) - offset_mm;
+      if (std::abs(across) > config.band_mm || std::abs(d.dot(along_dir)) > along_lim) continue;
+      const double depth = -d.dot(face.normal);
+      if (depth > config.dip_mm) dip = true;
+      if (prev_col >= 0 && !crossed && (prev_across < 0.0) != (across < 0.0)) {
+        crossed = true;
+        cross_col = col;
+        clean = col == prev_col + 1 && std::abs(depth) <= config.tolerance_mm &&
+                std::abs(prev_depth) <= config.tolerance_mm;
+      }
+      prev_col = col;
+      prev_across = across;
+      prev_depth = depth;
+    }
+    if (!crossed) continue;
+    if (first_col < 0) first_col = cross_col;
+    last_col = cross_col;
+    ++out.crossings;
+    if (clean && !dip)
+      ++out.clean;
+    else
+      ++out.gaps;
+  }
+  out.column_span = std::abs(last_col - first_col);
+  return out;
+}
+
 std::array<std::optional<double>, 4> face_edges(std::span<const std::vector<Vec2>> profiles,
                                                 double bin_mm, double height_tolerance_mm) {
   std::array<std::optional<double>, 4> out;

@@ -1,6 +1,7 @@
 #include "depal/algorithms/box_hypothesis.hpp"
 
 #include <Eigen/SVD>
+#include <algorithm>
 #include <cmath>
 
 namespace depal::algo {
@@ -33,6 +34,65 @@ std::optional<PoseHypothesis> make_hypothesis(const SceneVertex& vertex, const M
   h.match_error = std::sqrt((*R * l.dir1 - vertex.dir1).squaredNorm() +
                             (*R * l.dir2 - vertex.dir2).squaredNorm());
   return h;
+}
+
+std::vector<RegionHypothesis> hypotheses_from_region(const FaceRegion& region,
+                                                     const ModelDatabase& db,
+                                                     const RegionHypothesisConfig& config) {
+  std::vector<RegionHypothesis> out;
+  const Vec3 n = region.plane.normal;
+  for (size_t m = 0; m < db.models.size(); ++m) {
+    const Vec3& size = db.models[m].model.size_mm;
+    for (int axis = 0; axis < 3; ++axis) {
+      // The face's in-plane model axes, both ways round onto the region's (u, v).
+      const int a0 = (axis + 1) % 3, b0 = (axis + 2) % 3;
+      for (const auto& [a, b] : {std::pair{a0, b0}, std::pair{b0, a0}}) {
+        const Vec2 face(size[a], size[b]);
+        // Offsets of the face centre from the region centre along u, v (two when partial).
+        std::array<std::vector<double>, 2> shifts;
+        double error = 0.0;
+        bool fits = true;
+        for (int k = 0; k < 2; ++k) {
+          const double extent = region.size_mm[k], want = face[k];
+          error += std::abs(want - extent);
+          if (extent > want + config.max_long_mm || extent < config.min_partial_fraction * want)
+            fits = false;
+          else if (extent >= want - config.max_short_mm)
+            shifts[static_cast<size_t>(k)] = {0.0};
+          else
+            shifts[static_cast<size_t>(k)] = {0.5 * (want - extent), -0.5 * (want - extent)};
+        }
+        if (!fits) continue;
+        Mat3 R;
+        R.col(a) = region.u;
+        R.col(b) = region.v;
+        R.col(axis) = n;
+        if (R.determinant() < 0.0) R.col(b) = -region.v;
+        for (double su : shifts[0])
+          for (double sv : shifts[1]) {
+            RegionHypothesis h;
+            h.model = static_cast<int>(m);
+            h.box.size_mm = size;
+            h.box.T_world_box.linear() = R;
+            h.box.T_world_box.translation() =
+                region.centre + su * region.u + sv * region.v - 0.5 * size[axis] * n;
+            h.size_error_mm = error;
+            h.face_area_mm2 = face.x() * face.y();
+            h.partial = shifts[0].size() > 1 || shifts[1].size() > 1;
+            out.push_back(h);
+          }
+      }
+    }
+  }
+  // Whole faces before partly hidden ones; larger faces first (as the LFS list, paper 000 2.4.2:
+  // a smaller face fits inside a larger one, not the other way round); then the better match.
+  std::stable_sort(out.begin(), out.end(),
+                   [](const RegionHypothesis& x, const RegionHypothesis& y) {
+                     if (x.partial != y.partial) return y.partial;
+                     const double ax = x.face_area_mm2, ay = y.face_area_mm2;
+                     return ax != ay ? ax > ay : x.size_error_mm < y.size_error_mm;
+                   });
+  return out;
 }
 
 }  // namespace depal::algo

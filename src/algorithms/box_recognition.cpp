@@ -129,9 +129,15 @@ bool overlaps(const OrientedBox& a, const OrientedBox& b, double margin) {
 class Recogniser {
  public:
   Recogniser(const OrganizedCloud& cloud, std::span<const SceneVertex> vertices,
-             const ModelDatabase& db, const SensorRays& rays, const RecognitionConfig& config,
-             RecognitionResult& out)
-      : cloud_(cloud), vertices_(vertices), db_(db), rays_(rays), config_(config), out_(out) {}
+             std::span<const FaceRegion> regions, const ModelDatabase& db, const SensorRays& rays,
+             const RecognitionConfig& config, RecognitionResult& out)
+      : cloud_(cloud),
+        vertices_(vertices),
+        regions_(regions),
+        db_(db),
+        rays_(rays),
+        config_(config),
+        out_(out) {}
 
   void run() {
     std::vector<int> order(vertices_.size());
@@ -156,6 +162,7 @@ class Recogniser {
         }
       }
     }
+    run_regions();
   }
 
  private:
@@ -211,34 +218,63 @@ class Recogniser {
         if (!share_edge(lfs.corner, ci) && !share_edge(lfs.corner, cj) && !share_edge(ci, cj))
           kind = BoxKind::kBox;
       }
+    OrientedBox box;
+    box.T_world_box = hyp->T_scene_model;
+    box.size_mm = model.model.size_mm;
+    return verify(vi, l, lfs.model, kind, box, v.pixel);
+  }
+
+  // Hypotheses from the planar face regions that no verified box explains yet (their centre
+  // lies on no verified box's grasp face).
+  void run_regions() {
+    compatible_.clear();
+    for (const FaceRegion& region : regions_) {
+      const bool explained =
+          std::any_of(out_.boxes.begin(), out_.boxes.end(), [&](const DetectedBox& d) {
+            const FaceFrame ff = face_frame(d.box, d.grasp_face);
+            const Vec3 q = region.centre - ff.centre;
+            return std::abs(q.dot(ff.normal)) <= config_.region_explained_mm &&
+                   std::abs(q.dot(ff.u)) <= ff.half.x() && std::abs(q.dot(ff.v)) <= ff.half.y();
+          });
+      if (explained) continue;
+      for (const RegionHypothesis& h : hypotheses_from_region(region, db_, config_.regions)) {
+        ++out_.region_hypotheses;
+        if (verify(-1, -1, h.model, BoxKind::kSurface, h.box, region.seed_pixel)) break;
+        if (out_.budget_exhausted) return;
+      }
+    }
+  }
+
+  // The image tests, the refinement and the final tests of one hypothesis (vi, l = -1: from a
+  // face region); a verified box is added to the result.
+  bool verify(int vi, int l, int model, BoxKind kind, OrientedBox box, const Vec2& seed_pixel) {
     if (out_.evidence_tests >= config_.max_evidence_tests) {
       out_.budget_exhausted = true;
       return false;
     }
     ++out_.evidence_tests;
-    OrientedBox box;
-    box.T_world_box = hyp->T_scene_model;
-    box.size_mm = model.model.size_mm;
     HypothesisRecord& rec = out_.trace.emplace_back();
     rec.vertex = vi;
     rec.lfs = l;
-    rec.model = lfs.model;
+    rec.model = model;
     rec.hypothesis = box;
     // The unrefined pose is only as good as one vertex: its sides are searched more widely.
     EvidenceConfig loose = config_.evidence;
     loose.side_outward_mm += config_.hypothesis_slack_mm;
     loose.side_band_mm += config_.hypothesis_slack_mm;
     loose.riser_beyond_mm += config_.hypothesis_slack_mm;
-    BoxEvidence ev = measure_box(cloud_, box, v.pixel, rays_, loose, ws_);
+    BoxEvidence ev = measure_box(cloud_, box, seed_pixel, rays_, loose, ws_);
     note(rec, box, ev);
-    if (const auto why = check(ev, box, false)) return refuse(rec, *why);
+    // A face region has no vertex behind it: its sides must be backed more fully.
+    const double min_side = vi >= 0 ? config_.min_side_support : config_.region_min_side_support;
+    if (const auto why = check(ev, box, false, min_side)) return refuse(rec, *why);
     const OrientedBox first = box;
     for (int it = 0; it < config_.refine_iterations; ++it) {
       box = refine_box_pose(box, ev, config_.side_bias_mm);
-      ev = measure_box(cloud_, box, v.pixel, rays_, config_.evidence, ws_);
+      ev = measure_box(cloud_, box, seed_pixel, rays_, config_.evidence, ws_);
       rec.stage = it + 1;
       note(rec, box, ev);
-      if (const auto why = check(ev, box, true)) return refuse(rec, *why);
+      if (const auto why = check(ev, box, true, min_side)) return refuse(rec, *why);
     }
     if ((box.centre() - first.centre()).norm() > config_.max_refine_shift_mm ||
         rotation_angle_between(box.T_world_box.linear(), first.T_world_box.linear()) >
@@ -249,7 +285,7 @@ class Recogniser {
     if (ambiguous_size(box, ev)) return refuse(rec, Rejection::kAmbiguousSize);
     for (const DetectedBox& d : out_.boxes)
       if (overlaps(d.box, box, config_.overlap_margin_mm)) return refuse(rec, Rejection::kOverlap);
-    accept(vi, l, kind, box, ev);
+    accept(vi, l, model, kind, box, ev);
     out_.boxes.back().may_be_touching_boxes = tiled;
     return true;
   }
@@ -270,23 +306,31 @@ class Recogniser {
   }
 
   // True when the face (A x B) equals an n x k grid (n * k >= 2) of some model face plus gaps and
-  // the surface around the face does not decide: the box stands on a surface seen one box height
-  // below on some side, and no side shows a surface one tiling-box height below.
+  // the data do not show that it is one box. The alternative is supported (refused) by a seam
+  // where the smaller boxes would meet (scan lines crossing it dip or break) or by a surface one
+  // tiling-box height below some side. It is refuted (accepted) by the surface one box height
+  // below some side (what the box stands on), or by every seam line crossed cleanly by enough
+  // scan lines at drifting places (a joint along the columns can fall between two beams in every
+  // scan line) while no neighbour stands level with the face (a narrow joint that hides itself
+  // would hide the neighbours' joints too, so level neighbours leave it open).
   bool ambiguous_tiling(const OrientedBox& box, const BoxEvidence& ev) const {
     const FaceFrame ff = face_frame(box, ev.grasp_face);
-    const double A = 2.0 * ff.half.x(), B = 2.0 * ff.half.y();
+    const Vec2 size = 2.0 * ff.half;
     const double tol = config_.tiling_tolerance_mm;
     auto fits = [tol](double side, double part) {
       const int n = static_cast<int>(std::lround(side / part));
       return n >= 1 && std::abs(side - n * part) <= tol ? n : 0;
     };
     std::optional<std::array<std::vector<Vec2>, 4>> profiles;
-    // True when some side (any side, or one side enough) shows a surface `height` below.
-    auto stands_on = [&](double height, int min_pixels, double min_fraction) {
+    auto side_pixels = [&]() -> const std::array<std::vector<Vec2>, 4>& {
       if (!profiles)
         profiles = side_profiles(cloud_, ff, ev, 0.0, config_.support_band_outer_mm,
                                  config_.support_window_px);
-      for (const auto& side : *profiles) {
+      return *profiles;
+    };
+    // True when some side shows a surface `height` below the face.
+    auto stands_on = [&](double height, int min_pixels, double min_fraction) {
+      for (const auto& side : side_pixels()) {
         int lower = 0, at = 0;
         for (const Vec2& q : side) {
           const double d = q.y();
@@ -298,20 +342,45 @@ class Recogniser {
       }
       return false;
     };
+    auto level_neighbour = [&]() {
+      for (const auto& side : side_pixels()) {
+        int level = 0;
+        for (const Vec2& q : side)
+          if (q.x() >= config_.support_band_inner_mm && q.x() <= config_.level_band_outer_mm &&
+              std::abs(q.y()) <= config_.support_tolerance_mm)
+            ++level;
+        if (level >= config_.alternative_support_pixels) return true;
+      }
+      return false;
+    };
     const double height = box.size_mm[ff.axis];
     for (const ModelEntry& m : db_.models) {
       const Vec3& s = m.model.size_mm;
       for (int i = 0; i < 3; ++i)
         for (int j = 0; j < 3; ++j) {
           if (i == j) continue;
-          const int n = fits(A, s[i]), k = fits(B, s[j]);
-          if (n * k < 2) continue;
+          const std::array<int, 2> parts{fits(size.x(), s[i]), fits(size.y(), s[j])};
+          if (parts[0] * parts[1] < 2) continue;
           const double tile_height = s[3 - i - j];
-          if (std::abs(tile_height - height) <= 2.0 * config_.support_tolerance_mm ||
-              !stands_on(height, config_.min_support_pixels, config_.min_support_fraction) ||
-              stands_on(tile_height, config_.alternative_support_pixels,
+          if (std::abs(tile_height - height) <= 2.0 * config_.support_tolerance_mm) return true;
+          bool seams_clean = true;
+          for (int k = 0; k < 2; ++k)
+            for (int cut = 1; cut < parts[static_cast<size_t>(k)]; ++cut) {
+              const double offset = size[k] * (cut / double(parts[static_cast<size_t>(k)]) - 0.5);
+              const SeamEvidence se = seam_evidence(cloud_, ff, ev, k, offset, config_.seam);
+              if (se.gaps >= config_.seam_min_gaps &&
+                  se.gaps >= config_.seam_gap_fraction * se.crossings)
+                return true;
+              seams_clean = seams_clean && config_.seam_min_crossings > 0 &&
+                            se.crossings >= config_.seam_min_crossings &&
+                            se.gaps <= config_.seam_max_clean_gaps &&
+                            se.column_span >= config_.seam_min_column_span;
+            }
+          if (stands_on(tile_height, config_.alternative_support_pixels,
                         config_.alternative_support_fraction))
             return true;
+          if (stands_on(height, config_.min_support_pixels, config_.min_support_fraction)) continue;
+          if (!seams_clean || level_neighbour()) return true;
         }
     }
     return false;
@@ -338,7 +407,9 @@ class Recogniser {
             if (diff[k] < 2.0) continue;
             const auto& lo = edges[static_cast<size_t>(2 * k)];
             const auto& hi = edges[static_cast<size_t>(2 * k + 1)];
-            if (!lo || !hi) return true;
+            // Unmeasured, or "ending" well inside sides that the side test found backed by
+            // drops: the profiles do not measure this face.
+            if (!lo || !hi || std::min(*lo, *hi) < -config_.max_edge_inside_mm) return true;
             const double extent = own[k] + *hi + *lo;
             if (std::abs(extent - own[k]) + config_.size_margin_mm > std::abs(extent - other[k]))
               return true;
@@ -348,8 +419,8 @@ class Recogniser {
     return false;
   }
 
-  std::optional<Rejection> check(const BoxEvidence& ev, const OrientedBox& box,
-                                 bool refined) const {
+  std::optional<Rejection> check(const BoxEvidence& ev, const OrientedBox& box, bool refined,
+                                 double min_side_support) const {
     if (!ev.seeded) return Rejection::kNoSeed;
     if (ev.contradiction_fraction() > config_.max_contradiction_fraction)
       return Rejection::kContradiction;
@@ -360,13 +431,14 @@ class Recogniser {
             std::cos(
                 deg2rad(refined ? config_.max_plane_angle_deg : config_.max_hypothesis_angle_deg)))
       return Rejection::kPlaneFit;
-    if (ev.min_side_support() < config_.min_side_support) return Rejection::kSideSupport;
+    if (ev.min_side_support() < min_side_support) return Rejection::kSideSupport;
     return std::nullopt;
   }
 
-  void accept(int vi, int l, BoxKind kind, const OrientedBox& box, const BoxEvidence& ev) {
+  void accept(int vi, int l, int model, BoxKind kind, const OrientedBox& box,
+              const BoxEvidence& ev) {
     DetectedBox d;
-    d.model = db_.lfs[static_cast<size_t>(l)].model;
+    d.model = model;
     d.kind = kind;
     d.box = box;
     d.grasp_face = ev.grasp_face;
@@ -383,7 +455,7 @@ class Recogniser {
     d.plane_rms_mm = ev.face_plane ? ev.face_plane->rms : 0.0;
     d.min_side_support = ev.min_side_support();
     out_.boxes.push_back(d);
-    used_[static_cast<size_t>(vi)] = 1;
+    if (vi >= 0) used_[static_cast<size_t>(vi)] = 1;
     for (const Compatible& c : compatible_) used_[static_cast<size_t>(c.vertex)] = 1;
     // Vertices at the verified box's corners with edges along its edges belong to it (a close
     // neighbour's corner vertex, its edges pointing away from this box, stays in the list).
@@ -400,6 +472,7 @@ class Recogniser {
 
   const OrganizedCloud& cloud_;
   std::span<const SceneVertex> vertices_;
+  std::span<const FaceRegion> regions_;
   const ModelDatabase& db_;
   const SensorRays& rays_;
   const RecognitionConfig& config_;
@@ -479,10 +552,11 @@ const char* to_string(Rejection r) {
 
 RecognitionResult recognise_boxes(const OrganizedCloud& cloud,
                                   std::span<const SceneVertex> vertices, const ModelDatabase& db,
-                                  const SensorRays& rays, const RecognitionConfig& config) {
+                                  const SensorRays& rays, const RecognitionConfig& config,
+                                  std::span<const FaceRegion> regions) {
   const auto t0 = std::chrono::steady_clock::now();
   RecognitionResult out;
-  Recogniser(cloud, vertices, db, rays, config, out).run();
+  Recogniser(cloud, vertices, regions, db, rays, config, out).run();
   out.time_us =
       std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
   return out;

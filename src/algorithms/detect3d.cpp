@@ -46,6 +46,11 @@ Detect3dConfig Detect3dConfig::camera() {
   c.recognition.evidence.side_step_mm = 45.0;
   c.recognition.evidence.surface_tolerance_mm = 25.0;
   c.recognition.max_plane_rms_mm = 12.0;
+  // A camera pixel samples its centre only: a narrow joint between touching boxes is not seen,
+  // so a seam line crossed cleanly proves nothing.
+  c.recognition.seam_min_crossings = 0;
+  // Not measured on camera clouds yet (their noise needs other region settings).
+  c.face_regions = false;
   c.lines.link_radius_px = 2;
   // Lines of a real corner pass within 3 noise steps (R + E, as for jumps) of each other: 7 mm at
   // 0.6 m, 10 mm at 0.8 m (mOSD's tabletop range, where the fixed 20 mm let noise lines pair up
@@ -136,7 +141,14 @@ Detect3dResult detect_boxes(const OrganizedCloud& cloud, const ModelDatabase& db
   const auto t_total = Clock::now();
   Detect3dResult out = detect_features(cloud, config);
   const SensorRays rays = detection_rays(config, out.T_detect_cloud);
-  out.recognition = recognise_boxes(out.cloud_detect, out.vertices, db, rays, config.recognition);
+  FaceRegionResult regions;
+  if (config.face_regions) {
+    regions = find_face_regions(out.cloud_detect, out.edges, config.regions);
+    out.face_regions = static_cast<int>(regions.regions.size());
+    out.timing.regions = regions.time_us / 1000.0;
+  }
+  out.recognition = recognise_boxes(out.cloud_detect, out.vertices, db, rays, config.recognition,
+                                    regions.regions);
   out.timing.recognition = out.recognition.time_us / 1000.0;
   out.boxes = std::move(out.recognition.boxes);
   out.recognition.boxes.clear();

@@ -89,21 +89,7 @@ std::string miss_reason(const BoxTruth& truth, const algo::Detect3dResult& resul
                 truth.model.c_str(), truth.box.centre().x(), truth.box.centre().y(),
                 truth.box.centre().z(), 100.0 * truth.grasp_visible_fraction());
   const std::string what = buf;
-  int vertices = 0;
-  for (const algo::SceneVertex& v : result.vertices)
-    for (const Vec3& c : corners)
-      if ((v.position - c).norm() <= config.corner_distance_mm) {
-        ++vertices;
-        break;
-      }
-  if (vertices == 0) {
-    const int mask = sides_with_lines(corners, result, config);
-    const bool adjacent = (mask & (mask >> 1)) != 0 || ((mask & 1) && (mask & 8));
-    std::snprintf(buf, sizeof buf, "%s; sides with a line: %d", what.c_str(),
-                  std::popcount(static_cast<unsigned>(mask)));
-    return say(adjacent ? "no_vertex" : "no_edge_lines");
-  }
-  // The hypotheses of this box that got furthest.
+  // The hypotheses of this box (from a vertex or a face region) that got furthest.
   const algo::HypothesisRecord* best = nullptr;
   auto progress = [](const algo::HypothesisRecord& h) {
     return h.stage * 100 + (h.rejection ? static_cast<int>(*h.rejection) : 99);
@@ -118,6 +104,20 @@ std::string miss_reason(const BoxTruth& truth, const algo::Detect3dResult& resul
     if (near && (!best || progress(h) > progress(*best))) best = &h;
   }
   if (!best) {
+    int vertices = 0;
+    for (const algo::SceneVertex& v : result.vertices)
+      for (const Vec3& c : corners)
+        if ((v.position - c).norm() <= config.corner_distance_mm) {
+          ++vertices;
+          break;
+        }
+    if (vertices == 0) {
+      const int mask = sides_with_lines(corners, result, config);
+      const bool adjacent = (mask & (mask >> 1)) != 0 || ((mask & 1) && (mask & 8));
+      std::snprintf(buf, sizeof buf, "%s; sides with a line: %d", what.c_str(),
+                    std::popcount(static_cast<unsigned>(mask)));
+      return say(adjacent ? "no_vertex" : "no_edge_lines");
+    }
     std::snprintf(buf, sizeof buf, "%s; %d vertices at its corners%s", what.c_str(), vertices,
                   result.recognition.budget_exhausted ? "; test budget exhausted" : "");
     return say("no_hypothesis");

@@ -155,3 +155,35 @@ TEST(BoxEvidence, AReusedWorkspaceGivesTheSameEvidenceAsAFreshOne) {
 
 }  // namespace
 }  // namespace depal::algo
+
+namespace depal::algo {
+namespace {
+
+TEST(BoxEvidence, ASeamShowsWhereTheScanLinesDipAndNotWhereTheyRunOn) {
+  // The face of face_on_floor (rows along x, 2 mm apart) and the line x = 0 across it: every row
+  // within the face (|y| <= 30, 15 mm end margins) crosses it cleanly.
+  OrganizedCloud c = face_on_floor();
+  const FaceFrame ff = face(50, 30, Vec3(0, 0, 50));
+  const SeamConfig cfg;
+  const SeamEvidence clean = seam_evidence(c, ff, region_of_face(), 0, 0.0, cfg);
+  EXPECT_EQ(clean.crossings, 15);  // y = -13.5 .. 14.5 in 2 mm steps
+  EXPECT_EQ(clean.clean, 15);
+  EXPECT_EQ(clean.gaps, 0);
+  // A joint: the pixel just left of x = 0 dips 40 mm in every row, or is missing.
+  for (int r = 0; r < c.height; ++r) {
+    Vec3& p = c.at(r, 74);  // x = -1.5
+    if (r % 2)
+      p.z() -= 40.0;
+    else
+      p = Vec3::Constant(NAN);
+  }
+  const SeamEvidence joint = seam_evidence(c, ff, region_of_face(), 0, 0.0, cfg);
+  EXPECT_EQ(joint.crossings, 15);
+  EXPECT_EQ(joint.gaps, 15);
+  EXPECT_EQ(joint.clean, 0);
+  // A line along the rows (v = 0) is crossed by none of them.
+  EXPECT_EQ(seam_evidence(c, ff, region_of_face(), 1, 0.0, cfg).crossings, 0);
+}
+
+}  // namespace
+}  // namespace depal::algo

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "depal/algorithms/box_hypothesis.hpp"
@@ -66,6 +67,71 @@ TEST(BoxHypothesis, NoisyEdgesGiveTheLeastSquaresRotation) {
   const auto R = rotation_from_directions(from, to);
   ASSERT_TRUE(R);
   EXPECT_NEAR(rotation_angle_between(*R, Mat3::Identity()), e / 2.0, 1e-6);
+}
+
+}  // namespace
+}  // namespace depal::algo
+
+namespace depal::algo {
+namespace {
+
+FaceRegion region(const Vec2& size, double yaw) {
+  FaceRegion f;
+  f.plane.normal = Vec3::UnitZ();
+  f.centre = Vec3(100.0, -40.0, 300.0);
+  f.u = Vec3(std::cos(yaw), std::sin(yaw), 0.0);
+  f.v = Vec3::UnitZ().cross(f.u);
+  f.size_mm = size;
+  return f;
+}
+
+const ModelDatabase& two_models() {
+  static const ModelDatabase db = build_model_database(
+      std::vector<BoxModel>{{"carton", Vec3(400, 300, 180)}, {"tray", Vec3(300, 200, 120)}});
+  return db;
+}
+
+TEST(BoxHypothesis, AFaceRegionGivesTheBoxesWhoseFaceFitsItLargerFacesFirst) {
+  // 285 x 188 (a tray top measured inside its sides) also fits a carton's end (300 x 180): the
+  // tray top (the larger face) comes first, standing on the region's plane.
+  const FaceRegion f = region(Vec2(285, 188), 0.4);
+  const auto hyps = hypotheses_from_region(f, two_models(), RegionHypothesisConfig{});
+  ASSERT_GE(hyps.size(), 2u);
+  EXPECT_EQ(two_models().models[static_cast<size_t>(hyps[0].model)].model.name, "tray");
+  for (const RegionHypothesis& h : hyps) {
+    const Mat3 R = h.box.T_world_box.linear();
+    EXPECT_NEAR(R.determinant(), 1.0, 1e-9);
+    // The face in the region's plane is its top: the box lies below the plane.
+    double top = -1e9;
+    for (const Vec3& c : h.box.corners_world()) top = std::max(top, c.z());
+    EXPECT_NEAR(top, 300.0, 1e-6);
+    if (!h.partial) {
+      EXPECT_LT((Vec2(h.box.centre().x(), h.box.centre().y()) - Vec2(100, -40)).norm(), 1e-6);
+    }
+  }
+  const Mat3 R = hyps[0].box.T_world_box.linear();
+  EXPECT_NEAR(std::abs(R.col(0).dot(f.u)), 1.0, 1e-9);  // the tray's 300 mm axis along u
+  EXPECT_NEAR(std::abs(R.col(2).z()), 1.0, 1e-9);       // standing on its base
+}
+
+TEST(BoxHypothesis, APartlyHiddenFaceRegionGivesTheFaceFlushWithEitherEnd) {
+  // 300 x 140: a tray top whose far 60 mm lie in a shadow; the face is flush with one end or the
+  // other of the region's short extent.
+  const FaceRegion f = region(Vec2(300, 140), 0.0);
+  std::vector<double> offsets;
+  for (const RegionHypothesis& h : hypotheses_from_region(f, two_models(), {}))
+    if (two_models().models[static_cast<size_t>(h.model)].model.name == "tray" &&
+        std::abs(h.box.T_world_box.linear().col(2).z()) > 0.99)
+      offsets.push_back((h.box.centre() - f.centre).dot(f.v));
+  std::sort(offsets.begin(), offsets.end());
+  ASSERT_EQ(offsets.size(), 2u);
+  EXPECT_NEAR(offsets[0], -30.0, 1e-6);
+  EXPECT_NEAR(offsets[1], 30.0, 1e-6);
+}
+
+TEST(BoxHypothesis, AFaceRegionMatchingNoModelGivesNoHypothesis) {
+  EXPECT_TRUE(hypotheses_from_region(region(Vec2(100, 60), 0.0), two_models(), {}).empty());
+  EXPECT_TRUE(hypotheses_from_region(region(Vec2(520, 300), 0.0), two_models(), {}).empty());
 }
 
 }  // namespace

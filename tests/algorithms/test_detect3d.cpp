@@ -165,7 +165,7 @@ Detect3dResult detect_benchmark_scene(sim::SensorKind sensor) {
 
 TEST(Detect3d, StageOutputsArePinnedOnTheBenchmarkSweep) {
   expect_counts(stage_counts(detect_benchmark_scene(sim::SensorKind::sweep)),
-                {59771, 780, 0, 0, 552, 1197, 78, 221, 176, 29, 692, 7, 7, 4, 0});
+                {59771, 780, 0, 0, 552, 1197, 78, 221, 176, 29, 692, 7, 7, 5, 0});
 }
 
 TEST(Detect3d, StageOutputsArePinnedOnTheBenchmarkCameraCloud) {
@@ -217,6 +217,74 @@ TEST(Detect3d, TwoTouchingTraysAreNeverOneCarton) {
     // Their joint face was considered as a carton and refused (by one of the image tests).
     EXPECT_GT(r.recognition.refused, 0) << along;
   }
+}
+
+TEST(Detect3d, AFaceRegionAloneFindsABoxWithGraspAccuracy) {
+  // No vertices at all (as when a face's edges give no lines): the face region of a lone tray
+  // gives the hypothesis, verified and refined by the same image tests.
+  const auto db = build_model_database(models());
+  sim::Scene s;
+  s.pallet.size_mm = Vec2(1500, 700);
+  s.boxes = {box_at(1, Vec3(-143, 61, 60), 33.0)};
+  const Detect3dConfig config = sweep_config();
+  const Detect3dResult f = detect_features(sweep(s), config);
+  const FaceRegionResult regions = find_face_regions(f.cloud_detect, f.edges, config.regions);
+  const SensorRays rays = config.rays_cloud.transformed(f.T_detect_cloud);
+  const RecognitionResult r =
+      recognise_boxes(f.cloud_detect, {}, db, rays, config.recognition, regions.regions);
+  ASSERT_EQ(r.boxes.size(), 1u);
+  const DetectedBox& d = r.boxes[0];
+  EXPECT_EQ(db.models[static_cast<size_t>(d.model)].model.name, "tray");
+  EXPECT_EQ(d.vertex, -1);
+  EXPECT_GT(r.region_hypotheses, 0);
+  EXPECT_LT((d.grasp_position - Vec3(-143, 61, 120)).norm(), 5.0);
+  EXPECT_LT(rad2deg(std::acos(std::min(1.0, d.grasp_normal.dot(Vec3::UnitZ())))), 1.0);
+  EXPECT_LT(yaw_error_deg(d.box, s.boxes[0].box), 1.0);
+}
+
+TEST(Detect3d, ACartonOnAHiddenTrayIsOneBoxWhenItsMiddleIsSeenWhole) {
+  // A carton on a tray it hides: the pallet lies 300 mm below (one carton plus one tray, or one
+  // tray on a carton), so only the line where two trays would meet can tell. Oblique to the
+  // scan lines (long side 70 deg from x) every scan line crosses it, at places drifting across
+  // the beams, without a dip: one box. Along the scan lines (long side along x) no scan line
+  // crosses it, and along the sweep (long side along y) all cross it at the same place between
+  // two beams: refused, with the reason.
+  const auto db = build_model_database(models());
+  for (double yaw : {70.0, 0.0, 90.0}) {
+    sim::Scene s;
+    s.pallet.size_mm = Vec2(1500, 700);
+    s.boxes = {box_at(1, Vec3(37, -21, 60), yaw + 90.0), box_at(0, Vec3(37, -21, 210), yaw)};
+    const auto r = detect_boxes(sweep(s), db, sweep_config());
+    const DetectedBox* d = find(r, db, s.boxes[1]);
+    if (yaw == 70.0) {
+      ASSERT_NE(d, nullptr);
+      EXPECT_LT((d->grasp_position - Vec3(37, -21, 300)).norm(), 5.0);
+      EXPECT_TRUE(d->graspable);
+    } else {
+      EXPECT_EQ(d, nullptr);
+      EXPECT_GT(r.recognition.rejections[static_cast<size_t>(Rejection::kAmbiguousTiling)], 0);
+    }
+  }
+}
+
+TEST(Detect3d, TwoTouchingTraysOnACartonAreNeverOneCarton) {
+  // The worst case for the carton-on-a-tray rule above: two trays 1 mm apart exactly on a
+  // carton, the pallet 300 mm below, their joint along the sweep (every scan line crosses it at
+  // the same place between two beams: it may stay unseen) or oblique to it (dips in the scan
+  // lines where it passes under a beam), at several offsets of the joint between two beams.
+  const auto db = build_model_database(models());
+  for (double yaw : {90.0, 70.0})
+    for (double off : {0.0, 0.4, 0.8, 1.2, 1.6, 2.0, 2.4}) {
+      sim::Scene s;
+      s.pallet.size_mm = Vec2(1500, 700);
+      const Vec3 c(37, off, 90);
+      const Vec3 step = 100.5 * Vec3(std::cos(deg2rad(yaw)), std::sin(deg2rad(yaw)), 0.0);
+      s.boxes = {box_at(0, c, yaw), box_at(1, c - step + Vec3(0, 0, 150), yaw + 90.0),
+                 box_at(1, c + step + Vec3(0, 0, 150), yaw + 90.0)};
+      const auto r = detect_boxes(sweep(s), db, sweep_config());
+      for (const DetectedBox& d : r.boxes)
+        EXPECT_EQ(db.models[static_cast<size_t>(d.model)].model.name, "tray") << yaw << " " << off;
+    }
 }
 
 TEST(Detect3d, AnEmptyPalletGivesNoBox) {

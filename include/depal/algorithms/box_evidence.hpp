@@ -102,6 +102,34 @@ std::array<std::vector<Vec2>, 4> side_profiles(const OrganizedCloud& cloud, cons
 std::array<std::optional<double>, 4> face_edges(std::span<const std::vector<Vec2>> profiles,
                                                 double bin_mm, double height_tolerance_mm);
 
+/// What the scan lines show along a line across a face where two smaller boxes would meet (a
+/// seam): the line at `offset_mm` across the face's axis `axis` (0: u = offset, running along v;
+/// 1: v = offset, along u). Every image row (one scan line of a sweep) that crosses the line
+/// inside the face (not within end_margin_mm of its ends) is one crossing: the row's two
+/// consecutive valid pixels within band_mm of the line on either side of it. A crossing is
+/// clean when those two pixels are neighbouring columns on the face plane (within
+/// tolerance_mm) and no pixel of the row within the band lies more than dip_mm below the plane;
+/// otherwise it shows a gap (a dip, a missing or removed pixel, a step). Searched within the
+/// image window of `evidence`'s region.
+struct SeamEvidence {
+  int crossings = 0;  ///< rows crossing the line inside the face
+  int clean = 0;      ///< ... continuous on the face plane across it
+  int gaps = 0;       ///< ... with a dip, a hole or a step at it
+  /// Columns over which the crossing moves (last - first crossing column): a line along the
+  /// columns meets every scan line at the same place between two beams, where a joint can stay
+  /// unseen in all of them.
+  int column_span = 0;
+};
+struct SeamConfig {
+  double band_mm = 15.0;
+  double end_margin_mm = 15.0;
+  double tolerance_mm = 12.0;
+  double dip_mm = 20.0;
+};
+SeamEvidence seam_evidence(const OrganizedCloud& cloud, const FaceFrame& face,
+                           const BoxEvidence& evidence, int axis, double offset_mm,
+                           const SeamConfig& config);
+
 /// `cloud` and `rays` are in the detection frame (z up).
 /// seed_pixel is (col, row).
 BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, const Vec2& seed_pixel,

@@ -65,12 +65,22 @@ struct RecognitionConfig {
   double side_bias_mm = 2.5;  ///< side points lie this far inside the true side (mean)
   double max_refine_shift_mm = 60.0;
   double max_refine_rotation_deg = 10.0;
-  double overlap_margin_mm = 10.0;    ///< verified boxes shrunk by this may not overlap
-  int max_evidence_tests = 400;       ///< time bound: image tests per cloud
-  double tiling_tolerance_mm = 35.0;  ///< n faces + gaps match a side within this
-  // A face that several touching model faces could tile is resolved by what it stands on: the
-  // surface seen just outside its sides lies one box height below the face. It is accepted only
-  // when that height is the hypothesis' own (on some side) and never the tiling boxes' height.
+  double overlap_margin_mm = 10.0;  ///< verified boxes shrunk by this may not overlap
+  int max_evidence_tests = 400;     ///< time bound: image tests per cloud
+  RegionHypothesisConfig regions;   ///< face regions -> hypotheses
+  /// A face region is explained by a verified box when its centre lies on the box's grasp face
+  /// (within this of its plane): it gives no hypotheses.
+  double region_explained_mm = 30.0;
+  double region_min_side_support = 0.7;  ///< min_side_support for face-region hypotheses
+  double tiling_tolerance_mm = 35.0;     ///< n faces + gaps match a side within this
+  // A face that several touching model faces could tile (a carton top = two tray tops) is
+  // refused when the data support the smaller boxes: a seam where they would meet (scan lines
+  // crossing it dip or break), or a surface one tiling-box height below some side. It is
+  // accepted when the surface one box height below some side shows what it stands on, or when
+  // every seam line is crossed cleanly by enough scan lines, at places drifting over several
+  // columns (a joint along the columns can fall between two beams in every scan line), and no
+  // neighbour stands level with the face (a joint too narrow to show would hide the neighbours'
+  // joints too). Otherwise the data cannot tell: refused.
   double support_tolerance_mm = 15.0;  ///< |depth outside - box height| for "stands on it"
   double support_band_inner_mm = 8.0;  ///< band outside the sides searched for the support, mm
   double support_band_outer_mm = 80.0;
@@ -83,12 +93,26 @@ struct RecognitionConfig {
   /// refused, for a caller that can rule the touching boxes out by other means (the cell's
   /// vacuum probe across the joints they would have).
   bool refuse_ambiguous_tiling = true;
-  double lower_pixel_depth_mm = 20.0;
+  double lower_pixel_depth_mm = 20.0;  ///< outside pixels at least this far below are "lower"
+  /// Level neighbours: >= alternative_support_pixels pixels within support_tolerance_mm of the
+  /// face plane between support_band_inner_mm and this far outside a side.
+  double level_band_outer_mm = 40.0;
+  SeamConfig seam;                 ///< what counts as a clean crossing of a seam line
+  int seam_min_gaps = 3;           ///< a seam shows when this many scan lines ...
+  double seam_gap_fraction = 0.2;  ///< ... and this fraction of its crossings dip or break
+  /// A seam line is clean (no joint there) when at least this many scan lines cross it and at
+  /// most seam_max_clean_gaps of them dip or break (noise); 0 = a clean seam never decides
+  /// (sensors whose neighbouring pixels' footprints do not touch, e.g. cameras).
+  int seam_min_crossings = 12;
+  int seam_max_clean_gaps = 2;
+  int seam_min_column_span = 4;  ///< ... and their crossings move over at least this many columns
   /// A face whose size is near another model face's (within tiling_tolerance_mm) is accepted
   /// only when its measured extent is this much nearer its own size.
   double size_margin_mm = 4.0;
   double edge_bin_mm = 3.0;  ///< bins of the profiles across the sides that locate the face's edges
-                             ///< ///< outside pixels at least this far below are "lower"
+  /// A located edge farther than this inside its side contradicts the side test: the extent is
+  /// not measured (the face is refused when another model's face is that near in size).
+  double max_edge_inside_mm = 20.0;
 };
 
 /// A verified box, in the frame of the cloud given to recognise_boxes (z up), mm.
@@ -102,8 +126,8 @@ struct DetectedBox {
   bool free = false;                   ///< nothing detected on top of the grasp face
   bool graspable = false;              ///< the chosen pick (grasp.hpp)
   std::string reason;                  ///< why (not) graspable
-  int vertex = -1;                     ///< generating scene vertex
-  int lfs = -1;
+  int vertex = -1;                     ///< generating scene vertex, -1 = from a face region
+  int lfs = -1;                        ///< matched LFS, -1 = from a face region
   int compatible_vertices = 0;
   int on_top = 0;  ///< occluder pixels over the grasp face
   double coverage = 0.0;
@@ -119,8 +143,8 @@ struct DetectedBox {
 /// One hypothesis that reached the image tests, and how far it got (diagnostics: which test
 /// refused a box, on what evidence).
 struct HypothesisRecord {
-  int vertex = -1;  ///< generating scene vertex
-  int lfs = -1;     ///< index into ModelDatabase::lfs
+  int vertex = -1;  ///< generating scene vertex, -1 = from a face region
+  int lfs = -1;     ///< index into ModelDatabase::lfs, -1 = from a face region
   int model = -1;
   OrientedBox hypothesis;  ///< the unrefined pose (eq. 1 and 2), frame of the cloud given
   OrientedBox box;         ///< the last pose tested (refined when stage > 0), same frame
@@ -138,6 +162,7 @@ struct RecognitionResult {
   std::vector<DetectedBox> boxes;
   std::vector<HypothesisRecord> trace;  ///< every hypothesis that reached the image tests
   int hypotheses = 0;                   ///< vertex x LFS matches formed
+  int region_hypotheses = 0;            ///< face-region hypotheses tried
   int evidence_tests = 0;               ///< hypotheses that reached the image tests
   std::array<int, static_cast<size_t>(Rejection::kCount)> rejections{};
   int refused = 0;  ///< hypotheses refused by the image tests (after the paper's gate)
@@ -151,9 +176,12 @@ struct RecognitionResult {
 OrientedBox refine_box_pose(const OrientedBox& box, const BoxEvidence& evidence,
                             double side_bias_mm);
 
-/// `cloud` and `rays` in the detection frame (z up).
+/// `cloud`, `rays` and `regions` in the detection frame (z up). After the vertices, the face
+/// regions that no verified box explains give hypotheses (hypotheses_from_region), verified the
+/// same way.
 RecognitionResult recognise_boxes(const OrganizedCloud& cloud,
                                   std::span<const SceneVertex> vertices, const ModelDatabase& db,
-                                  const SensorRays& rays, const RecognitionConfig& config);
+                                  const SensorRays& rays, const RecognitionConfig& config,
+                                  std::span<const FaceRegion> regions = {});
 
 }  // namespace depal::algo

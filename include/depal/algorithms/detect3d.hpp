@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "depal/algorithms/edge_lines.hpp"
+#include "depal/algorithms/face_regions.hpp"
 #include "depal/algorithms/grasp_choice.hpp"
 #include "depal/algorithms/range_edges.hpp"
 #include "depal/algorithms/range_filter.hpp"
@@ -31,6 +32,9 @@ struct Detect3dConfig {
   /// lines' intersection) whose ray passes nearest to the 3D vertex. The image lines of a
   /// camera's dotted edges often stop short of the corner; the 3D lines meet at it.
   int vertex_pixel_window_px = 0;
+  /// A second hypothesis source beside the vertices: planar face regions of the image.
+  bool face_regions = true;
+  FaceRegionConfig regions;
   RecognitionConfig recognition;
   GraspChoiceConfig grasp;
 
@@ -42,7 +46,7 @@ struct Detect3dConfig {
 
 struct Detect3dTimings {  ///< milliseconds
   double rotate = 0, filter = 0, edges_rows = 0, edges_cols = 0, components = 0, lines = 0,
-         vertices = 0, recognition = 0, total = 0;
+         vertices = 0, regions = 0, recognition = 0, total = 0;
 };
 
 struct Detect3dResult {
@@ -58,6 +62,7 @@ struct Detect3dResult {
   int lines_scanned = 0, jump_pixels = 0, crease_pixels = 0;
   int components = 0, small_components = 0;
   int vertex_candidates = 0;
+  int face_regions = 0;           ///< planar upward face regions measured (detect_boxes only)
   RecognitionResult recognition;  ///< its boxes are moved into `boxes`
   Detect3dTimings timing;
 };
@@ -68,7 +73,8 @@ struct Detect3dResult {
 /// up vector.
 Detect3dResult detect_features(const OrganizedCloud& cloud, const Detect3dConfig& config);
 
-/// detect_features, then recognition and the grasp choice. Throws like detect_features.
+/// detect_features, then (when config.face_regions) the face regions, recognition and the grasp
+/// choice. Throws like detect_features.
 Detect3dResult detect_boxes(const OrganizedCloud& cloud, const ModelDatabase& db,
                             const Detect3dConfig& config);
 

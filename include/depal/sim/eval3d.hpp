@@ -39,14 +39,15 @@ DetectionError detection_error(const algo::DetectedBox& detected, const BoxTruth
 /// Smallest rotation (degrees) between two box orientations over the symmetries of a cuboid.
 double box_rotation_error_deg(const Mat3& R_a, const Mat3& R_b);
 
-/// Why an eligible true box was not detected, stage by stage (detection frame of `result`):
+/// Why an eligible true box was not detected (detection frame of `result`):
+///   "rejected_<reason>"  hypotheses near the box (from a vertex or a face region) were refused;
+///                        the reason of the one that got furthest (algo::to_string(Rejection));
+///   "verified_off_pose"  a hypothesis near it was verified, but its pose is outside the match;
+/// and when no hypothesis near it reached the image tests, stage by stage:
 ///   "no_edge_lines"      no two adjacent sides of its grasp face have an edge line along them;
 ///   "no_vertex"          such lines exist, but no scene vertex lies at a grasp-face corner;
-///   "no_hypothesis"      a vertex exists, but no hypothesis near the box reached the image tests
-///                        (the vertex went to another box, no LFS matched, the test budget);
-///   "rejected_<reason>"  hypotheses near the box were refused; the reason of the one that got
-///                        furthest (algo::to_string(Rejection));
-///   "verified_off_pose"  a hypothesis near it was verified, but its pose is outside the match.
+///   "no_hypothesis"      a vertex exists (the vertex went to another box, no LFS matched, the
+///                        test budget).
 /// `detail` gets a one-line description of the evidence.
 std::string miss_reason(const BoxTruth& truth, const algo::Detect3dResult& result,
                         const algo::ModelDatabase& db, const MatchConfig& config,

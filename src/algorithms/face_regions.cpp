@@ -1,0 +1,150 @@
+#include "depal/algorithms/face_regions.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+namespace depal::algo {
+
+namespace {
+
+double cross2(const Vec2& o, const Vec2& a, const Vec2& b) {
+  return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
+}
+
+// Convex hull (counter-clockwise, Andrew's monotone chain); `pts` is sorted in place.
+std::vector<Vec2> convex_hull(std::vector<Vec2>& pts) {
+  std::sort(pts.begin(), pts.end(), [](const Vec2& a, const Vec2& b) {
+    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+  });
+  std::vector<Vec2> hull(2 * pts.size());
+  size_t k = 0;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    while (k >= 2 && cross2(hull[k - 2], hull[k - 1], pts[i]) <= 0.0) --k;
+    hull[k++] = pts[i];
+  }
+  for (size_t i = pts.size() - 1, t = k + 1; i > 0; --i) {
+    while (k >= t && cross2(hull[k - 2], hull[k - 1], pts[i - 1]) <= 0.0) --k;
+    hull[k++] = pts[i - 1];
+  }
+  hull.resize(k > 1 ? k - 1 : k);
+  return hull;
+}
+
+struct Rect {
+  Vec2 centre, axis;  // axis: unit direction of the first side
+  Vec2 size;
+};
+
+// Minimum-area rectangle around the hull: one of its sides lies along a hull edge.
+Rect min_area_rect(const std::vector<Vec2>& hull) {
+  Rect best{Vec2::Zero(), Vec2::UnitX(), Vec2::Zero()};
+  double best_area = 1e300;
+  for (size_t i = 0; i < hull.size(); ++i) {
+    const Vec2 e = hull[(i + 1) % hull.size()] - hull[i];
+    if (e.norm() < 1e-9) continue;
+    const Vec2 a = e.normalized(), b(-a.y(), a.x());
+    double lo_a = 1e300, hi_a = -1e300, lo_b = 1e300, hi_b = -1e300;
+    for (const Vec2& p : hull) {
+      lo_a = std::min(lo_a, a.dot(p)), hi_a = std::max(hi_a, a.dot(p));
+      lo_b = std::min(lo_b, b.dot(p)), hi_b = std::max(hi_b, b.dot(p));
+    }
+    const double area = (hi_a - lo_a) * (hi_b - lo_b);
+    if (area < best_area) {
+      best_area = area;
+      best.axis = a;
+      best.size = Vec2(hi_a - lo_a, hi_b - lo_b);
+      best.centre = 0.5 * (lo_a + hi_a) * a + 0.5 * (lo_b + hi_b) * b;
+    }
+  }
+  return best;
+}
+
+// Plane, outliers dropped, rectangle: nullopt when the region is not an upward planar face.
+std::optional<FaceRegion> measure_region(const OrganizedCloud& cloud, const std::vector<int>& pix,
+                                         const FaceRegionConfig& config, std::vector<Vec3>& pts) {
+  pts.clear();
+  for (int p : pix) pts.push_back(cloud.points_mm[static_cast<size_t>(p)]);
+  auto plane = fit_plane(pts);
+  if (!plane) return std::nullopt;
+  const double lim = std::max(config.outlier_floor_mm, config.outlier_rms * plane->rms);
+  std::erase_if(pts, [&](const Vec3& p) { return std::abs(plane->signed_distance(p)) > lim; });
+  plane = fit_plane(pts);
+  if (!plane || static_cast<int>(pts.size()) < config.min_pixels) return std::nullopt;
+  if (plane->normal.z() < 0.0) plane->normal = -plane->normal, plane->offset = -plane->offset;
+  if (plane->normal.z() < std::cos(deg2rad(config.max_tilt_deg)) ||
+      plane->rms > config.max_plane_rms_mm)
+    return std::nullopt;
+  const Vec3 n = plane->normal;
+  const Vec3 e1 = (Vec3::UnitX() - n.x() * n).normalized(), e2 = n.cross(e1);
+  std::vector<Vec2> flat;
+  flat.reserve(pts.size());
+  for (const Vec3& p : pts)
+    flat.emplace_back(e1.dot(p - plane->centroid), e2.dot(p - plane->centroid));
+  const Rect r = min_area_rect(convex_hull(flat));
+  FaceRegion f;
+  f.pixels = static_cast<int>(pix.size());
+  f.plane = *plane;
+  f.centre = plane->centroid + r.centre.x() * e1 + r.centre.y() * e2;
+  Vec2 a = r.axis, b(-r.axis.y(), r.axis.x());
+  Vec2 size = r.size;
+  if (size.x() < size.y()) std::swap(a, b), std::swap(size.x(), size.y());
+  f.u = (a.x() * e1 + a.y() * e2).normalized();
+  f.v = n.cross(f.u);
+  f.size_mm = size;
+  double best = 1e300;
+  for (int p : pix) {
+    const double d = (cloud.points_mm[static_cast<size_t>(p)] - f.centre).squaredNorm();
+    if (d < best) best = d, f.seed_pixel = Vec2(p % cloud.width, p / cloud.width);
+  }
+  return f;
+}
+
+}  // namespace
+
+FaceRegionResult find_face_regions(const OrganizedCloud& cloud, const EdgeMap& edges,
+                                   const FaceRegionConfig& config) {
+  if (edges.width != cloud.width || edges.height != cloud.height ||
+      edges.flags.size() != cloud.points_mm.size())
+    throw std::invalid_argument("face regions: edge map and cloud differ in size");
+  const auto t0 = std::chrono::steady_clock::now();
+  FaceRegionResult out;
+  const int w = cloud.width, h = cloud.height;
+  std::vector<char> open(cloud.points_mm.size());
+  for (size_t i = 0; i < open.size(); ++i)
+    open[i] = !edges.flags[i] && OrganizedCloud::valid(cloud.points_mm[i]) ? 1 : 0;
+  std::vector<int> region, stack;
+  std::vector<Vec3> pts;
+  for (int start = 0; start < w * h; ++start) {
+    if (!open[static_cast<size_t>(start)]) continue;
+    open[static_cast<size_t>(start)] = 0;
+    region.clear();
+    stack.assign(1, start);
+    while (!stack.empty()) {
+      const int p = stack.back();
+      stack.pop_back();
+      region.push_back(p);
+      const int r = p / w, c = p % w;
+      const double z = cloud.points_mm[static_cast<size_t>(p)].z();
+      const int nbr[4][2] = {{r, c - 1}, {r, c + 1}, {r - 1, c}, {r + 1, c}};
+      for (const auto& q : nbr) {
+        if (q[0] < 0 || q[1] < 0 || q[0] >= h || q[1] >= w) continue;
+        const int qi = q[0] * w + q[1];
+        if (!open[static_cast<size_t>(qi)] ||
+            std::abs(cloud.points_mm[static_cast<size_t>(qi)].z() - z) > config.max_step_mm)
+          continue;
+        open[static_cast<size_t>(qi)] = 0;
+        stack.push_back(qi);
+      }
+    }
+    if (static_cast<int>(region.size()) < config.min_pixels) continue;
+    ++out.components;
+    if (auto f = measure_region(cloud, region, config, pts)) out.regions.push_back(*f);
+  }
+  out.time_us =
+      std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+}  // namespace depal::algo
