@@ -1,6 +1,7 @@
 #include "depal/algorithms/scan_line.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 
@@ -25,18 +26,30 @@ double depth_of(const Vec2& p, DepthAxis axis) {
   return axis == DepthAxis::kY ? p.y() : p.norm();
 }
 
-/// RMS orthogonal residual of the least-squares line through three points (closed form: the
-/// smallest eigenvalue of their scatter matrix), without the trigonometry of a full fit. The
-/// scatter is taken about the middle point b (u = a - b, v = c - b, centroid (u + v) / 3).
-double rms3(const Vec2& a, const Vec2& b, const Vec2& c) {
+/// The depths of two points (see depth_of), the square roots of kRange in one SIMD instruction.
+Eigen::Array2d depth_pair(const Vec2& p, const Vec2& q, DepthAxis axis) {
+  if (axis == DepthAxis::kY) return {p.y(), q.y()};
+  return Eigen::Array2d(p.squaredNorm(), q.squaredNorm()).sqrt();  // = p.norm(), q.norm()
+}
+
+/// RMS orthogonal residual of the least-squares line through three consecutive points a, b, c
+/// (closed form: the smallest eigenvalue of their scatter matrix), without the trigonometry of a
+/// full fit, for the triples starting at w0 and at w1 at once (one per lane: the square roots,
+/// the bottleneck, go two per SIMD instruction). The scatter is taken about the middle point b
+/// (u = a - b, v = c - b, centroid (u + v) / 3).
+Eigen::Array2d rms3_pair(const Vec2* w0, const Vec2* w1) {
+  using A = Eigen::Array2d;
   constexpr double kThird = 1.0 / 3.0;
-  const Vec2 u = a - b, v = c - b, s = u + v;
-  const double sxx = u.x() * u.x() + v.x() * v.x() - kThird * s.x() * s.x();
-  const double syy = u.y() * u.y() + v.y() * v.y() - kThird * s.y() * s.y();
-  const double sxy = u.x() * u.y() + v.x() * v.y() - kThird * s.x() * s.y();
-  const double half_diff = 0.5 * (sxx - syy);
-  const double lmin = 0.5 * (sxx + syy) - std::sqrt(half_diff * half_diff + sxy * sxy);
-  return std::sqrt(std::max(0.0, lmin) * kThird);
+  const Vec2 u0 = w0[0] - w0[1], v0 = w0[2] - w0[1], s0 = u0 + v0;
+  const Vec2 u1 = w1[0] - w1[1], v1 = w1[2] - w1[1], s1 = u1 + v1;
+  const A ux(u0.x(), u1.x()), uy(u0.y(), u1.y()), vx(v0.x(), v1.x()), vy(v0.y(), v1.y());
+  const A sx(s0.x(), s1.x()), sy(s0.y(), s1.y());
+  const A sxx = ux * ux + vx * vx - kThird * sx * sx;
+  const A syy = uy * uy + vy * vy - kThird * sy * sy;
+  const A sxy = ux * uy + vx * vy - kThird * sx * sy;
+  const A half_diff = 0.5 * (sxx - syy);
+  const A lmin = 0.5 * (sxx + syy) - (half_diff * half_diff + sxy * sxy).sqrt();
+  return (lmin.max(0.0) * kThird).sqrt();
 }
 
 /// Squared distance of p from the infinite line through a and b (|p - a|^2 when a == b);
@@ -156,20 +169,26 @@ class Segmenter {
     const double jump = jump_threshold();
     double sum = 0.0;
     int np = 0;
-    // One pass; the depths of the three points of the window roll along (a square root each
-    // for kRange).
-    double depth_prev = n() > 0 ? depth_of(p_[0], cfg_.depth) : 0.0;
-    double depth_here = n() > 1 ? depth_of(p_[1], cfg_.depth) : 0.0;
-    for (size_t k = 1; k + 1 < p_.size(); ++k) {
-      const double depth_next = depth_of(p_[k + 1], cfg_.depth);
-      const double step = std::abs(depth_next - depth_prev);
-      depth_prev = depth_here;
-      depth_here = depth_next;
-      if (step > jump) continue;
-      const Vec2 &a = p_[k - 1], &b = p_[k], &c = p_[k + 1];
-      sum += rms3(a, b, c);
-      ++np;
-      if (robust_) ws_.scratch.push_back(distance_to_chord_sq(b, a, c));
+    // One pass, two windows (k - 1, k, k + 1) and (k, k + 1, k + 2) per round; a last single
+    // window is paired with itself. The depths roll along.
+    const size_t n = p_.size();
+    double depth_prev = n > 0 ? depth_of(p_[0], cfg_.depth) : 0.0;
+    double depth_here = n > 1 ? depth_of(p_[1], cfg_.depth) : 0.0;
+    for (size_t k = 1; k + 1 < n; k += 2) {
+      const size_t k1 = k + 2 < n ? k + 1 : k;  // the second window's middle point
+      const Eigen::Array2d depth_next = depth_pair(p_[k + 1], p_[k1 + 1], cfg_.depth);
+      const Eigen::Array2d rms = rms3_pair(&p_[k - 1], &p_[k1 - 1]);
+      const std::array<double, 2> step = {std::abs(depth_next(0) - depth_prev),
+                                          std::abs(depth_next(1) - depth_here)};
+      depth_prev = depth_next(0);
+      depth_here = depth_next(1);
+      for (size_t j = 0; j < 1 + (k1 - k); ++j) {
+        if (step[j] > jump) continue;
+        sum += rms(static_cast<Eigen::Index>(j));
+        ++np;
+        const size_t c = k + j;
+        if (robust_) ws_.scratch.push_back(distance_to_chord_sq(p_[c], p_[c - 1], p_[c + 1]));
+      }
     }
     out_.smooth_points = np;
     out_.rho_mm = np > 0 ? sum / np : 0.0;
