@@ -221,18 +221,25 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
       // come first. A riser must lie just beyond the side: over the face it is an occluder on
       // it, farther out it may be the edge of an occlusion shadow hiding the rest of the face.
       // The position of a lower surface's pixel is not used: oblique rays land far beyond the
-      // edge.
+      // edge. With side_descent_px, no-return pixels (a side face at grazing incidence) and
+      // pixels below the face that lie at the side (the box's own side face seen obliquely)
+      // are passed on the way to the step.
       bool step = false;
       const int r = idx / w, col = idx % w;
       const int dirs[4][2] = {{0, -1}, {0, 1}, {-1, 0}, {1, 0}};
       for (const auto& dd : dirs) {
         bool skipped = false;
-        for (int k = 1; k <= config.side_search_px; ++k) {
+        int passed = 0;  // pixels passed under side_descent_px (each extends the search by one)
+        for (int k = 1; k <= config.side_search_px + std::min(passed, config.side_descent_px);
+             ++k) {
           const int rr = r + k * dd[0], cc = col + k * dd[1];
           if (rr < 0 || cc < 0 || rr >= h || cc >= w) break;
           const int qi = rr * w + cc;
           const Vec3& q = cloud.points_mm[static_cast<size_t>(qi)];
-          if (!OrganizedCloud::valid(q)) continue;
+          if (!OrganizedCloud::valid(q)) {
+            ++passed;
+            continue;
+          }
           const Vec3 dq = q - p;
           if (dq.dot(outward) <= 0.0) break;
           if (ws.stamp[static_cast<size_t>(qi)] == id &&
@@ -242,6 +249,10 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
           const Vec3 dqc = q - ff.centre;
           const double q_out = sign * (sd < 2 ? dqc.dot(ff.u) : dqc.dot(ff.v)) - lim;
           if (std::abs(dz) <= config.side_step_mm) {
+            if (config.side_descent_px > 0 && dz < 0.0 && q_out <= config.side_outward_mm) {
+              ++passed;
+              continue;
+            }
             // The face (or its plane) continues beyond the side: farther out than the pose
             // uncertainty, or for more than one (mixed) pixel.
             if (skipped || q_out > config.side_outward_mm) break;

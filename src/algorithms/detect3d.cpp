@@ -51,7 +51,11 @@ Detect3dConfig Detect3dConfig::camera() {
   c.recognition.seam_min_crossings = 0;
   // Not measured on camera clouds yet (their noise needs other region settings).
   c.face_regions = false;
+  // Between a face and the surface below it lies the box's own side face, seen obliquely or
+  // (grazing) not at all.
+  c.recognition.evidence.side_descent_px = 40;
   c.lines.link_radius_px = 2;
+  c.lines.robust.max_pair_distance_mm = 120.0;
   // Lines of a real corner pass within 3 noise steps (R + E, as for jumps) of each other: 7 mm at
   // 0.6 m, 10 mm at 0.8 m (mOSD's tabletop range, where the fixed 20 mm let noise lines pair up
   // into vertices off any object boundary); from 1.2 m on the fixed 20 mm bound applies.

@@ -23,7 +23,11 @@ struct LineScratch {
   std::vector<int> pixel;    // profile point -> pixel index
   std::vector<Vec3> points;  // 3D points of the line's valid pixels
   std::vector<Vec2> profile;
-  std::vector<double> ranges;  // per point: distance from its ray origin (range-dependent noise)
+  std::vector<double>
+      ranges;                // per point: distance (m) from its ray origin (range-dependent noise)
+  std::vector<double> jump;  // per point: jump threshold at its range (mm)
+  std::vector<double> run_jump;  // per point: jump threshold at its run's range (mm)
+  std::vector<double> sorted;    // a run's ranges, for their quantile
   ScanLineWorkspace workspace;
   ScanLineResult result;
 };
@@ -38,7 +42,8 @@ struct LineScanner {
   std::uint8_t jump_flag, crease_flag;
   int lines_scanned = 0, segments = 0, rejected_points = 0;
   LineScratch s{};
-  double min_jump = 0.0;  // jump strength that makes an edge on the current line (mm)
+  double min_jump = 0.0;              // jump strength that makes an edge on the current run (mm)
+  int run_first = -1, run_last = -1;  // the last segmented run's first / last segment ends
 
   void rows() {
     const int w = cloud.width;
@@ -114,67 +119,139 @@ struct LineScanner {
       const Vec3 d = s.points[static_cast<size_t>(i)] - centroid;
       s.profile[static_cast<size_t>(i)] = Vec2(along.dot(d), depth.dot(d));
     }
-    min_jump = config.min_jump_mm;
-    if (config.noise.range_dependent()) set_noise_for_range();
-    segment_scan_line(s.profile, scan_config, s.workspace, s.result);
     ++lines_scanned;
-    segments += static_cast<int>(s.result.segments.size());
-    rejected_points += s.result.rejected_points;
-    for (const ScanLineEdge& e : s.result.edges) {
-      const ScanLineSegment& a = s.result.segments[static_cast<size_t>(e.left)];
-      const ScanLineSegment& b = s.result.segments[static_cast<size_t>(e.right)];
-      const Vec2& pa = s.profile[static_cast<size_t>(a.last)];
-      const Vec2& pb = s.profile[static_cast<size_t>(b.first)];
-      int mark = -1;
-      std::uint8_t flag = 0;
-      if (std::abs(pa.y() - pb.y()) >= min_jump && e.jump_mm >= min_jump) {
-        // Only the near side of a jump is an object boundary; the far side is a shadow edge.
-        mark = pa.y() < pb.y() ? a.last : b.first;
-        flag = jump_flag;
-      } else if (e.crease_deg >= config.min_crease_deg) {
-        // The crease pixel is the end point nearer to the intersection of the two segments.
-        const auto x = intersect(a.line, b.line);
-        mark = (!x || (*x - pa).squaredNorm() <= (*x - pb).squaredNorm()) ? a.last : b.first;
-        flag = crease_flag;
-      }
-      if (mark >= 0) flags[static_cast<size_t>(s.pixel[static_cast<size_t>(mark)])] |= flag;
+    if (!config.noise.range_dependent()) {
+      min_jump = config.min_jump_mm;
+      segment_run(0, n);
+    } else {
+      segment_by_range(n);
     }
     mark_narrow_gaps(n);
   }
 
-  // Noise settings of a depth camera at the profile's range (RangeNoise).
-  void set_noise_for_range() {
-    s.ranges.clear();
-    for (const Vec3& p : s.points) s.ranges.push_back((p - config.rays.origin_for(p)).norm());
+  // Segments the profile points [first, last) and marks the edges between their segments; the
+  // run's first and last segment end points (profile indices) go to run_first / run_last (-1:
+  // no segment).
+  void segment_run(int first, int last) {
+    const std::span<const Vec2> run(s.profile.data() + first, static_cast<size_t>(last - first));
+    segment_scan_line(run, scan_config, s.workspace, s.result);
+    segments += static_cast<int>(s.result.segments.size());
+    rejected_points += s.result.rejected_points;
+    run_first = s.result.segments.empty() ? -1 : first + s.result.segments.front().first;
+    run_last = s.result.segments.empty() ? -1 : first + s.result.segments.back().last;
+    for (const ScanLineEdge& e : s.result.edges) {
+      const ScanLineSegment& a = s.result.segments[static_cast<size_t>(e.left)];
+      const ScanLineSegment& b = s.result.segments[static_cast<size_t>(e.right)];
+      const int ia = first + a.last, ib = first + b.first;
+      const Vec2& pa = s.profile[static_cast<size_t>(ia)];
+      const Vec2& pb = s.profile[static_cast<size_t>(ib)];
+      int mark = -1;
+      std::uint8_t flag = 0;
+      if (std::abs(pa.y() - pb.y()) >= min_jump && e.jump_mm >= min_jump) {
+        // Only the near side of a jump is an object boundary; the far side is a shadow edge.
+        mark = pa.y() < pb.y() ? ia : ib;
+        flag = jump_flag;
+      } else if (e.crease_deg >= config.min_crease_deg) {
+        // The crease pixel is the end point nearer to the intersection of the two segments.
+        const auto x = intersect(a.line, b.line);
+        mark = (!x || (*x - pa).squaredNorm() <= (*x - pb).squaredNorm()) ? ia : ib;
+        flag = crease_flag;
+      }
+      if (mark >= 0) flags[static_cast<size_t>(s.pixel[static_cast<size_t>(mark)])] |= flag;
+    }
+  }
+
+  // A depth camera's noise grows with range^2: one profile may cross a box top at 1.7 m and the
+  // floor at 3 m, whose noise (and jump threshold) is three times larger. The profile is cut into
+  // runs where consecutive points jump by more than the jump threshold at the farther one's range
+  // (noise cannot do that at either range); each run is segmented with the noise at its own
+  // range, and a cut between two runs' segments is a jump edge (near side) when it exceeds the
+  // threshold at the farther run's range.
+  void segment_by_range(int n) {
+    s.ranges.resize(static_cast<size_t>(n));
+    s.jump.resize(static_cast<size_t>(n));
+    s.run_jump.resize(static_cast<size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      const Vec3& p = s.points[static_cast<size_t>(i)];
+      const double r_m = (p - config.rays.origin_for(p)).norm() / 1000.0;
+      s.ranges[static_cast<size_t>(i)] = r_m;
+      s.jump[static_cast<size_t>(i)] =
+          std::max(config.min_jump_mm, config.noise.jump_errors * noise_at(r_m).sum());
+    }
+    int prev_last = -1;
+    for (int start = 0; start < n;) {
+      int end = start + 1;
+      while (end < n &&
+             std::abs(s.profile[static_cast<size_t>(end)].y() -
+                      s.profile[static_cast<size_t>(end - 1)].y()) <= pair_jump(end - 1, end))
+        ++end;
+      set_noise_for_range(start, end);
+      std::fill(s.run_jump.begin() + start, s.run_jump.begin() + end, min_jump);
+      if (end - start >= config.min_line_points) {
+        segment_run(start, end);
+        if (prev_last >= 0 && run_first >= 0) {
+          const Vec2& pa = s.profile[static_cast<size_t>(prev_last)];
+          const Vec2& pb = s.profile[static_cast<size_t>(run_first)];
+          if (std::abs(pa.y() - pb.y()) >= run_pair_jump(prev_last, run_first))
+            flags[static_cast<size_t>(
+                s.pixel[static_cast<size_t>(pa.y() < pb.y() ? prev_last : run_first)])] |=
+                jump_flag;
+        }
+        if (run_last >= 0) prev_last = run_last;
+      } else {
+        rejected_points += end - start;
+      }
+      start = end;
+    }
+  }
+
+  // Jump threshold between profile points i and j (mm): at the farther one's range.
+  double pair_jump(int i, int j) const {
+    return std::max(s.jump[static_cast<size_t>(i)], s.jump[static_cast<size_t>(j)]);
+  }
+
+  // Jump threshold between profile points i and j of segmented runs (mm): at the farther run's
+  // range (the line's for a line scanner).
+  double run_pair_jump(int i, int j) const {
+    if (!config.noise.range_dependent()) return min_jump;
+    return std::max(s.run_jump[static_cast<size_t>(i)], s.run_jump[static_cast<size_t>(j)]);
+  }
+
+  // Resolution and random error (mm) of a depth camera at range r_m (metres).
+  Vec2 noise_at(double r_m) const {
+    return Vec2(config.scan.resolution_mm + config.noise.resolution_per_m2 * r_m * r_m,
+                config.scan.random_error_mm + config.noise.random_error_per_m2 * r_m * r_m);
+  }
+
+  // Noise settings of a depth camera at the range of the profile points [first, last)
+  // (RangeNoise::range_quantile of their ranges).
+  void set_noise_for_range(int first, int last) {
+    s.sorted.assign(s.ranges.begin() + first, s.ranges.begin() + last);
     const double q = std::clamp(config.noise.range_quantile, 0.0, 1.0);
-    const auto k = static_cast<long>(q * static_cast<double>(s.ranges.size() - 1));
-    std::nth_element(s.ranges.begin(), s.ranges.begin() + k, s.ranges.end());
-    const double r_m = s.ranges[static_cast<size_t>(k)] / 1000.0;
-    scan_config.resolution_mm =
-        config.scan.resolution_mm + config.noise.resolution_per_m2 * r_m * r_m;
-    scan_config.random_error_mm =
-        config.scan.random_error_mm + config.noise.random_error_per_m2 * r_m * r_m;
-    min_jump = std::max(min_jump, config.noise.jump_errors *
-                                      (scan_config.resolution_mm + scan_config.random_error_mm));
+    const auto k = static_cast<long>(q * static_cast<double>(s.sorted.size() - 1));
+    std::nth_element(s.sorted.begin(), s.sorted.begin() + k, s.sorted.end());
+    const Vec2 noise = noise_at(s.sorted[static_cast<size_t>(k)]);
+    scan_config.resolution_mm = noise.x();
+    scan_config.random_error_mm = noise.y();
+    min_jump = std::max(config.min_jump_mm, config.noise.jump_errors * noise.sum());
   }
 
   // A gap narrower than a few pixels between two surfaces at about the same depth (touching
   // boxes, a neat layer's joints) is a run of deep points too short for a segment: the
   // segmentation drops it and merges both sides. Both flanks are near sides of a jump.
   void mark_narrow_gaps(int n) {
-    const double jump = min_jump;
     for (int i = 1; i + 1 < n; ++i) {
       const double left = s.profile[static_cast<size_t>(i - 1)].y();
-      if (s.profile[static_cast<size_t>(i)].y() - left < jump) continue;
+      if (s.profile[static_cast<size_t>(i)].y() - left < run_pair_jump(i - 1, i)) continue;
       int j = i;
       while (j + 1 < n && j - i + 1 < config.max_gap_pixels &&
-             s.profile[static_cast<size_t>(j + 1)].y() - left >= jump)
+             s.profile[static_cast<size_t>(j + 1)].y() - left >= run_pair_jump(i - 1, j + 1))
         ++j;
       if (j + 1 >= n) break;
       const double right = s.profile[static_cast<size_t>(j + 1)].y();
       bool dip = true;
       for (int k = i; k <= j && dip; ++k)
-        dip = s.profile[static_cast<size_t>(k)].y() - right >= jump;
+        dip = s.profile[static_cast<size_t>(k)].y() - right >= run_pair_jump(k, j + 1);
       if (dip) {
         flags[static_cast<size_t>(s.pixel[static_cast<size_t>(i - 1)])] |= jump_flag;
         flags[static_cast<size_t>(s.pixel[static_cast<size_t>(j + 1)])] |= jump_flag;

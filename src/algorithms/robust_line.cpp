@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 
 namespace depal::algo {
 
@@ -94,12 +95,15 @@ std::optional<RobustLineFit> robust_fit_line3(std::span<const Vec3> points,
   samples.clear();
   SplitMix rng{0x5eed0000ULL + n};
   const double min_d2 = config.min_pair_distance_mm * config.min_pair_distance_mm;
-  for (int attempt = 0;
-       attempt < 4 * config.max_pairs && static_cast<int>(samples.size()) < config.max_pairs;
+  const double max_d2 = config.max_pair_distance_mm > 0.0
+                            ? config.max_pair_distance_mm * config.max_pair_distance_mm
+                            : std::numeric_limits<double>::infinity();
+  const int attempts = (config.max_pair_distance_mm > 0.0 ? 16 : 4) * config.max_pairs;
+  for (int attempt = 0; attempt < attempts && static_cast<int>(samples.size()) < config.max_pairs;
        ++attempt) {
     const Vec3 d = points[rng.next() % n] - points[rng.next() % n];
     const double d2 = d.squaredNorm();
-    if (d2 < min_d2) continue;
+    if (d2 < min_d2 || d2 > max_d2) continue;
     const Vec3 u = d / std::sqrt(d2);
     samples.push_back(u.dot(reference) < 0.0 ? Vec3(-u) : u);
   }

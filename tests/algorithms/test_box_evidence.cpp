@@ -40,6 +40,50 @@ FaceFrame face(double half_u, double half_v, const Vec3& centre) {
   return face_frame(b, 5);
 }
 
+// The box of the face (100 x 60 x 180, top at z = 50) and its evidence under rays along -z,
+// seeded at the face centre.
+BoxEvidence measure_face(const OrganizedCloud& c, int descent_px) {
+  OrientedBox b;
+  b.size_mm = Vec3(100, 60, 180);
+  b.T_world_box.translation() = Vec3(0, 0, -40);
+  EvidenceConfig config;
+  config.side_descent_px = descent_px;
+  EvidenceWorkspace ws;
+  return measure_box(c, b, Vec2(75, 60), SensorRays::parallel(-Vec3::UnitZ()), config, ws);
+}
+
+TEST(BoxEvidence, ASideFaceSeenObliquelyOrNotAtAllLeadsToTheDrop) {
+  // Beyond the +x side (x > 50): a 20 mm band that gives no return (a side face at grazing
+  // incidence), or the side face itself, seen obliquely: points at the side going down.
+  for (bool no_return : {true, false}) {
+    OrganizedCloud c = face_on_floor();
+    for (int r = 0; r < c.height; ++r)
+      for (int col = 0; col < c.width; ++col) {
+        Vec3& p = c.at(r, col);
+        const double out = p.x() - 50.0;
+        if (std::abs(p.y()) > 30.0 || out <= 0.0 || out > 20.0) continue;
+        p = no_return ? Vec3::Constant(std::nan(""))
+                      : Vec3(50.5, p.y(), 50.0 - 4.0 * std::ceil(out / 2.0));
+      }
+    // A line scanner's test looks 3 pixels outward: the +x side has no drop there.
+    const BoxEvidence near = measure_face(c, 0);
+    EXPECT_EQ(near.side_support[1], 0.0) << no_return;
+    EXPECT_EQ(near.side_support[0], 1.0) << no_return;
+    const BoxEvidence far = measure_face(c, 12);
+    EXPECT_EQ(far.side_support[1], 1.0) << no_return;
+    EXPECT_EQ(far.min_side_support(), 1.0) << no_return;
+  }
+  // The face continuing at its height beyond the band is no side, however far it is searched.
+  OrganizedCloud c = face_on_floor();
+  for (int r = 0; r < c.height; ++r)
+    for (int col = 0; col < c.width; ++col) {
+      Vec3& p = c.at(r, col);
+      if (std::abs(p.y()) <= 30.0 && p.x() > 50.0 && p.x() <= 90.0)
+        p = p.x() <= 60.0 ? Vec3::Constant(std::nan("")) : Vec3(p.x(), p.y(), 50.0);
+    }
+  EXPECT_EQ(measure_face(c, 12).side_support[1], 0.0);
+}
+
 TEST(BoxEvidence, SideProfilesShowTheSupportOneBoxHeightBelow) {
   const FaceFrame ff = face(50, 30, Vec3(0, 0, 50));
   const auto prof = side_profiles(face_on_floor(), ff, region_of_face(), 10.0, 40.0, 30);

@@ -4,6 +4,7 @@
 
 #include "depal/algorithms/detect3d.hpp"
 #include "depal/geometry/pose.hpp"
+#include "depal/sim/camera3d.hpp"
 #include "depal/sim/eval3d.hpp"
 #include "depal/sim/sweep.hpp"
 
@@ -63,6 +64,14 @@ double yaw_error_deg(const OrientedBox& a, const OrientedBox& b) {
   return rad2deg(std::acos(std::min(1.0, std::abs(xa.dot(xb)))));
 }
 
+sim::SceneBox box_at(int model, const Vec3& centre, double yaw_deg) {
+  sim::SceneBox b;
+  b.model = models()[static_cast<size_t>(model)].name;
+  b.box.size_mm = models()[static_cast<size_t>(model)].size_mm;
+  b.box.T_world_box = make_pose(centre, Quat(Eigen::AngleAxisd(deg2rad(yaw_deg), Vec3::UnitZ())));
+  return b;
+}
+
 TEST(Detect3d, FindsTwoFreeBoxesOnASweepWithGraspAccuracy) {
   const auto scene = two_boxes();
   const auto db = build_model_database(models());
@@ -83,6 +92,41 @@ TEST(Detect3d, FindsTwoFreeBoxesOnASweepWithGraspAccuracy) {
             "carton");
   EXPECT_GT(r.jump_pixels, 0);
   EXPECT_GE(r.vertices.size(), 4u);
+}
+
+TEST(Detect3d, FindsLoneBoxesSeenByTheCameraWithGraspAccuracy) {
+  // The simulated Kinect 2 m above the pallet centre. Boxes off the optical axis show the side
+  // facing it obliquely or (grazing) not at all, and the side facing away not at all; the
+  // carton lies on its side (its 400 x 180 face up).
+  const sim::CameraSensor camera{sim::CameraConfig{}};
+  Detect3dConfig config = Detect3dConfig::camera();
+  config.rays_cloud = SensorRays::central(camera.config().T_world_camera.translation());
+  const auto db = build_model_database(models());
+  const Mat3 on_side = Eigen::AngleAxisd(deg2rad(90), Vec3::UnitX()).toRotationMatrix();
+  const std::vector<std::pair<sim::SceneBox, sim::SceneBox>> layouts{
+      {box_at(0, Vec3(-420, 110, 90), 25.0), box_at(1, Vec3(430, -130, 60), -40.0)},
+      {box_at(1, Vec3(-560, -150, 60), 70.0), box_at(0, Vec3(150, 80, 150), 10.0)}};
+  for (size_t k = 0; k < layouts.size(); ++k) {
+    sim::Scene s;
+    s.pallet.size_mm = Vec2(1500, 700);
+    s.boxes = {layouts[k].first, layouts[k].second};
+    if (k == 1) {
+      s.boxes[1].box.T_world_box.linear() = s.boxes[1].box.T_world_box.linear() * on_side;
+    }
+    const auto r = detect_boxes(camera.capture(s).cloud, db, config);
+    EXPECT_EQ(r.boxes.size(), 2u) << k;
+    for (const sim::SceneBox& truth : s.boxes) {
+      const DetectedBox* d = find(r, db, truth);
+      ASSERT_NE(d, nullptr) << k << " " << truth.model;
+      const OrientedBox& t = truth.box;
+      const FaceFrame ff = face_frame(t, grasp_face_of(t));
+      EXPECT_LT((d->grasp_position - ff.centre).norm(), 5.0) << k << " " << truth.model;
+      EXPECT_LT(rad2deg(std::acos(std::min(1.0, d->grasp_normal.dot(Vec3::UnitZ())))), 1.0);
+      const FaceFrame df = face_frame(d->box, d->grasp_face);
+      EXPECT_LT(rad2deg(std::acos(std::min(1.0, std::abs(df.u.dot(ff.u))))), 1.0) << k;
+      EXPECT_TRUE(d->free);
+    }
+  }
 }
 
 TEST(Detect3d, DetectionIsInvariantToRigidMotionsOfTheCloud) {
@@ -110,7 +154,10 @@ TEST(Detect3d, DetectionIsInvariantToRigidMotionsOfTheCloud) {
 // What every stage produces on the benchmark scenes (bench/bench_detect.cpp: jumbled, seed 3):
 // speed work must leave these exactly as they are. A change that is meant to alter results
 // updates the numbers in the same commit and says why (camera: range-dependent edge noise since
-// ecd7864).
+// ecd7864; the noise of each run of a profile at its own range, local pairs in the line fit and
+// side tests through a box's own side faces since h3dcam's first commit: the floor's noise no
+// longer hides the box tops' edges, 2043 -> 2781 jump pixels, 2064 -> 36 crease pixels of
+// noise, 2 -> 3 boxes; 4 before the seam rule of ff84499 refused one on this scene).
 struct StageCounts {
   int valid, mixed, spikes, isolated;  // range filter
   int lines_scanned, jump, crease;     // range edges
@@ -170,15 +217,7 @@ TEST(Detect3d, StageOutputsArePinnedOnTheBenchmarkSweep) {
 
 TEST(Detect3d, StageOutputsArePinnedOnTheBenchmarkCameraCloud) {
   expect_counts(stage_counts(detect_benchmark_scene(sim::SensorKind::camera)),
-                {284954, 1515, 18287, 6, 1120, 2043, 2064, 807, 747, 44, 1717, 15, 15, 2, 0});
-}
-
-sim::SceneBox box_at(int model, const Vec3& centre, double yaw_deg) {
-  sim::SceneBox b;
-  b.model = models()[static_cast<size_t>(model)].name;
-  b.box.size_mm = models()[static_cast<size_t>(model)].size_mm;
-  b.box.T_world_box = make_pose(centre, Quat(Eigen::AngleAxisd(deg2rad(yaw_deg), Vec3::UnitZ())));
-  return b;
+                {284954, 1515, 18287, 6, 1120, 2781, 36, 68, 43, 46, 2573, 27, 25, 3, 0});
 }
 
 TEST(Detect3d, ALoneCartonIsOneBoxNotTwoTouchingTrays) {

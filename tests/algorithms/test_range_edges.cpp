@@ -1,8 +1,13 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "depal/algorithms/detect3d.hpp"
 #include "depal/algorithms/range_edges.hpp"
+#include "depal/sim/camera3d.hpp"
 #include "depal/sim/eval3d.hpp"
+#include "support/sim_fixtures.hpp"
 
 namespace depal::algo {
 namespace {
@@ -59,6 +64,39 @@ TEST(RangeEdges, ColumnsOnASecondThreadGiveTheSameResult) {
     EXPECT_EQ(a.rejected_points, b.rejected_points);
     EXPECT_EQ(a.jump_pixels, b.jump_pixels);
     EXPECT_EQ(a.crease_pixels, b.crease_pixels);
+  }
+}
+
+TEST(RangeEdges, ACameraFindsAllFourSidesOfABoxOverTheFarFloor) {
+  // A Kinect 2 m above the pallet: the image columns cross the box top (1.7 m), the pallet
+  // (2 m) and mostly the floor (3 m), whose noise is three times the box top's. Each profile's
+  // noise is taken at its own runs' ranges, so the box's sides along the rows (found scanning
+  // the columns) are edges too, not only those along the columns.
+  sim::Scene scene;
+  scene.pallet.size_mm = Vec2(1500, 700);
+  const Vec3 size(400, 300, 300);
+  scene.boxes = {test::scene_box(Vec3(-60, 40, 150), size)};
+  const sim::CameraSensor camera{sim::CameraConfig{}};
+  const OrganizedCloud cloud = camera.capture(scene).cloud;
+  RangeEdgeConfig config = Detect3dConfig::camera().edges;
+  config.rays = SensorRays::central(camera.config().T_world_camera.translation());
+  const RangeEdgeResult r = detect_range_edges(cloud, config);
+  // Every side of the top: jump pixels within 8 mm of it in each of its 20 mm bins.
+  for (int sd = 0; sd < 4; ++sd) {
+    const int axis = sd / 2;
+    const double at = (sd & 1 ? 0.5 : -0.5) * size[axis];
+    const double half_along = 0.5 * size[1 - axis];
+    std::vector<char> bins(static_cast<size_t>(std::floor(2.0 * half_along / 20.0)), 0);
+    for (size_t i = 0; i < cloud.points_mm.size(); ++i) {
+      if (!(r.map.flags[i] & (kRowJump | kColJump))) continue;
+      const Vec3 p = cloud.points_mm[i] - Vec3(-60, 40, 300);
+      const double along = p[1 - axis] + half_along;
+      if (std::abs(p.z()) > 30.0 || std::abs(p[axis] - at) > 8.0 || along < 0.0 ||
+          along >= 20.0 * static_cast<double>(bins.size()))
+        continue;
+      bins[static_cast<size_t>(along / 20.0)] = 1;
+    }
+    EXPECT_EQ(std::count(bins.begin(), bins.end(), 1), static_cast<long>(bins.size())) << sd;
   }
 }
 

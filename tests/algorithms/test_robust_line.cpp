@@ -38,6 +38,29 @@ TEST(RobustLine, AnLShapeGivesItsLongerArm) {
   EXPECT_LT(fit->line.distance(Vec3(200, 0, 100)), 0.5);
 }
 
+TEST(RobustLine, LocalPairsFollowOneOfTwoParallelEdges) {
+  // What is left of a box outline's component once its long sides are taken: its two short
+  // sides (120 mm), 300 mm apart. Most pairs far enough apart join the two sides and point
+  // across them; local pairs lie on one side.
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0.0, 2.0);
+  std::vector<Vec3> pts;
+  for (double x : {0.0, 300.0})
+    for (int i = 0; i < 30; ++i)
+      pts.emplace_back(x + noise(rng), i * 4.0 + noise(rng), 1500.0 + noise(rng));
+  RobustLineConfig paper;
+  const auto across = robust_fit_line3(pts, paper);
+  ASSERT_TRUE(across);
+  EXPECT_LT(std::abs(across->line.direction.y()), std::cos(deg2rad(10.0)));
+  RobustLineConfig local;
+  local.max_pair_distance_mm = 120.0;
+  const auto fit = robust_fit_line3(pts, local);
+  ASSERT_TRUE(fit);
+  EXPECT_GT(std::abs(fit->line.direction.y()), std::cos(deg2rad(3.0)));
+  EXPECT_GE(fit->inliers.size(), 28u);
+  EXPECT_LE(fit->inliers.size(), 30u);
+}
+
 TEST(RobustLine, DegenerateInput) {
   EXPECT_FALSE(robust_fit_line3(std::vector<Vec3>{}, RobustLineConfig{}));
   EXPECT_FALSE(robust_fit_line3(std::vector<Vec3>{Vec3::Zero()}, RobustLineConfig{}));

@@ -33,7 +33,13 @@ struct EvidenceConfig {
   /// Whether a step up (a taller neighbour) backs a side at all. Off by default: the face may
   /// continue under the neighbour, so only a drop (a visible gap or the box's own side) counts.
   bool risers_count = false;
-  int side_search_px = 3;          ///< pixels searched outward for the first valid one
+  int side_search_px = 3;  ///< pixels searched outward for the first valid one
+  /// Up to this many pixels passed outward extend the search by one pixel each: no-return
+  /// pixels and pixels below the face that lie at the side (within side_outward_mm). A camera
+  /// sees a box's own side faces obliquely or, at grazing incidence, not at all: up to ~35 px of
+  /// them (a 180 mm side 700 mm off the optical axis at 1.3 m) lie between a face and the
+  /// surface below it. 0 = the first side_search_px pixels only (a line scanner).
+  int side_descent_px = 0;
   double side_bin_mm = 20.0;       ///< bin length for the side support fraction
   int max_region_pixels = 400000;  ///< flood fill bound
   int seed_window_px = 6;          ///< seeds searched within this of the seed pixel

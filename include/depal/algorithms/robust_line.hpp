@@ -18,9 +18,14 @@ namespace depal::algo {
 struct RobustLineConfig {
   int max_pairs = 400;                 ///< point pairs sampled for the direction accumulators
   double min_pair_distance_mm = 40.0;  ///< shorter pairs give too noisy directions
-  int direction_bins = 100;            ///< bins per direction component over [-1, 1]
-  double position_bin_mm = 3.0;        ///< bin width of the position accumulators
-  double inlier_mm = 15.0;             ///< inlier distance for the final least-squares refit
+  /// > 0: longer pairs are not sampled either (up to 16 x max_pairs attempts instead of 4 x).
+  /// In a component holding several edges (a box outline) a pair of points on two parallel
+  /// sides gives the direction across them; local pairs mostly lie on one edge. 0 = any pair
+  /// (the paper).
+  double max_pair_distance_mm = 0.0;
+  int direction_bins = 100;      ///< bins per direction component over [-1, 1]
+  double position_bin_mm = 3.0;  ///< bin width of the position accumulators
+  double inlier_mm = 15.0;       ///< inlier distance for the final least-squares refit
 };
 
 struct RobustLineFit {
