@@ -130,6 +130,16 @@ std::optional<LocalSide> local_side(std::span<const Vec2> points, const ScanLine
   return best;
 }
 
+/// Variance of a side's fitted direction (rad^2): a point's orthogonal variance over the
+/// scatter of the points along the side (the largest eigenvalue of their centred scatter).
+double direction_var(const LocalSide& side) {
+  const Mat2& S = side.scatter;
+  const double half_trace = 0.5 * (S(0, 0) + S(1, 1));
+  const double half_diff = 0.5 * (S(0, 0) - S(1, 1));
+  const double along = half_trace + std::sqrt(half_diff * half_diff + S(0, 1) * S(0, 1));
+  return along > 0.0 ? side.sigma2 / along : std::numeric_limits<double>::infinity();
+}
+
 /// Joint least squares of two perpendicular lines n . p = c1 (side 1) and (R n) . p = c2
 /// (side 2), R = rotation by +90 deg, each side weighted by its inverse orthogonal variance:
 /// minimise n^T (S1 / v1 + R^T S2 R / v2) n, the smallest eigenvector. Returns the corner
@@ -370,6 +380,12 @@ CornerRefusal assemble(std::span<const Vec2> points, const LocalSide& side_a,
     const LocalSide &a = sides[0], &b = sides[1];
     const double crease = rad2deg(std::acos(std::abs(a.line.normal.dot(b.line.normal))));
     if (std::abs(crease - 90.0) > config.right_angle_tolerance_deg)
+      return CornerRefusal::kNotSquare;
+    const double off_square = deg2rad(crease - 90.0),
+                 allowance = deg2rad(config.square_allowance_deg);
+    if (config.square_fit &&
+        off_square * off_square > config.square_sigmas * config.square_sigmas *
+                                      (direction_var(a) + direction_var(b) + allowance * allowance))
       return CornerRefusal::kNotSquare;
     const auto x = intersect(a.line, b.line);
     if (!x) return CornerRefusal::kNotSquare;

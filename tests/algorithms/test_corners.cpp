@@ -236,6 +236,43 @@ TEST(Corners, RobustFindsCornerWithSparseGrazingSide) {
   EXPECT_GE(at_side_end, 5);  // the new path is exercised
 }
 
+TEST(Corners, RobustRefusesWellMeasuredSidesOffSquare) {
+  // Two densely sampled sides (200 and 150 mm, every 2 mm) meeting at 97 deg: inside the
+  // paper's 10 deg tolerance, but their fits are far too good for a 7 deg error (each side's
+  // direction sigma is about 0.15 deg), so the robust method refuses it as not square; the
+  // paper's test keeps it. At 92 deg it lies within 3 sigma of square plus the 1 deg allowance
+  // for real cartons and is found. (Seen in the layer2d cell: a 6-point grazing run through
+  // two boxes paired with a face at 99.6 deg moved the grasp 24 mm.)
+  const Vec2 apex(700, 0);
+  const auto corner_at = [&](double angle_deg) {
+    const double h = deg2rad(angle_deg / 2.0);
+    return polyline({apex + 200.0 * Vec2(std::cos(h), -std::sin(h)), apex,
+                     apex + 150.0 * Vec2(std::cos(h), std::sin(h))},
+                    2.0);
+  };
+  const auto off = corner_at(97.0);
+  const auto seg = segment_scan_line(off, noise_free(SegmentationMethod::kRobust));
+  std::vector<Corner> corners;
+  std::vector<RefusedCorner> refused;
+  detect_corners(off, seg, CornerConfig{}, corners, &refused);
+  EXPECT_TRUE(corners.empty());
+  EXPECT_TRUE(std::any_of(refused.begin(), refused.end(), [&](const RefusedCorner& r) {
+    return r.reason == CornerRefusal::kNotSquare && (r.position - apex).norm() < 40.0;
+  }));
+  CornerConfig paper;
+  paper.method = SegmentationMethod::kPaper;
+  EXPECT_EQ(
+      detect_corners(off, segment_scan_line(off, noise_free(SegmentationMethod::kPaper)), paper)
+          .size(),
+      1u);
+  const auto near_square = corner_at(92.0);
+  const auto found = detect_corners(
+      near_square, segment_scan_line(near_square, noise_free(SegmentationMethod::kRobust)),
+      CornerConfig{});
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_LT((found[0].position - apex).norm(), 3.0);
+}
+
 TEST(Corners, RobustRefusesCornerThatBeamsSeeThrough) {
   // A convex corner (sides 200 and 150 mm) with one beam of the 150 mm side returning from
   // 300 mm behind it, 30 mm from the apex: that beam went through where the box would be, so the

@@ -30,6 +30,15 @@ struct CornerConfig {
   SegmentationMethod method = SegmentationMethod::kRobust;
   double min_side_mm = 60.0;                ///< both sides seen over at least this length
   double right_angle_tolerance_deg = 10.0;  ///< |crease - 90 deg| at most this
+  /// kRobust with square_fit: the two free local fits must also be square within their own
+  /// uncertainty:
+  /// (crease - 90 deg)^2 <= square_sigmas^2 (var1 + var2 + square_allowance_deg^2), var = a
+  /// fit's direction variance (orthogonal variance of a point / scatter along the side). A
+  /// well-measured side 9 deg off square is two faces or a run through several boxes, not a
+  /// box corner, even though it passes the paper's 10 deg tolerance; the allowance covers real
+  /// cartons' corners (not exactly 90 deg).
+  double square_sigmas = 3.0;
+  double square_allowance_deg = 1.0;
   /// kPaper: jump strength at most this (mm): 2 (R + E) of the LMS200.
   double max_jump_mm = 30.0;
   /// kRobust: the segments' facing ends at most this far apart, and the line intersection at
