@@ -131,14 +131,6 @@ TEST(LabelBoundary, BadInput) {
   EXPECT_THROW(near_label_boundary(c, Vec2(1, 1), 3.0), std::invalid_argument);
 }
 
-// Sanitizer builds (CI) run every fourth cloud: the stages take ~0.1 s per 640 x 480 cloud in
-// Release, ten times that under ASan.
-#if defined(__SANITIZE_ADDRESS__)
-constexpr size_t kCloudStride = 4;
-#else
-constexpr size_t kCloudStride = 1;
-#endif
-
 std::vector<std::filesystem::path> pcds_in(const std::filesystem::path& dir) {
   std::vector<std::filesystem::path> out;
   for (const auto& e : std::filesystem::directory_iterator(dir))
@@ -163,13 +155,16 @@ algo::Detect3dResult features_of(const OrganizedCloud& cloud) {
 // strict score (shadow strips belong to no class) is 45 / 76 = 59 % and is held as a regression
 // floor. Since the camera profiles are segmented at the noise of each run's own range (h3dcam:
 // the simulated camera's box edges over the far floor): 51 / 63 = 81 %, strict 34 / 63 = 54 %
-// (objects nearer than the background now get their own, lower noise), floor lowered to 0.5. The vertex count is held too: a detector keeping only a few sure vertices is no answer.
+// (objects nearer than the background now get their own, lower noise), floor lowered to 0.5. The
+// vertex count is held too: a detector keeping only a few sure vertices is no answer. All 25 clouds
+// also under the sanitizers (~12 s there): the bar is a figure over the whole set, and a subset of
+// 7 clouds held too few vertices to measure it.
 TEST(LabelBoundaryRealData, MosdVerticesNearObjectBoundaries) {
   DEPAL_REQUIRE_SHARED_DATA(dir, "mosd");
   const auto files = pcds_in(dir);
   ASSERT_EQ(files.size(), 25u);
   LabelBoundaryScore total;
-  for (size_t i = 0; i < files.size(); i += kCloudStride) {
+  for (size_t i = 0; i < files.size(); ++i) {
     const OrganizedCloud cloud = io::read_pcd(files[i].string());
     ASSERT_EQ(cloud.label.size(), cloud.points_mm.size()) << files[i];
     const auto r = features_of(cloud);
@@ -185,8 +180,8 @@ TEST(LabelBoundaryRealData, MosdVerticesNearObjectBoundaries) {
   std::cout << "mOSD overall: " << total.near << " of " << total.vertices << " = "
             << total.fraction() << "; counting camera shadows " << total.near_shadowed << " = "
             << total.fraction_shadowed() << "\n";
-  const int scored = static_cast<int>((files.size() + kCloudStride - 1) / kCloudStride);
-  EXPECT_GE(2 * total.vertices, 3 * scored) << "fewer than 1.5 vertices per cloud";
+  EXPECT_GE(2 * total.vertices, 3 * static_cast<int>(files.size()))
+      << "fewer than 1.5 vertices per cloud";
   EXPECT_GE(total.fraction_shadowed(), 0.8);
   EXPECT_GE(total.fraction(), 0.5);
 }
