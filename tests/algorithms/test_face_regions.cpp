@@ -8,22 +8,28 @@
 namespace depal::algo {
 namespace {
 
+// A width x height organized cloud whose pixel (row, col) is point_at(row, col).
+template <class PointAt>
+OrganizedCloud grid_cloud(int width, int height, PointAt point_at) {
+  OrganizedCloud c;
+  c.width = width;
+  c.height = height;
+  c.points_mm.resize(static_cast<size_t>(width * height));
+  for (int r = 0; r < height; ++r)
+    for (int col = 0; col < width; ++col) c.at(r, col) = point_at(r, col);
+  return c;
+}
+
 // A 4 mm grid cloud (z up) of a 300 x 200 face at z = 120, its long side at `yaw` from x, centred
 // at (12, -7), over a floor at z = 0; an empty edge map (the height step splits the regions).
 OrganizedCloud face_over_floor(double yaw) {
-  OrganizedCloud c;
-  c.width = 161;
-  c.height = 141;
-  c.points_mm.resize(static_cast<size_t>(c.width * c.height));
   const Vec2 centre(12.0, -7.0), u(std::cos(yaw), std::sin(yaw)), v(-u.y(), u.x());
-  for (int r = 0; r < c.height; ++r)
-    for (int col = 0; col < c.width; ++col) {
-      const Vec2 p(-320.0 + 4.0 * col, -280.0 + 4.0 * r);
-      const Vec2 d = p - centre;
-      const bool on = std::abs(d.dot(u)) <= 150.0 && std::abs(d.dot(v)) <= 100.0;
-      c.at(r, col) = Vec3(p.x(), p.y(), on ? 120.0 : 0.0);
-    }
-  return c;
+  return grid_cloud(161, 141, [&](int r, int col) {
+    const Vec2 p(-320.0 + 4.0 * col, -280.0 + 4.0 * r);
+    const Vec2 d = p - centre;
+    const bool on = std::abs(d.dot(u)) <= 150.0 && std::abs(d.dot(v)) <= 100.0;
+    return Vec3(p.x(), p.y(), on ? 120.0 : 0.0);
+  });
 }
 
 EdgeMap no_edges(const OrganizedCloud& c) {
@@ -57,16 +63,11 @@ TEST(FaceRegions, MeasuresARotatedFaceInItsPlane) {
 
 TEST(FaceRegions, SteepAndSmallRegionsAreNoFaces) {
   // A wall (steep plane) and a patch below min_pixels give no region; the floor does.
-  OrganizedCloud c;
-  c.width = 60;
-  c.height = 60;
-  c.points_mm.resize(3600);
-  for (int r = 0; r < 60; ++r)
-    for (int col = 0; col < 60; ++col) {
-      const double x = 5.0 * col, y = 5.0 * r;
-      // Left half: a 60 deg slope (rises 8.7 mm per 5 mm step); right half: level floor.
-      c.at(r, col) = col < 30 ? Vec3(x, y, 500.0 + 1.732 * x) : Vec3(x, y, 0.0);
-    }
+  OrganizedCloud c = grid_cloud(60, 60, [](int r, int col) {
+    const double x = 5.0 * col, y = 5.0 * r;
+    // Left half: a 60 deg slope (rises 8.7 mm per 5 mm step); right half: level floor.
+    return col < 30 ? Vec3(x, y, 500.0 + 1.732 * x) : Vec3(x, y, 0.0);
+  });
   c.at(10, 45) = Vec3(225.0, 50.0, 300.0);  // a one-pixel spike: too small to be a face
   FaceRegionConfig cfg;
   cfg.max_step_mm = 10.0;
@@ -78,12 +79,8 @@ TEST(FaceRegions, SteepAndSmallRegionsAreNoFaces) {
 
 TEST(FaceRegions, EdgePixelsBoundRegions) {
   // A level plane cut by a line of edge pixels is two regions.
-  OrganizedCloud c;
-  c.width = 40;
-  c.height = 30;
-  c.points_mm.resize(1200);
-  for (int r = 0; r < 30; ++r)
-    for (int col = 0; col < 40; ++col) c.at(r, col) = Vec3(10.0 * col, 10.0 * r, 50.0);
+  const OrganizedCloud c =
+      grid_cloud(40, 30, [](int r, int col) { return Vec3(10.0 * col, 10.0 * r, 50.0); });
   EdgeMap e = no_edges(c);
   for (int r = 0; r < 30; ++r) e.flags[static_cast<size_t>(r * 40 + 20)] = kRowJump;
   const FaceRegionResult r = find_face_regions(c, e, FaceRegionConfig{});
