@@ -5,6 +5,9 @@
 #include <cmath>
 #include <limits>
 #include <optional>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace depal::algo {
 
@@ -59,12 +62,161 @@ bool outside_prediction(const LineAxis& a, double w, const Vec2& p, double var, 
   return across * across * a.lmax * w > k2 * var * (vv * a.lmax * (w + 1.0) + w * along * along);
 }
 
-/// Grows the side of segment s from its corner end (its last point when from_last): a point
-/// joins while it lies within the prediction interval (local_sigmas) of the line through the
-/// points before it; two misses in a row on the same side of the line (a step to another face,
-/// not noise) end the side. Seeds at every point within max_end_gap_mm of the end (the first
-/// ones may lie on the other face, across the corner); the longest side wins. The incidence
-/// comes from the segment's line: a seed of three close points has no reliable direction.
+/// Points tested per round of a local side's growth (see grow_side), two per SSE2 register.
+constexpr int kLanes = 4;
+
+/// Bit j: lane j (see test_lanes).
+struct LaneTests {
+  unsigned outside = 0, exact = 0;
+};
+
+#if defined(__SSE2__)
+/// One round of a local side's growth: the prediction tests of up to kLanes points q_0..q_{L-1}
+/// (L = count; the rest repeat q_{L-1} and are ignored), lane j against the fit through m's
+/// points and q_0..q_{j-1}, as if all of them joined. Each lane repeats the arithmetic of
+/// LineMoments::add, LineMoments::axis, LineAxis::of_scatter, orthogonal_var and
+/// outside_prediction operation by operation (SSE2 is IEEE double, and without FMA nothing is
+/// contracted), so its decision is bit for bit that of grow_serial, while the lanes' divisions
+/// and square roots run two at a time and side by side instead of each waiting for the previous
+/// point's fit. `exact` is clear for a lane whose fit is degenerate (axis() nullopt, or
+/// of_scatter's fallback axis): grow_serial decides those.
+LaneTests test_lanes(const LineMoments& m, const std::array<const Vec2*, kLanes>& q, int count,
+                     const Vec2& normal, const CornerConfig& cfg) {
+  // The moments before each lane's point: LineMoments::add with weight 1.
+  std::array<double, kLanes> w{}, sx{}, sy{}, sxx{}, sxy{}, syy{}, px{}, py{};
+  double cw = m.w, csx = m.sx, csy = m.sy, csxx = m.sxx, csxy = m.sxy, csyy = m.syy;
+  for (size_t j = 0; j < kLanes; ++j) {
+    const Vec2& p = *q[std::min(j, static_cast<size_t>(count - 1))];
+    w[j] = cw, sx[j] = csx, sy[j] = csy, sxx[j] = csxx, sxy[j] = csxy, syy[j] = csyy;
+    px[j] = p.x(), py[j] = p.y();
+    const double dx = p.x() - m.ref.x(), dy = p.y() - m.ref.y();
+    cw += 1.0, csx += dx, csy += dy, csxx += dx * dx, csxy += dx * dy, csyy += dy * dy;
+  }
+  const double s2 = cfg.range_sigma_mm * cfg.range_sigma_mm,
+               f2 = cfg.local_floor_mm * cfg.local_floor_mm,
+               k2 = cfg.local_sigmas * cfg.local_sigmas;
+  LaneTests out;
+  for (size_t h = 0; h < kLanes; h += 2) {
+    const auto pair = [&](const std::array<double, kLanes>& v) {
+      return _mm_set_pd(v[h + 1], v[h]);
+    };
+    const auto scalar = [](double v) { return _mm_set1_pd(v); };
+    const __m128d W = pair(w), SX = pair(sx), SY = pair(sy), SXX = pair(sxx), SXY = pair(sxy),
+                  SYY = pair(syy), PX = pair(px), PY = pair(py);
+    // LineMoments::axis
+    const __m128d mx = _mm_div_pd(SX, W), my = _mm_div_pd(SY, W);
+    const __m128d wmx = _mm_mul_pd(W, mx), wmy = _mm_mul_pd(W, my);
+    const __m128d cxx = _mm_sub_pd(SXX, _mm_mul_pd(wmx, mx)),
+                  cxy = _mm_sub_pd(SXY, _mm_mul_pd(wmx, my)),
+                  cyy = _mm_sub_pd(SYY, _mm_mul_pd(wmy, my));
+    const __m128d tr = _mm_add_pd(cxx, cyy);
+    // LineAxis::of_scatter
+    const __m128d det = _mm_sub_pd(_mm_mul_pd(cxx, cyy), _mm_mul_pd(cxy, cxy));
+    const __m128d disc = _mm_sqrt_pd(
+        _mm_max_pd(_mm_sub_pd(_mm_mul_pd(tr, tr), _mm_mul_pd(scalar(4.0), det)), scalar(0.0)));
+    const __m128d lmax = _mm_mul_pd(scalar(0.5), _mm_add_pd(tr, disc));
+    const __m128d v1x = _mm_sub_pd(lmax, cyy), v2y = _mm_sub_pd(lmax, cxx);
+    const __m128d cxy2 = _mm_mul_pd(cxy, cxy);
+    const __m128d n1 = _mm_add_pd(_mm_mul_pd(v1x, v1x), cxy2),
+                  n2 = _mm_add_pd(cxy2, _mm_mul_pd(v2y, v2y));
+    const __m128d first = _mm_cmpge_pd(n1, n2);
+    const auto select = [&](__m128d a, __m128d b) {
+      return _mm_or_pd(_mm_and_pd(first, a), _mm_andnot_pd(first, b));
+    };
+    const __m128d ax = select(v1x, cxy), ay = select(cxy, v2y), vv = select(n1, n2);
+    const __m128d exact =
+        _mm_and_pd(_mm_and_pd(_mm_cmpgt_pd(tr, _mm_mul_pd(scalar(1e-12), _mm_add_pd(SXX, SYY))),
+                              _mm_cmpgt_pd(tr, scalar(1e-18))),
+                   _mm_cmpgt_pd(vv, scalar(1e-300)));
+    // outside_prediction, with the centroid ref + (mx, my)
+    const __m128d qx = _mm_sub_pd(PX, _mm_add_pd(scalar(m.ref.x()), mx)),
+                  qy = _mm_sub_pd(PY, _mm_add_pd(scalar(m.ref.y()), my));
+    const __m128d along = _mm_add_pd(_mm_mul_pd(ax, qx), _mm_mul_pd(ay, qy)),
+                  across = _mm_sub_pd(_mm_mul_pd(ax, qy), _mm_mul_pd(ay, qx));
+    // orthogonal_var
+    const __m128d np =
+        _mm_add_pd(_mm_mul_pd(scalar(normal.x()), PX), _mm_mul_pd(scalar(normal.y()), PY));
+    const __m128d pp = _mm_add_pd(_mm_mul_pd(PX, PX), _mm_mul_pd(PY, PY));
+    const __m128d var =
+        _mm_add_pd(_mm_mul_pd(scalar(s2), _mm_div_pd(_mm_mul_pd(np, np), pp)), scalar(f2));
+    const __m128d lhs = _mm_mul_pd(_mm_mul_pd(_mm_mul_pd(across, across), lmax), W);
+    const __m128d rhs =
+        _mm_mul_pd(_mm_mul_pd(scalar(k2), var),
+                   _mm_add_pd(_mm_mul_pd(_mm_mul_pd(vv, lmax), _mm_add_pd(W, scalar(1.0))),
+                              _mm_mul_pd(_mm_mul_pd(W, along), along)));
+    out.outside |= static_cast<unsigned>(_mm_movemask_pd(_mm_cmpgt_pd(lhs, rhs))) << h;
+    out.exact |= static_cast<unsigned>(_mm_movemask_pd(exact)) << h;
+  }
+  return out;
+}
+#endif
+
+/// The growth of a local side over the points at(k), k = from..n-1 (scan order away from the
+/// corner), from the seed moments m, one point at a time: a point joins while it lies within the
+/// prediction interval (local_sigmas) of the line through the points before it; two misses in a
+/// row on the same side of the line end the side. `line_m` holds the moments whose line tells a
+/// miss's side (the seed's at first; the fit's at a miss, unless it is degenerate). Returns the
+/// last accepted k (seed_last when none joined). This defines the growth; grow_side is the same
+/// computed kLanes points at a time.
+template <class At>
+int grow_serial(const At& at, int from, int n, int seed_last, const Vec2& normal,
+                const CornerConfig& cfg, LineMoments& m, LineMoments& line_m) {
+  const double k2 = cfg.local_sigmas * cfg.local_sigmas;
+  int far_k = seed_last, last_miss = 0;  // sign of the previous point's miss, 0 when it joined
+  LineAxis fit = *m.axis();  // the fit so far, as its axis: its line is only needed on a miss
+  for (int k = from; k < n; ++k) {
+    if (outside_prediction(fit, m.w, at(k), orthogonal_var(cfg, normal, at(k)), k2)) {
+      if (m.axis()) line_m = m;
+      const int sign = line_m.line()->signed_distance(at(k)) > 0.0 ? 1 : -1;
+      if (sign == last_miss) break;
+      last_miss = sign;
+      continue;
+    }
+    last_miss = 0;
+    m.add(at(k));
+    far_k = k;
+    if (const auto next = m.axis()) fit = *next;
+  }
+  return far_k;
+}
+
+#if defined(__SSE2__)
+/// grow_serial, kLanes points per round (test_lanes): the same decisions, so the same side.
+/// nullopt (m and line_m then undefined) when a lane's fit is degenerate: grow_serial's stale
+/// fit is not reproduced lane by lane.
+template <class At>
+std::optional<int> grow_side(const At& at, int from, int n, int seed_last, const Vec2& normal,
+                             const CornerConfig& cfg, LineMoments& m, LineMoments& line_m) {
+  int far_k = seed_last, last_miss = 0;
+  for (int k = from; k < n;) {
+    const int count = std::min(kLanes, n - k);
+    std::array<const Vec2*, kLanes> q{};
+    for (int j = 0; j < count; ++j) q[static_cast<size_t>(j)] = &at(k + j);
+    const LaneTests t = test_lanes(m, q, count, normal, cfg);
+    int j = 0;
+    for (; j < count; ++j) {
+      if (!(t.exact >> j & 1u)) return std::nullopt;
+      if (t.outside >> j & 1u) break;
+      m.add(at(k + j));
+      far_k = k + j;
+      last_miss = 0;
+    }
+    if (j < count) {  // a miss at k + j; the lanes after it assumed it joined
+      line_m = m;
+      const int sign = line_m.line()->signed_distance(at(k + j)) > 0.0 ? 1 : -1;
+      if (sign == last_miss) break;
+      last_miss = sign;
+    }
+    k += std::min(j + 1, count);
+  }
+  return far_k;
+}
+#endif
+
+/// Grows the side of segment s from its corner end (its last point when from_last): see
+/// grow_side. Seeds at every point within max_end_gap_mm of the end (the first ones may lie on
+/// the other face, across the corner); the longest side wins. The incidence comes from the
+/// segment's line: a seed of three close points has no reliable direction.
 std::optional<LocalSide> local_side(std::span<const Vec2> points, const ScanLineSegment& s,
                                     bool from_last, const CornerConfig& cfg) {
   const int n = s.last - s.first + 1;
@@ -82,49 +234,42 @@ std::optional<LocalSide> local_side(std::span<const Vec2> points, const ScanLine
     if (best && best->far_index == index(n - 1)) break;
     // Seed: the first three points from `start`.
     LineMoments m{at(std::min(start, n - 1))};
-    int k = start, seeded = 0, far_k = start;
+    int k = start, seeded = 0;
     for (; k < n && seeded < 3; ++k) {
       m.add(at(k));
-      far_k = k;
       ++seeded;
     }
     if (seeded < 3) break;
-    auto line = m.line();
-    if (!line) continue;
+    const auto seed_line = m.line();
+    if (!seed_line) continue;
     // The seed itself must be one line within the noise.
     bool ok = true;
     for (int j = start; j < k; ++j) {
-      const double d = line->signed_distance(at(j));
+      const double d = seed_line->signed_distance(at(j));
       ok &= d * d <= k2 * orthogonal_var(cfg, s.line.normal, at(j));
     }
     if (!ok) continue;
-    int last_miss = 0;  // sign of the previous point's miss, 0 when it joined
-    // The fit through the points so far, as its axis: its line is only needed on a miss.
-    LineAxis fit = *m.axis();
-    for (; k < n; ++k) {
-      if (outside_prediction(fit, m.w, at(k), orthogonal_var(cfg, s.line.normal, at(k)), k2)) {
-        if (const auto current = m.line()) line = current;
-        const int sign = line->signed_distance(at(k)) > 0.0 ? 1 : -1;
-        if (sign == last_miss) break;
-        last_miss = sign;
-        continue;
-      }
-      last_miss = 0;
-      m.add(at(k));
-      far_k = k;
-      if (const auto next = m.axis()) fit = *next;
+    LineMoments grown = m, line_m = m;
+    std::optional<int> far_k;
+#if defined(__SSE2__)
+    far_k = grow_side(at, k, n, k - 1, s.line.normal, cfg, grown, line_m);
+#endif
+    if (!far_k) {
+      grown = line_m = m;
+      far_k = grow_serial(at, k, n, k - 1, s.line.normal, cfg, grown, line_m);
     }
-    if (const auto current = m.line()) line = current;
+    m = grown;
+    const auto fitted = m.line();  // nullopt only for a degenerate fit: the last line then
     LocalSide out;
-    out.line = *line;
+    out.line = fitted ? *fitted : *line_m.line();
     out.count = static_cast<int>(m.w);
     out.mean = m.ref + Vec2(m.sx, m.sy) / m.w;
     out.scatter = centred_scatter(m);
     out.near = at(start);
-    out.far = at(far_k);
+    out.far = at(*far_k);
     out.near_index = index(start);
-    out.far_index = index(far_k);
-    out.sigma2 = orthogonal_var(cfg, line->normal, out.mean);
+    out.far_index = index(*far_k);
+    out.sigma2 = orthogonal_var(cfg, out.line.normal, out.mean);
     if (!best || out.count > best->count) best = out;
   }
   return best;
