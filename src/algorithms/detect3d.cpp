@@ -49,8 +49,11 @@ Detect3dConfig Detect3dConfig::camera() {
   // A camera pixel samples its centre only: a narrow joint between touching boxes is not seen,
   // so a seam line crossed cleanly proves nothing.
   c.recognition.seam_min_crossings = 0;
-  // Not measured on camera clouds yet (their noise needs other region settings).
-  c.face_regions = false;
+  // Face regions (the second hypothesis source) as on the sweep: the region settings (15 mm
+  // between 4-neighbours, plane rms <= 8 mm) hold at the camera's noise (2 m: 12.7 mm disparity
+  // steps, so neighbours of one face differ by 0 or one step; plane rms ~5.4 mm); the image tests
+  // at the camera's noise decide as for the vertex hypotheses.
+  c.face_regions = true;
   // Between a face and the surface below it lies the box's own side face, seen obliquely or
   // (grazing) not at all.
   c.recognition.evidence.side_descent_px = 40;

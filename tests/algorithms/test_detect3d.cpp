@@ -258,15 +258,13 @@ TEST(Detect3d, TwoTouchingTraysAreNeverOneCarton) {
   }
 }
 
-TEST(Detect3d, AFaceRegionAloneFindsABoxWithGraspAccuracy) {
-  // No vertices at all (as when a face's edges give no lines): the face region of a lone tray
-  // gives the hypothesis, verified and refined by the same image tests.
+// A lone upright tray recognised from the face regions of `cloud` alone (no vertices), verified
+// and refined by the same image tests, with grasp accuracy.
+void expect_tray_from_its_face_region_alone(const OrganizedCloud& cloud,
+                                            const Detect3dConfig& config,
+                                            const sim::SceneBox& tray) {
   const auto db = build_model_database(models());
-  sim::Scene s;
-  s.pallet.size_mm = Vec2(1500, 700);
-  s.boxes = {box_at(1, Vec3(-143, 61, 60), 33.0)};
-  const Detect3dConfig config = sweep_config();
-  const Detect3dResult f = detect_features(sweep(s), config);
+  const Detect3dResult f = detect_features(cloud, config);
   const FaceRegionResult regions = find_face_regions(f.cloud_detect, f.edges, config.regions);
   const SensorRays rays = config.rays_cloud.transformed(f.T_detect_cloud);
   const RecognitionResult r =
@@ -276,9 +274,32 @@ TEST(Detect3d, AFaceRegionAloneFindsABoxWithGraspAccuracy) {
   EXPECT_EQ(db.models[static_cast<size_t>(d.model)].model.name, "tray");
   EXPECT_EQ(d.vertex, -1);
   EXPECT_GT(r.region_hypotheses, 0);
-  EXPECT_LT((d.grasp_position - Vec3(-143, 61, 120)).norm(), 5.0);
+  const Vec3 top = tray.box.T_world_box.translation() + Vec3(0, 0, 0.5 * tray.box.size_mm.z());
+  EXPECT_LT((d.grasp_position - top).norm(), 5.0);
   EXPECT_LT(rad2deg(std::acos(std::min(1.0, d.grasp_normal.dot(Vec3::UnitZ())))), 1.0);
-  EXPECT_LT(yaw_error_deg(d.box, s.boxes[0].box), 1.0);
+  EXPECT_LT(yaw_error_deg(d.box, tray.box), 1.0);
+}
+
+TEST(Detect3d, AFaceRegionAloneFindsABoxWithGraspAccuracy) {
+  // No vertices at all (as when a face's edges give no lines): the face region of a lone tray
+  // gives the hypothesis.
+  sim::Scene s;
+  s.pallet.size_mm = Vec2(1500, 700);
+  s.boxes = {box_at(1, Vec3(-143, 61, 60), 33.0)};
+  expect_tray_from_its_face_region_alone(sweep(s), sweep_config(), s.boxes[0]);
+}
+
+TEST(Detect3d, AFaceRegionAloneFindsABoxSeenByTheCamera) {
+  // The same on the simulated Kinect 2 m above the pallet centre (the camera preset, face
+  // regions on, at its range-dependent noise): a tray off the optical axis.
+  const sim::CameraSensor camera{sim::CameraConfig{}};
+  Detect3dConfig config = Detect3dConfig::camera();
+  ASSERT_TRUE(config.face_regions);
+  config.rays_cloud = SensorRays::central(camera.config().T_world_camera.translation());
+  sim::Scene s;
+  s.pallet.size_mm = Vec2(1500, 700);
+  s.boxes = {box_at(1, Vec3(-380, 90, 60), 21.0)};
+  expect_tray_from_its_face_region_alone(camera.capture(s).cloud, config, s.boxes[0]);
 }
 
 TEST(Detect3d, ACartonOnAHiddenTrayIsOneBoxWhenItsMiddleIsSeenWhole) {

@@ -186,21 +186,42 @@ TEST(LabelBoundaryRealData, MosdVerticesNearObjectBoundaries) {
   EXPECT_GE(total.fraction(), 0.5);
 }
 
-// The Kinect frames (a static scene) run through every stage with stable vertex counts.
+// The Kinect frames (a static scene) run through every stage with stable vertex counts, and
+// the vertices are where the other frames see them: of each frame's vertices, at least half
+// have one within 40 mm in each other frame (measured: 6 / 7, 6 / 7, 5 / 8, 5 / 8, 7 / 7,
+// 6 / 7; the others come and go between frames; at ~1.3 m the disparity step is ~5 mm and the
+// frames' depths differ by 3-8 mm in the median, so 40 mm is a few steps of extrapolated line
+// ends). Each frame's support plane gives its own detection frame, so the positions are
+// compared in the cloud frame.
 TEST(LabelBoundaryRealData, KinectFramesRunThroughTheStagesStably) {
   DEPAL_REQUIRE_SHARED_DATA(dir, "kinect_frames");
   const auto files = pcds_in(dir);
   ASSERT_EQ(files.size(), 3u);
   std::vector<int> counts;
+  std::vector<std::vector<Vec3>> corners_cloud;
   for (const auto& f : files) {
     const auto r = features_of(io::read_pcd(f.string()));
     EXPECT_GT(r.jump_pixels + r.crease_pixels, 1000) << f;
     EXPECT_GE(r.lines.size(), 5u) << f;
     counts.push_back(static_cast<int>(r.vertices.size()));
+    corners_cloud.emplace_back();
+    for (const algo::SceneVertex& v : r.vertices)
+      corners_cloud.back().push_back(r.T_detect_cloud.inverse() * v.position);
   }
   const auto [lo, hi] = std::minmax_element(counts.begin(), counts.end());
   EXPECT_GE(*lo, 3);
   EXPECT_LE(*hi - *lo, 2);
+  for (size_t i = 0; i < corners_cloud.size(); ++i)
+    for (size_t j = 0; j < corners_cloud.size(); ++j) {
+      if (i == j) continue;
+      int seen = 0;
+      for (const Vec3& p : corners_cloud[i])
+        seen += std::any_of(corners_cloud[j].begin(), corners_cloud[j].end(),
+                            [&](const Vec3& q) { return (p - q).norm() <= 40.0; });
+      std::cout << files[i].filename().string() << ": " << seen << " of " << corners_cloud[i].size()
+                << " vertices within 40 mm of one in " << files[j].filename().string() << "\n";
+      EXPECT_GE(2 * seen, static_cast<int>(corners_cloud[i].size())) << i << " in " << j;
+    }
 }
 
 }  // namespace
