@@ -1,8 +1,9 @@
 // 3D detection speed (paper 000 pipeline) on a 151 x 401 LMS sweep of a jumbled pile and a
 // 640 x 480 depth-camera cloud of the same kind of scene, with the per-stage times as counters
 // (wall milliseconds, mean over the iterations; the edge stage scans rows and columns on two
-// threads, so edges_rows_ms and edges_cols_ms overlap). The CPU column is the process CPU time
-// (both threads), the Time column the wall time.
+// threads, so edges_rows_ms and edges_cols_ms overlap, and recognition measures image tests ahead
+// on a second thread). The CPU column is the process CPU time (both threads), the Time column the
+// wall time (UseRealTime: what a robot waits for; iterations are also chosen by it).
 
 #include <benchmark/benchmark.h>
 
@@ -51,11 +52,17 @@ void run(benchmark::State& state, sim::SensorKind sensor) {
 void BM_Detect3d_Sweep151x401(benchmark::State& state) {
   run(state, sim::SensorKind::sweep);
 }
-BENCHMARK(BM_Detect3d_Sweep151x401)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
+BENCHMARK(BM_Detect3d_Sweep151x401)
+    ->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime()
+    ->UseRealTime();
 
 void BM_Detect3d_Camera640x480(benchmark::State& state) {
   run(state, sim::SensorKind::camera);
 }
-BENCHMARK(BM_Detect3d_Camera640x480)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
+BENCHMARK(BM_Detect3d_Camera640x480)
+    ->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime()
+    ->UseRealTime();
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "depal/algorithms/evidence_prefetch.hpp"
 #include "depal/geometry/pose.hpp"
 
 namespace depal::algo {
@@ -140,15 +141,39 @@ class Recogniser {
         out_(out) {}
 
   void run() {
-    std::vector<int> order(vertices_.size());
-    std::iota(order.begin(), order.end(), 0);
-    std::stable_sort(order.begin(), order.end(),
+    order_.resize(vertices_.size());
+    std::iota(order_.begin(), order_.end(), 0);
+    std::stable_sort(order_.begin(), order_.end(),
                      [&](int a, int b) { return vertex(a).position.z() > vertex(b).position.z(); });
     used_.assign(vertices_.size(), 0);
-    for (int vi : order) {
-      if (used_[static_cast<size_t>(vi)]) continue;
+    loose_ = config_.evidence;
+    loose_.side_outward_mm += config_.hypothesis_slack_mm;
+    loose_.side_band_mm += config_.hypothesis_slack_mm;
+    loose_.riser_beyond_mm += config_.hypothesis_slack_mm;
+    EvidencePrefetch prefetch(cloud_, rays_, loose_, predicted_tests(),
+                              static_cast<int>(vertices_.size()), config_.parallel);
+    prefetch_ = &prefetch;
+    const bool completed = each_vertex_hypothesis(
+        true, [&](int vi, const SceneVertex& v, int l) { return try_hypothesis(vi, v, l); });
+    if (completed) run_regions();
+    out_.tests_measured_ahead = prefetch.measured_ahead();
+    prefetch_ = nullptr;
+  }
+
+ private:
+  const SceneVertex& vertex(int i) const { return vertices_[static_cast<size_t>(i)]; }
+
+  // Calls f(vi, v, l) for every scene vertex (highest first), LFS and, for steep faces, both
+  // orders of the vertex's edges, until f returns true (verified) for the vertex. With
+  // skip_used, vertices used by verified boxes are passed over. False when the test budget ran
+  // out.
+  template <class F>
+  bool each_vertex_hypothesis(bool skip_used, F&& f) {
+    auto used = [&](int vi) { return skip_used && used_[static_cast<size_t>(vi)]; };
+    for (int vi : order_) {
+      if (used(vi)) continue;
       adjacent(vi);
-      for (size_t l = 0; l < db_.lfs.size() && !used_[static_cast<size_t>(vi)]; ++l) {
+      for (size_t l = 0; l < db_.lfs.size() && !used(vi); ++l) {
         SceneVertex v = vertex(vi);
         // A steep face leaves the order of the edges (which side the box is on) open.
         const bool steep = std::abs(v.dir1.cross(v.dir2).normalized().z()) < 0.5;
@@ -157,16 +182,28 @@ class Recogniser {
             std::swap(v.dir1, v.dir2);
             std::swap(v.length1_mm, v.length2_mm);
           }
-          if (try_hypothesis(vi, v, static_cast<int>(l))) break;
-          if (out_.budget_exhausted) return;
+          if (f(vi, v, static_cast<int>(l))) break;
+          if (out_.budget_exhausted) return false;
         }
       }
     }
-    run_regions();
+    return true;
   }
 
- private:
-  const SceneVertex& vertex(int i) const { return vertices_[static_cast<size_t>(i)]; }
+  // The first image tests that run() will ask for if no hypothesis is verified (a verified box
+  // only drops later ones): every vertex hypothesis that passes the paper's gate, then every
+  // face region's hypotheses.
+  std::vector<EvidencePrefetch::Request> predicted_tests() {
+    std::vector<EvidencePrefetch::Request> out;
+    each_vertex_hypothesis(false, [&](int vi, const SceneVertex& v, int l) {
+      if (const auto f = form(v, l); f && !gated()) out.push_back({f->box, v.pixel, vi});
+      return false;
+    });
+    for (const FaceRegion& region : regions_)
+      for (const RegionHypothesis& h : hypotheses_from_region(region, db_, config_.regions))
+        out.push_back({h.box, region.seed_pixel, -1});
+    return out;
+  }
 
   void adjacent(int vi) {
     adjacent_.clear();
@@ -179,11 +216,18 @@ class Recogniser {
 
   void reject(Rejection r) { ++out_.rejections[static_cast<size_t>(r)]; }
 
-  bool try_hypothesis(int vi, const SceneVertex& v, int l) {
+  struct Formed {
+    int model;
+    BoxKind kind;
+    OrientedBox box;
+  };
+
+  // The hypothesis of vertex v (adjacent_ holds its adjacent vertices) and LFS l, and its
+  // compatible vertices (compatible_).
+  std::optional<Formed> form(const SceneVertex& v, int l) {
     const LocalFeatureSet& lfs = db_.lfs[static_cast<size_t>(l)];
     const auto hyp = make_hypothesis(v, db_, l);
-    if (!hyp) return false;
-    ++out_.hypotheses;
+    if (!hyp) return std::nullopt;
     const Mat3 R = hyp->T_scene_model.linear();
     const Vec3 t = hyp->T_scene_model.translation();
     const ModelEntry& model = db_.models[static_cast<size_t>(lfs.model)];
@@ -207,10 +251,6 @@ class Recogniser {
         continue;
       compatible_.push_back({a, corner});
     }
-    if (compatible_.empty() && config_.paper_vertex_gate) {
-      reject(Rejection::kNoCompatibleVertex);
-      return false;
-    }
     BoxKind kind = BoxKind::kSurface;
     for (size_t i = 0; i < compatible_.size(); ++i)
       for (size_t j = i + 1; j < compatible_.size(); ++j) {
@@ -221,7 +261,21 @@ class Recogniser {
     OrientedBox box;
     box.T_world_box = hyp->T_scene_model;
     box.size_mm = model.model.size_mm;
-    return verify(vi, l, lfs.model, kind, box, v.pixel);
+    return Formed{lfs.model, kind, box};
+  }
+
+  // The paper's gate refuses a hypothesis without compatible vertices (after form()).
+  bool gated() const { return compatible_.empty() && config_.paper_vertex_gate; }
+
+  bool try_hypothesis(int vi, const SceneVertex& v, int l) {
+    const auto f = form(v, l);
+    if (!f) return false;
+    ++out_.hypotheses;
+    if (gated()) {
+      reject(Rejection::kNoCompatibleVertex);
+      return false;
+    }
+    return verify(vi, l, f->model, f->kind, f->box, v.pixel);
   }
 
   // Hypotheses from the planar face regions that no verified box explains yet (their centre
@@ -258,12 +312,9 @@ class Recogniser {
     rec.lfs = l;
     rec.model = model;
     rec.hypothesis = box;
-    // The unrefined pose is only as good as one vertex: its sides are searched more widely.
-    EvidenceConfig loose = config_.evidence;
-    loose.side_outward_mm += config_.hypothesis_slack_mm;
-    loose.side_band_mm += config_.hypothesis_slack_mm;
-    loose.riser_beyond_mm += config_.hypothesis_slack_mm;
-    BoxEvidence ev = measure_box(cloud_, box, seed_pixel, rays_, loose, ws_);
+    // The unrefined pose is only as good as one vertex: its sides are searched more widely
+    // (loose_); measured ahead on the second thread when predicted.
+    BoxEvidence ev = prefetch_->measure(box, seed_pixel, ws_);
     note(rec, box, ev);
     // A face region has no vertex behind it: its sides must be backed more fully.
     const double min_side = vi >= 0 ? config_.min_side_support : config_.region_min_side_support;
@@ -455,8 +506,8 @@ class Recogniser {
     d.plane_rms_mm = ev.face_plane ? ev.face_plane->rms : 0.0;
     d.min_side_support = ev.min_side_support();
     out_.boxes.push_back(d);
-    if (vi >= 0) used_[static_cast<size_t>(vi)] = 1;
-    for (const Compatible& c : compatible_) used_[static_cast<size_t>(c.vertex)] = 1;
+    if (vi >= 0) use(vi);
+    for (const Compatible& c : compatible_) use(c.vertex);
     // Vertices at the verified box's corners with edges along its edges belong to it (a close
     // neighbour's corner vertex, its edges pointing away from this box, stays in the list).
     const auto corners = box.corners_world();
@@ -467,7 +518,13 @@ class Recogniser {
         if ((vertices_[j].position - corners[static_cast<size_t>(k)]).norm() <
                 config_.vertex_distance_mm &&
             edges_match(Rt * vertices_[j].dir1, Rt * vertices_[j].dir2, k, edge_cos))
-          used_[j] = 1;
+          use(static_cast<int>(j));
+  }
+
+  // Vertex j belongs to a verified box: it generates no more hypotheses.
+  void use(int j) {
+    used_[static_cast<size_t>(j)] = 1;
+    prefetch_->skip_vertex(j);
   }
 
   const OrganizedCloud& cloud_;
@@ -477,7 +534,10 @@ class Recogniser {
   const SensorRays& rays_;
   const RecognitionConfig& config_;
   RecognitionResult& out_;
+  std::vector<int> order_;  // vertex indices, highest first
   std::vector<char> used_;
+  EvidenceConfig loose_;  // the evidence config of unrefined hypotheses
+  EvidencePrefetch* prefetch_ = nullptr;
   std::vector<int> adjacent_;
   std::vector<Compatible> compatible_;
   EvidenceWorkspace ws_;

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "depal/algorithms/box_evidence.hpp"
+#include "support/evidence_expect.hpp"
 
 namespace depal::algo {
 namespace {
@@ -158,25 +159,7 @@ TEST(BoxEvidence, MeasureBoxOnTheTrueBox) {
   EXPECT_EQ(high.contradictions, 35 * 15);  // within the box shrunk by the 15 mm margin
 }
 
-void expect_same_evidence(const BoxEvidence& a, const BoxEvidence& b) {
-  EXPECT_EQ(a.seeded, b.seeded);
-  EXPECT_EQ(a.region_pixels, b.region_pixels);
-  EXPECT_EQ(a.support, b.support);
-  EXPECT_EQ(a.contradictions, b.contradictions);
-  EXPECT_EQ(a.on_top, b.on_top);
-  EXPECT_EQ(a.face_points, b.face_points);
-  EXPECT_EQ(a.coverage, b.coverage);
-  EXPECT_EQ(a.side_support, b.side_support);
-  EXPECT_EQ(a.row_min, b.row_min);
-  EXPECT_EQ(a.row_max, b.row_max);
-  EXPECT_EQ(a.col_min, b.col_min);
-  EXPECT_EQ(a.col_max, b.col_max);
-  ASSERT_EQ(a.face_plane.has_value(), b.face_plane.has_value());
-  if (a.face_plane) {
-    EXPECT_EQ(a.face_plane->rms, b.face_plane->rms);
-  }
-  for (size_t sd = 0; sd < 4; ++sd) EXPECT_EQ(a.side_points[sd], b.side_points[sd]) << sd;
-}
+using test::expect_same_evidence;
 
 TEST(BoxEvidence, AReusedWorkspaceGivesTheSameEvidenceAsAFreshOne) {
   // First a box whose grasp face is the floor just beyond the face's +x side, then the true box

@@ -67,7 +67,10 @@ struct RecognitionConfig {
   double max_refine_rotation_deg = 10.0;
   double overlap_margin_mm = 10.0;  ///< verified boxes shrunk by this may not overlap
   int max_evidence_tests = 400;     ///< time bound: image tests per cloud
-  RegionHypothesisConfig regions;   ///< face regions -> hypotheses
+  /// Measure the first image tests of later hypotheses on a second thread while the current one
+  /// is decided (evidence_prefetch.hpp; the result is the same).
+  bool parallel = true;
+  RegionHypothesisConfig regions;  ///< face regions -> hypotheses
   /// A face region is explained by a verified box when its centre lies on the box's grasp face
   /// (within this of its plane): it gives no hypotheses.
   double region_explained_mm = 30.0;
@@ -167,6 +170,7 @@ struct RecognitionResult {
   std::array<int, static_cast<size_t>(Rejection::kCount)> rejections{};
   int refused = 0;  ///< hypotheses refused by the image tests (after the paper's gate)
   bool budget_exhausted = false;
+  int tests_measured_ahead = 0;  ///< first image tests measured on the second thread
   double time_us = 0.0;
 };
 

@@ -1,0 +1,120 @@
+#include <gtest/gtest.h>
+
+#include "depal/algorithms/box_hypothesis.hpp"
+#include "depal/algorithms/detect3d.hpp"
+#include "depal/algorithms/evidence_prefetch.hpp"
+#include "depal/sim/eval3d.hpp"
+#include "support/evidence_expect.hpp"
+
+namespace depal::algo {
+namespace {
+
+using test::expect_same_evidence;
+
+struct Scene {
+  sim::Scenario3d s;
+  ModelDatabase db;
+  Detect3dConfig config;
+  Detect3dResult features;
+};
+
+Scene scene(sim::SensorKind sensor, sim::SceneKind kind, std::uint64_t seed) {
+  Scene out{sim::simulate_scenario(kind, sensor, seed), {}, {}, {}};
+  out.db = build_model_database(out.s.models);
+  out.config = sim::detection_config_for(out.s);
+  out.features = detect_features(out.s.cloud, out.config);
+  return out;
+}
+
+TEST(EvidencePrefetch, GivesMeasureBoxsResultWhateverWasPredicted) {
+  // Hypotheses of the first scene vertices: every other one asked for, one never predicted, one
+  // vertex skipped; each answer must equal measure_box's.
+  const Scene sc = scene(sim::SensorKind::sweep, sim::SceneKind::neat, 5);
+  const SensorRays rays = SensorRays::parallel(-Vec3::UnitZ());
+  const EvidenceConfig& config = sc.config.recognition.evidence;
+  std::vector<EvidencePrefetch::Request> requests;
+  const auto& vertices = sc.features.vertices;
+  ASSERT_GE(vertices.size(), 3u);
+  for (int vi = 0; vi < 3; ++vi)
+    for (int l = 0; l < 4; ++l)
+      if (const auto h = make_hypothesis(vertices[static_cast<size_t>(vi)], sc.db, l)) {
+        OrientedBox box;
+        box.T_world_box = h->T_scene_model;
+        box.size_mm = sc.db.models[static_cast<size_t>(sc.db.lfs[static_cast<size_t>(l)].model)]
+                          .model.size_mm;
+        requests.push_back({box, vertices[static_cast<size_t>(vi)].pixel, vi});
+      }
+  ASSERT_GE(requests.size(), 8u);
+  for (const bool parallel : {true, false}) {
+    EvidencePrefetch prefetch(sc.features.cloud_detect, rays, config, requests,
+                              static_cast<int>(vertices.size()), parallel);
+    EvidenceWorkspace ws, fresh;
+    int asked = 0, measured = 0;
+    for (size_t k = 0; k < requests.size(); k += 2) {
+      const auto& r = requests[k];
+      if (r.vertex == 1) {
+        prefetch.skip_vertex(1);
+        continue;
+      }
+      expect_same_evidence(
+          prefetch.measure(r.box, r.seed_pixel, ws),
+          measure_box(sc.features.cloud_detect, r.box, r.seed_pixel, rays, config, fresh));
+      ++asked;
+      ++measured;
+    }
+    // Not predicted: a shifted pose, then a request already passed over.
+    OrientedBox shifted = requests[0].box;
+    shifted.T_world_box.translation().x() += 5.0;
+    for (const OrientedBox& b : {shifted, requests[1].box})
+      expect_same_evidence(
+          prefetch.measure(b, requests[0].seed_pixel, ws),
+          measure_box(sc.features.cloud_detect, b, requests[0].seed_pixel, rays, config, fresh));
+    EXPECT_GT(asked, 2);
+    if (!parallel) {
+      EXPECT_EQ(prefetch.measured_ahead(), 0);
+    }
+    EXPECT_LE(prefetch.measured_ahead(), measured);
+  }
+}
+
+TEST(EvidencePrefetch, RecognitionOnTwoThreadsEqualsTheSerialOne) {
+  // The benchmark scenes (bench_detect.cpp): 5 and 3 boxes among 35 and 188 image tests.
+  for (auto sensor : {sim::SensorKind::sweep, sim::SensorKind::camera}) {
+    const Scene sc = scene(sensor, sim::SceneKind::jumbled, 3);
+    const SensorRays rays = sensor == sim::SensorKind::sweep
+                                ? SensorRays::parallel(-Vec3::UnitZ())
+                                : sc.config.rays_cloud;  // the simulated clouds are z up
+    FaceRegionResult regions;
+    if (sc.config.face_regions)
+      regions = find_face_regions(sc.features.cloud_detect, sc.features.edges, sc.config.regions);
+    RecognitionConfig config = sc.config.recognition;
+    config.parallel = true;
+    const RecognitionResult a = recognise_boxes(sc.features.cloud_detect, sc.features.vertices,
+                                                sc.db, rays, config, regions.regions);
+    config.parallel = false;
+    const RecognitionResult b = recognise_boxes(sc.features.cloud_detect, sc.features.vertices,
+                                                sc.db, rays, config, regions.regions);
+    EXPECT_GT(a.boxes.size(), 0u);
+    EXPECT_GT(a.tests_measured_ahead, 0);
+    EXPECT_EQ(b.tests_measured_ahead, 0);
+    EXPECT_EQ(a.evidence_tests, b.evidence_tests);
+    EXPECT_EQ(a.hypotheses, b.hypotheses);
+    EXPECT_EQ(a.region_hypotheses, b.region_hypotheses);
+    EXPECT_EQ(a.rejections, b.rejections);
+    ASSERT_EQ(a.boxes.size(), b.boxes.size());
+    for (size_t i = 0; i < a.boxes.size(); ++i) {
+      EXPECT_EQ(a.boxes[i].box.T_world_box.matrix(), b.boxes[i].box.T_world_box.matrix());
+      EXPECT_EQ(a.boxes[i].min_side_support, b.boxes[i].min_side_support);
+    }
+    ASSERT_EQ(a.trace.size(), b.trace.size());
+    for (size_t i = 0; i < a.trace.size(); ++i) {
+      EXPECT_EQ(a.trace[i].box.T_world_box.matrix(), b.trace[i].box.T_world_box.matrix());
+      EXPECT_EQ(a.trace[i].rejection, b.trace[i].rejection);
+      EXPECT_EQ(a.trace[i].coverage, b.trace[i].coverage);
+      EXPECT_EQ(a.trace[i].side_support, b.trace[i].side_support);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace depal::algo
