@@ -62,12 +62,24 @@ bool outside_prediction(const LineAxis& a, double w, const Vec2& p, double var, 
   return across * across * a.lmax * w > k2 * var * (vv * a.lmax * (w + 1.0) + w * along * along);
 }
 
+/// Relative margin within which a test evaluated in a cheaper form (squares instead of roots,
+/// a bound instead of an angle) may disagree with its original expression by rounding: such
+/// near ties are decided by the original expression, so the decisions stay the same.
+constexpr double kTie = 1e-9;
+
 /// Points tested per round of a local side's growth (see grow_side), two per SSE2 register.
 constexpr int kLanes = 4;
 
 /// Bit j: lane j (see test_lanes).
 struct LaneTests {
   unsigned outside = 0, exact = 0;
+  /// The point on the positive side of the fit's line (its signed distance > 0). For a miss
+  /// (at least local_sigmas floor sigmas off the line) the sign of the axis' cross product is
+  /// that of Line2::signed_distance: the two differ only by rounding and a positive scale.
+  unsigned positive = 0;
+  /// The moments' sums before lane j's point (j = 0..kLanes), as LineMoments::add makes them:
+  /// after j joined points the growth's moments are state j.
+  std::array<double, kLanes + 1> w{}, sx{}, sy{}, sxx{}, sxy{}, syy{};
 };
 
 #if defined(__SSE2__)
@@ -83,23 +95,22 @@ struct LaneTests {
 LaneTests test_lanes(const LineMoments& m, const std::array<const Vec2*, kLanes>& q, int count,
                      const Vec2& normal, const CornerConfig& cfg) {
   // The moments before each lane's point: LineMoments::add with weight 1.
-  std::array<double, kLanes> w{}, sx{}, sy{}, sxx{}, sxy{}, syy{}, px{}, py{};
-  double cw = m.w, csx = m.sx, csy = m.sy, csxx = m.sxx, csxy = m.sxy, csyy = m.syy;
+  LaneTests out;
+  auto &w = out.w, &sx = out.sx, &sy = out.sy, &sxx = out.sxx, &sxy = out.sxy, &syy = out.syy;
+  std::array<double, kLanes> px{}, py{};
+  w[0] = m.w, sx[0] = m.sx, sy[0] = m.sy, sxx[0] = m.sxx, sxy[0] = m.sxy, syy[0] = m.syy;
   for (size_t j = 0; j < kLanes; ++j) {
     const Vec2& p = *q[std::min(j, static_cast<size_t>(count - 1))];
-    w[j] = cw, sx[j] = csx, sy[j] = csy, sxx[j] = csxx, sxy[j] = csxy, syy[j] = csyy;
     px[j] = p.x(), py[j] = p.y();
     const double dx = p.x() - m.ref.x(), dy = p.y() - m.ref.y();
-    cw += 1.0, csx += dx, csy += dy, csxx += dx * dx, csxy += dx * dy, csyy += dy * dy;
+    w[j + 1] = w[j] + 1.0, sx[j + 1] = sx[j] + dx, sy[j + 1] = sy[j] + dy;
+    sxx[j + 1] = sxx[j] + dx * dx, sxy[j + 1] = sxy[j] + dx * dy, syy[j + 1] = syy[j] + dy * dy;
   }
   const double s2 = cfg.range_sigma_mm * cfg.range_sigma_mm,
                f2 = cfg.local_floor_mm * cfg.local_floor_mm,
                k2 = cfg.local_sigmas * cfg.local_sigmas;
-  LaneTests out;
   for (size_t h = 0; h < kLanes; h += 2) {
-    const auto pair = [&](const std::array<double, kLanes>& v) {
-      return _mm_set_pd(v[h + 1], v[h]);
-    };
+    const auto pair = [&](const auto& v) { return _mm_set_pd(v[h + 1], v[h]); };
     const auto scalar = [](double v) { return _mm_set1_pd(v); };
     const __m128d W = pair(w), SX = pair(sx), SY = pair(sy), SXX = pair(sxx), SXY = pair(sxy),
                   SYY = pair(syy), PX = pair(px), PY = pair(py);
@@ -146,6 +157,7 @@ LaneTests test_lanes(const LineMoments& m, const std::array<const Vec2*, kLanes>
                               _mm_mul_pd(_mm_mul_pd(W, along), along)));
     out.outside |= static_cast<unsigned>(_mm_movemask_pd(_mm_cmpgt_pd(lhs, rhs))) << h;
     out.exact |= static_cast<unsigned>(_mm_movemask_pd(exact)) << h;
+    out.positive |= static_cast<unsigned>(_mm_movemask_pd(_mm_cmpgt_pd(across, scalar(0.0)))) << h;
   }
   return out;
 }
@@ -194,16 +206,18 @@ std::optional<int> grow_side(const At& at, int from, int n, int seed_last, const
     for (int j = 0; j < count; ++j) q[static_cast<size_t>(j)] = &at(k + j);
     const LaneTests t = test_lanes(m, q, count, normal, cfg);
     int j = 0;
-    for (; j < count; ++j) {
-      if (!(t.exact >> j & 1u)) return std::nullopt;
-      if (t.outside >> j & 1u) break;
-      m.add(at(k + j));
-      far_k = k + j;
+    while (j < count && (t.exact >> j & 1u) && !(t.outside >> j & 1u)) ++j;
+    if (j > 0) {
+      const auto s = static_cast<size_t>(j);
+      m.w = t.w[s], m.sx = t.sx[s], m.sy = t.sy[s];
+      m.sxx = t.sxx[s], m.sxy = t.sxy[s], m.syy = t.syy[s];
+      far_k = k + j - 1;
       last_miss = 0;
     }
+    if (j < count && !(t.exact >> j & 1u)) return std::nullopt;
     if (j < count) {  // a miss at k + j; the lanes after it assumed it joined
       line_m = m;
-      const int sign = line_m.line()->signed_distance(at(k + j)) > 0.0 ? 1 : -1;
+      const int sign = t.positive >> j & 1u ? 1 : -1;
       if (sign == last_miss) break;
       last_miss = sign;
     }
@@ -240,13 +254,22 @@ std::optional<LocalSide> local_side(std::span<const Vec2> points, const ScanLine
       ++seeded;
     }
     if (seeded < 3) break;
-    const auto seed_line = m.line();
-    if (!seed_line) continue;
-    // The seed itself must be one line within the noise.
+    const auto seed_axis = m.axis();
+    if (!seed_axis) continue;
+    // The seed itself must be one line within the noise: d^2 <= k2 var, with d = across / |axis|
+    // (no line needed) except within rounding of a tie.
     bool ok = true;
     for (int j = start; j < k; ++j) {
-      const double d = seed_line->signed_distance(at(j));
-      ok &= d * d <= k2 * orthogonal_var(cfg, s.line.normal, at(j));
+      const Vec2 q = at(j) - seed_axis->centroid;
+      const double across = seed_axis->axis.x() * q.y() - seed_axis->axis.y() * q.x();
+      const double lhs = across * across, rhs = k2 * orthogonal_var(cfg, s.line.normal, at(j)) *
+                                                seed_axis->axis.squaredNorm();
+      if (lhs > rhs * (1.0 + kTie)) {
+        ok = false;
+      } else if (!(lhs < rhs * (1.0 - kTie))) {
+        const double d = m.line()->signed_distance(at(j));
+        ok &= d * d <= k2 * orthogonal_var(cfg, s.line.normal, at(j));
+      }
     }
     if (!ok) continue;
     LineMoments grown = m, line_m = m;
@@ -259,6 +282,8 @@ std::optional<LocalSide> local_side(std::span<const Vec2> points, const ScanLine
       far_k = grow_serial(at, k, n, k - 1, s.line.normal, cfg, grown, line_m);
     }
     m = grown;
+    // The longest side wins (the first of equals): only a winner needs its line.
+    if (best && static_cast<int>(m.w) <= best->count) continue;
     const auto fitted = m.line();  // nullopt only for a degenerate fit: the last line then
     LocalSide out;
     out.line = fitted ? *fitted : *line_m.line();
@@ -270,7 +295,7 @@ std::optional<LocalSide> local_side(std::span<const Vec2> points, const ScanLine
     out.near_index = index(start);
     out.far_index = index(*far_k);
     out.sigma2 = orthogonal_var(cfg, out.line.normal, out.mean);
-    if (!best || out.count > best->count) best = out;
+    best = out;
   }
   return best;
 }
@@ -312,9 +337,15 @@ std::pair<Vec2, Vec2> square_fit(const LocalSide& a, const LocalSide& b, const V
 /// direction uncertainty times the point's distance behind a's line. The first point must lie
 /// within `gap` past a's last point; two misses in a row on the same side of the line end the
 /// side (a jump to another surface), up to two leading misses are skipped (mixed pixels).
-std::optional<LocalSide> perpendicular_side(std::span<const Vec2> points, const LocalSide& a,
-                                            int start, int dir, double gap,
-                                            const CornerConfig& cfg) {
+/// The accepted points of perpendicular_side: in `b` its count, near and far points; their
+/// moments and the sum of their variances.
+struct PerpendicularWalk {
+  LocalSide b;
+  LineMoments m;
+  double sv = 0.0;
+};
+PerpendicularWalk perpendicular_walk(std::span<const Vec2> points, const LocalSide& a, int start,
+                                     int dir, double gap, const CornerConfig& cfg) {
   Vec2 d = a.line.direction;
   if (d.dot(a.near - a.far) < 0.0) d = -d;
   Vec2 n = a.line.normal;  // toward the sensor: behind the line is -n
@@ -323,9 +354,10 @@ std::optional<LocalSide> perpendicular_side(std::span<const Vec2> points, const 
   const double dir_var = sxx > 0.0 ? a.sigma2 / sxx : 0.0;  // of a's direction (rad^2)
   const double k2 = cfg.local_sigmas * cfg.local_sigmas;
   const double t_near = d.dot(a.near), floor2 = cfg.local_floor_mm * cfg.local_floor_mm;
-  LocalSide b;
-  LineMoments m;
-  double sw = 0.0, swt = 0.0, sv = 0.0;
+  PerpendicularWalk walk;
+  LocalSide& b = walk.b;
+  LineMoments& m = walk.m;
+  double sw = 0.0, swt = 0.0, &sv = walk.sv;
   int leading = 0, last_miss = 0;
   const int count = static_cast<int>(points.size());
   for (int k = start; k >= 0 && k < count; k += dir) {
@@ -347,9 +379,16 @@ std::optional<LocalSide> perpendicular_side(std::span<const Vec2> points, const 
       // incidence; a step far beyond that spacing (e.g. onto a wall behind, which the wide
       // tolerance of a long lever arm would let in) is a jump to another surface.
       const double cos_i = std::max(std::abs(d.dot(q.normalized())), 0.02);
-      const double beam_step = std::abs(std::atan2(cross2(b.far, q), b.far.dot(q)));
-      const double spacing = q.norm() * beam_step / cos_i;
-      if ((q - b.far).norm() > 2.0 * spacing + cfg.local_sigmas * cfg.range_sigma_mm) break;
+      const double step = (q - b.far).norm(), noise = cfg.local_sigmas * cfg.range_sigma_mm;
+      // The angle between the two beams is at least its sine: a step shorter than the bound
+      // with the sine (the common case) needs no atan2.
+      const double x = b.far.dot(q), y = cross2(b.far, q);
+      const double sine = std::abs(y) / std::sqrt(x * x + y * y);
+      if (!(step < (2.0 * (q.norm() * sine / cos_i) + noise) * (1.0 - kTie))) {
+        const double beam_step = std::abs(std::atan2(y, x));
+        const double spacing = q.norm() * beam_step / cos_i;
+        if (step > 2.0 * spacing + noise) break;
+      }
     }
     if (!ok) {
       if (b.count == 0) {
@@ -375,6 +414,13 @@ std::optional<LocalSide> perpendicular_side(std::span<const Vec2> points, const 
     b.far = q;
     b.far_index = k;
   }
+  return walk;
+}
+
+std::optional<LocalSide> perpendicular_side(std::span<const Vec2> points, const LocalSide& a,
+                                            int start, int dir, double gap,
+                                            const CornerConfig& cfg) {
+  auto [b, m, sv] = perpendicular_walk(points, a, start, dir, gap, cfg);
   if (b.count < 2) return std::nullopt;
   const auto line = m.line();
   if (!line) return std::nullopt;
@@ -409,8 +455,31 @@ bool perpendicular_side_possible(std::span<const Vec2> points, const ScanLineSeg
   coarse.scatter = (s.support * len * len / 12.0) * s.line.direction * s.line.direction.transpose();
   coarse.sigma2 = orthogonal_var(cfg, s.line.normal, s.line.point);
   const double gap = 2.0 * cfg.max_end_gap_mm + len / std::max(1, s.support - 1);
-  const auto b = perpendicular_side(points, coarse, start + dir, dir, gap, cfg);
-  return b && b->count >= cfg.min_side_points - 1;
+  // perpendicular_side's result without its line: enough points, and a line through them.
+  const auto walk = perpendicular_walk(points, coarse, start + dir, dir, gap, cfg);
+  return walk.b.count >= std::max(2, cfg.min_side_points - 1) && walk.m.axis();
+}
+
+/// False when the beam to p (|p| = r) certainly does not return from farther than
+/// see_through_mm beyond where its ray enters the claimed box through side i (corner c, unit
+/// direction s[i], length len[i], cs[i] = c x s[i]): clip_by_free_space's test on the
+/// unnormalised ray, with no division (entry = r cs / (p x s), u = (c x p) / (p x s)), by more than
+/// rounding. Most beams are the sides' own returns, which this rules out.
+bool may_see_through(const Vec2& p, double r, const Vec2& c, const std::array<Vec2, 2>& s,
+                     const std::array<double, 2>& cs, const std::array<double, 2>& len,
+                     double see_through) {
+  const double cp = cross2(c, p), slack = 1e-6 + kTie * r;
+  for (size_t i = 0; i < 2; ++i) {
+    const double den = cross2(p, s[i]);
+    if (std::abs(den) <= 1e-4 * r) return true;  // (nearly) along the side: the exact test
+    const double sign = den > 0.0 ? 1.0 : -1.0;
+    const bool behind_sensor = cs[i] * sign <= 0.0;                       // entry <= 0
+    const bool before_corner = cp * sign < -kTie * (1.0 + c.norm()) * r;  // u < 0
+    const bool past_side = std::abs(cp) > len[i] * std::abs(den) * (1.0 + kTie) + kTie * r;
+    const bool no_gap = r * cs[i] * sign >= (r - see_through + slack) * std::abs(den);
+    if (!(behind_sensor || before_corner || past_side || no_gap)) return true;
+  }
+  return false;
 }
 
 /// Free space: a beam (points [lo, hi]) whose ray enters the claimed box through one of its two
@@ -425,10 +494,12 @@ void clip_by_free_space(std::span<const Vec2> points, int lo, int hi, const Vec2
                         const CornerConfig& cfg) {
   std::array<double, 2> clip{std::numeric_limits<double>::infinity(),
                              std::numeric_limits<double>::infinity()};
+  const std::array<double, 2> cs{cross2(c, s[0]), cross2(c, s[1])};
   for (int k = std::max(0, lo); k <= hi && k < static_cast<int>(points.size()); ++k) {
     const Vec2& p = points[static_cast<size_t>(k)];
     const double r = p.norm();
     if (r <= 0.0) continue;
+    if (!may_see_through(p, r, c, s, cs, len, cfg.see_through_mm)) continue;
     const Vec2 b = p / r;
     double entry = std::numeric_limits<double>::infinity(), at_u = 0.0;
     size_t side = 0;
@@ -476,10 +547,20 @@ bool not_a_line(std::span<const Vec2> points, int from, int to, const Vec2& c, c
   for (int k = std::min(from, to); k <= std::max(from, to); ++k) {
     const Vec2& p = points[static_cast<size_t>(k)];
     if (s.dot(p - c) > len) continue;
-    const double cos_i = std::abs(normal.dot(p.normalized()));
-    const double sd = std::hypot(cfg.range_sigma_mm * cos_i, cfg.line_floor_mm);
     ++total;
-    off += std::abs(normal.dot(p - c)) > cfg.line_sigmas * sd;
+    // |d| > line_sigmas * sd on the squares multiplied by |p|^2 (cos_i = |normal . p| / |p|):
+    // no square root nor division, except within rounding of a tie.
+    const double d = normal.dot(p - c), np = normal.dot(p), pp = p.squaredNorm();
+    const double lhs = d * d * pp, rhs = cfg.line_sigmas * cfg.line_sigmas *
+                                         (cfg.range_sigma_mm * cfg.range_sigma_mm * np * np +
+                                          cfg.line_floor_mm * cfg.line_floor_mm * pp);
+    if (lhs > rhs * (1.0 + kTie)) {
+      ++off;
+    } else if (!(lhs < rhs * (1.0 - kTie))) {
+      const double cos_i = std::abs(normal.dot(p.normalized()));
+      const double sd = std::hypot(cfg.range_sigma_mm * cos_i, cfg.line_floor_mm);
+      off += std::abs(normal.dot(p - c)) > cfg.line_sigmas * sd;
+    }
   }
   return 2 * off > total;
 }
