@@ -3,6 +3,8 @@
 #include "depal/algorithms/corners.hpp"
 #include "depal/algorithms/layer_scan.hpp"
 #include "depal/geometry/pose.hpp"
+#include "depal/sim/layer_eval.hpp"
+#include "depal/sim/layer_scene.hpp"
 #include "depal/sim/lms_scanner.hpp"
 #include "support/sim_fixtures.hpp"
 
@@ -78,6 +80,31 @@ TEST(Corners, RobustUnderLmsNoiseAndMixedPixels) {
     EXPECT_NEAR(rad2deg(c.magnitude_rad), 90.0, 3.0) << seed;
   }
   EXPECT_EQ(found, 20);
+}
+
+TEST(Corners, RobustOnSimulatedLayersMeetsTheIssueBarsAgainstTruth) {
+  // 200 simulated LMS200 layer scans (a seed that eval2d's reported seeds 1-3 do not use), every
+  // corner stage path (edges, side ends, free space, line test) on real noise: the issue's bars
+  // against the simulator's truth corners, with eval2d's matching and classes.
+  sim::LayerScanSetConfig set;
+  set.seed = 7;
+  set.count = 200;
+  const auto cfg = LayerScanConfig::for_method(SegmentationMethod::kRobust);
+  sim::CornerEvaluator ev;
+  ScanLineWorkspace ws;
+  LayerScanResult r;
+  for (int i = 0; i < set.count; ++i) {
+    const auto s = sim::simulate_layer_scan(set, i);
+    analyse_layer_scan(s.scan, cfg, ws, r);
+    ev.add(s.corners, r.corners);
+  }
+  const auto e = ev.result();
+  ASSERT_GE(e.truth_corners, 100);
+  EXPECT_GE(e.recall(), 0.98);
+  EXPECT_LE(e.false_rate(), 0.01);
+  EXPECT_LE(e.distance_mm.mean, 2.5);
+  EXPECT_LE(e.orientation_deg.mean, 0.5);
+  EXPECT_LE(e.magnitude_deg.mean, 1.0);
 }
 
 // Points sampled every `step` mm along a polyline (no ray casting needed for these checks).
