@@ -717,8 +717,11 @@ void detect_corners(std::span<const Vec2> points, const ScanLineResult& seg,
   const bool robust = config.method == SegmentationMethod::kRobust;
   // Robust: segment ends already forming a corner ([0]: the segment's first point end), and the
   // local side fit of each end, computed once (the edge and the side-end hypotheses share it).
-  std::vector<std::array<bool, 2>> used(robust ? seg.segments.size() : 0, {false, false});
-  std::vector<std::array<std::optional<std::optional<LocalSide>>, 2>> sides(used.size());
+  // Per-thread scratch reused from scan to scan: no allocation once grown.
+  thread_local std::vector<std::array<bool, 2>> used;
+  thread_local std::vector<std::array<std::optional<std::optional<LocalSide>>, 2>> sides;
+  used.assign(robust ? seg.segments.size() : 0, {false, false});
+  sides.assign(used.size(), {});
   const auto side_at = [&](int i, bool from_last) -> const std::optional<LocalSide>& {
     auto& cached = sides[static_cast<size_t>(i)][from_last ? 1 : 0];
     if (!cached)
