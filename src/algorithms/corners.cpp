@@ -168,15 +168,16 @@ LaneTests test_lanes(const LineMoments& m, const std::array<const Vec2*, kLanes>
 /// prediction interval (local_sigmas) of the line through the points before it; two misses in a
 /// row on the same side of the line end the side. `line_m` holds the moments whose line tells a
 /// miss's side (the seed's at first; the fit's at a miss, unless it is degenerate). Returns the
-/// last accepted k (seed_last when none joined). This defines the growth; grow_side is the same
-/// computed kLanes points at a time.
+/// last accepted k (seed_last when none joined). It stops early, leaving m.w <= to_beat, once
+/// the side cannot get more than to_beat points (a side that cannot win). This defines the
+/// growth; grow_side is the same computed kLanes points at a time.
 template <class At>
-int grow_serial(const At& at, int from, int n, int seed_last, const Vec2& normal,
+int grow_serial(const At& at, int from, int n, int seed_last, int to_beat, const Vec2& normal,
                 const CornerConfig& cfg, LineMoments& m, LineMoments& line_m) {
   const double k2 = cfg.local_sigmas * cfg.local_sigmas;
   int far_k = seed_last, last_miss = 0;  // sign of the previous point's miss, 0 when it joined
   LineAxis fit = *m.axis();  // the fit so far, as its axis: its line is only needed on a miss
-  for (int k = from; k < n; ++k) {
+  for (int k = from; k < n && m.w + (n - k) > to_beat; ++k) {
     if (outside_prediction(fit, m.w, at(k), orthogonal_var(cfg, normal, at(k)), k2)) {
       if (m.axis()) line_m = m;
       const int sign = line_m.line()->signed_distance(at(k)) > 0.0 ? 1 : -1;
@@ -197,10 +198,11 @@ int grow_serial(const At& at, int from, int n, int seed_last, const Vec2& normal
 /// nullopt (m and line_m then undefined) when a lane's fit is degenerate: grow_serial's stale
 /// fit is not reproduced lane by lane.
 template <class At>
-std::optional<int> grow_side(const At& at, int from, int n, int seed_last, const Vec2& normal,
-                             const CornerConfig& cfg, LineMoments& m, LineMoments& line_m) {
+std::optional<int> grow_side(const At& at, int from, int n, int seed_last, int to_beat,
+                             const Vec2& normal, const CornerConfig& cfg, LineMoments& m,
+                             LineMoments& line_m) {
   int far_k = seed_last, last_miss = 0;
-  for (int k = from; k < n;) {
+  for (int k = from; k < n && m.w + (n - k) > to_beat;) {
     const int count = std::min(kLanes, n - k);
     std::array<const Vec2*, kLanes> q{};
     for (int j = 0; j < count; ++j) q[static_cast<size_t>(j)] = &at(k + j);
@@ -246,6 +248,9 @@ std::optional<LocalSide> local_side(std::span<const Vec2> points, const ScanLine
     // add at most the few points it missed (the common case: the first seed grows over the
     // whole segment).
     if (best && best->far_index == index(n - 1)) break;
+    // A side from `start` has at most n - start points, and it must beat the best one.
+    const int to_beat = best ? best->count : 0;
+    if (n - start <= to_beat) break;
     // Seed: the first three points from `start`.
     LineMoments m{at(std::min(start, n - 1))};
     int k = start, seeded = 0;
@@ -275,15 +280,15 @@ std::optional<LocalSide> local_side(std::span<const Vec2> points, const ScanLine
     LineMoments grown = m, line_m = m;
     std::optional<int> far_k;
 #if defined(__SSE2__)
-    far_k = grow_side(at, k, n, k - 1, s.line.normal, cfg, grown, line_m);
+    far_k = grow_side(at, k, n, k - 1, to_beat, s.line.normal, cfg, grown, line_m);
 #endif
     if (!far_k) {
       grown = line_m = m;
-      far_k = grow_serial(at, k, n, k - 1, s.line.normal, cfg, grown, line_m);
+      far_k = grow_serial(at, k, n, k - 1, to_beat, s.line.normal, cfg, grown, line_m);
     }
     m = grown;
     // The longest side wins (the first of equals): only a winner needs its line.
-    if (best && static_cast<int>(m.w) <= best->count) continue;
+    if (static_cast<int>(m.w) <= to_beat) continue;
     const auto fitted = m.line();  // nullopt only for a degenerate fit: the last line then
     LocalSide out;
     out.line = fitted ? *fitted : *line_m.line();
