@@ -2,7 +2,8 @@
 // configurations of `depal scan2d` (LayerScanConfig::for_method):
 //   BM_LayerScan*: the whole core per scan (beams to points, segmentation, corners), the figure
 //                  of the speed bar;
-//   BM_ScanLine*:  the segmentation alone on the scans' points (Table 2's "edge detector").
+//   BM_ScanLine*:  the segmentation alone on the scans' points (Table 2's "edge detector");
+//   BM_CornersRobust: the robust corner stage alone on the scans' segmentations.
 // The per-stage split of the paper's Table 2 is reported as counters (mean microseconds of
 // wall clock per scan): quality, split, approx(imation), merge, edges; BM_LayerScan* adds
 // points (beams to points) and corners.
@@ -79,9 +80,28 @@ void BM_ScanLineRobust(benchmark::State& state) {
   run(state, algo::SegmentationMethod::kRobust, false);
 }
 
+/// The robust corner stage alone (detect_corners on the scans' segmentations): its CPU time,
+/// which the wall-clock corners_us counter of BM_LayerScanRobust inflates under load.
+void BM_CornersRobust(benchmark::State& state) {
+  const auto cfg = algo::LayerScanConfig::for_method(algo::SegmentationMethod::kRobust);
+  algo::ScanLineWorkspace ws;
+  std::vector<algo::LayerScanResult> scans(samples().size());
+  for (size_t k = 0; k < scans.size(); ++k)
+    algo::analyse_layer_scan(samples()[k].scan, cfg, ws, scans[k]);
+  std::vector<algo::Corner> corners;
+  std::vector<algo::RefusedCorner> refused;
+  size_t i = 0;
+  for (auto _ : state) {
+    const algo::LayerScanResult& r = scans[i++ % scans.size()];
+    algo::detect_corners(r.points_sensor, r.segmentation, cfg.corners, corners, &refused);
+    benchmark::DoNotOptimize(corners.data());
+  }
+}
+
 BENCHMARK(BM_LayerScanPaper)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_LayerScanRobust)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ScanLinePaper)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ScanLineRobust)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_CornersRobust)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
