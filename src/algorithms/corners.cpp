@@ -363,18 +363,21 @@ PerpendicularWalk perpendicular_walk(std::span<const Vec2> points, const LocalSi
   LocalSide& b = walk.b;
   LineMoments& m = walk.m;
   double sw = 0.0, swt = 0.0, &sv = walk.sv;
+  double far_norm = 0.0;  // |b.far|
   int leading = 0, last_miss = 0;
   const int count = static_cast<int>(points.size());
+  const double behind_min = -cfg.local_sigmas * std::sqrt(a.sigma2);
   for (int k = start; k >= 0 && k < count; k += dir) {
     const Vec2& q = points[static_cast<size_t>(k)];
+    const Vec2 beam = q.normalized();
     const double t = d.dot(q), behind = n.dot(a.mean - q);
-    const double along = cfg.range_sigma_mm * d.dot(q.normalized());
+    const double along = cfg.range_sigma_mm * d.dot(beam);
     const double var = along * along + floor2 + dir_var * behind * behind;
     bool ok;
     double miss = 0.0;
     if (b.count == 0) {
       ok = t >= t_near - cfg.local_sigmas * std::sqrt(var) && t <= t_near + gap &&
-           behind >= -cfg.local_sigmas * std::sqrt(a.sigma2);
+           behind >= behind_min;
       miss = t - t_near;
     } else {
       const double mean = swt / sw;
@@ -383,16 +386,16 @@ PerpendicularWalk perpendicular_walk(std::span<const Vec2> points, const LocalSi
       // A face is sampled densely where the beams meet it steeply and sparsely at grazing
       // incidence; a step far beyond that spacing (e.g. onto a wall behind, which the wide
       // tolerance of a long lever arm would let in) is a jump to another surface.
-      const double cos_i = std::max(std::abs(d.dot(q.normalized())), 0.02);
-      const double step = (q - b.far).norm(), noise = cfg.local_sigmas * cfg.range_sigma_mm;
-      // The angle between the two beams is at least its sine: a step shorter than the bound
-      // with the sine (the common case) needs no atan2.
+      const double cos_i = std::max(std::abs(d.dot(beam)), 0.02);
+      const double step2 = (q - b.far).squaredNorm(), noise = cfg.local_sigmas * cfg.range_sigma_mm;
+      // The angle between the two beams is at least its sine, |far x q| / (|far| |q|): a step
+      // shorter than the bound with the sine (the common case) needs no atan2 nor root.
       const double x = b.far.dot(q), y = cross2(b.far, q);
-      const double sine = std::abs(y) / std::sqrt(x * x + y * y);
-      if (!(step < (2.0 * (q.norm() * sine / cos_i) + noise) * (1.0 - kTie))) {
+      const double bound = (2.0 * (std::abs(y) / far_norm / cos_i) + noise) * (1.0 - kTie);
+      if (!(step2 < bound * bound)) {
         const double beam_step = std::abs(std::atan2(y, x));
         const double spacing = q.norm() * beam_step / cos_i;
-        if (step > 2.0 * spacing + noise) break;
+        if (std::sqrt(step2) > 2.0 * spacing + noise) break;
       }
     }
     if (!ok) {
@@ -418,6 +421,7 @@ PerpendicularWalk perpendicular_walk(std::span<const Vec2> points, const LocalSi
     ++b.count;
     b.far = q;
     b.far_index = k;
+    far_norm = q.norm();
   }
   return walk;
 }
@@ -467,19 +471,19 @@ bool perpendicular_side_possible(std::span<const Vec2> points, const ScanLineSeg
 
 /// False when the beam to p (|p| = r) certainly does not return from farther than
 /// see_through_mm beyond where its ray enters the claimed box through side i (corner c, unit
-/// direction s[i], length len[i], cs[i] = c x s[i]): clip_by_free_space's test on the
+/// direction s[i], length len[i], cs[i] = c x s[i], c_norm = |c|): clip_by_free_space's test on the
 /// unnormalised ray, with no division (entry = r cs / (p x s), u = (c x p) / (p x s)), by more than
 /// rounding. Most beams are the sides' own returns, which this rules out.
-bool may_see_through(const Vec2& p, double r, const Vec2& c, const std::array<Vec2, 2>& s,
-                     const std::array<double, 2>& cs, const std::array<double, 2>& len,
-                     double see_through) {
+bool may_see_through(const Vec2& p, double r, const Vec2& c, double c_norm,
+                     const std::array<Vec2, 2>& s, const std::array<double, 2>& cs,
+                     const std::array<double, 2>& len, double see_through) {
   const double cp = cross2(c, p), slack = 1e-6 + kTie * r;
   for (size_t i = 0; i < 2; ++i) {
     const double den = cross2(p, s[i]);
     if (std::abs(den) <= 1e-4 * r) return true;  // (nearly) along the side: the exact test
     const double sign = den > 0.0 ? 1.0 : -1.0;
-    const bool behind_sensor = cs[i] * sign <= 0.0;                       // entry <= 0
-    const bool before_corner = cp * sign < -kTie * (1.0 + c.norm()) * r;  // u < 0
+    const bool behind_sensor = cs[i] * sign <= 0.0;                     // entry <= 0
+    const bool before_corner = cp * sign < -kTie * (1.0 + c_norm) * r;  // u < 0
     const bool past_side = std::abs(cp) > len[i] * std::abs(den) * (1.0 + kTie) + kTie * r;
     const bool no_gap = r * cs[i] * sign >= (r - see_through + slack) * std::abs(den);
     if (!(behind_sensor || before_corner || past_side || no_gap)) return true;
@@ -500,11 +504,12 @@ void clip_by_free_space(std::span<const Vec2> points, int lo, int hi, const Vec2
   std::array<double, 2> clip{std::numeric_limits<double>::infinity(),
                              std::numeric_limits<double>::infinity()};
   const std::array<double, 2> cs{cross2(c, s[0]), cross2(c, s[1])};
+  const double c_norm = c.norm();
   for (int k = std::max(0, lo); k <= hi && k < static_cast<int>(points.size()); ++k) {
     const Vec2& p = points[static_cast<size_t>(k)];
     const double r = p.norm();
     if (r <= 0.0) continue;
-    if (!may_see_through(p, r, c, s, cs, len, cfg.see_through_mm)) continue;
+    if (!may_see_through(p, r, c, c_norm, s, cs, len, cfg.see_through_mm)) continue;
     const Vec2 b = p / r;
     double entry = std::numeric_limits<double>::infinity(), at_u = 0.0;
     size_t side = 0;
