@@ -58,6 +58,13 @@ Detect3dConfig Detect3dConfig::camera() {
   // (grazing) not at all.
   c.recognition.evidence.side_descent_px = 40;
   c.lines.link_radius_px = 2;
+  // Line inliers within 3 noise steps (R + E) at the line's range, not 15 mm: ~8 mm at 0.7 m,
+  // where 15 mm let a line take ~11 px of each edge meeting it at a corner; the freed ends of
+  // those edges are fitted as pieces of their own, and 30 mm (>= 8 px within 1.8 m) is long
+  // enough for a corner's edge: the sides of a top face seen end-on are 30-40 mm of line.
+  c.lines.inlier_errors = 3.0;
+  c.lines.split_pieces = true;
+  c.lines.min_length_mm = 30.0;
   c.lines.robust.max_pair_distance_mm = 120.0;
   // Lines of a real corner pass within 3 noise steps (R + E, as for jumps) of each other: 7 mm at
   // 0.6 m, 10 mm at 0.8 m (mOSD's tabletop range, where the fixed 20 mm let noise lines pair up
@@ -118,7 +125,11 @@ Detect3dResult detect_features(const OrganizedCloud& cloud, const Detect3dConfig
   out.timing.edges_cols = edges.cols_us / 1000.0;
   out.edges = std::move(edges.map);
 
-  auto lines = extract_edge_lines(out.cloud_detect, out.edges, config.lines);
+  EdgeLineConfig lc = config.lines;
+  lc.noise_mm = ec.scan.resolution_mm + ec.scan.random_error_mm;
+  lc.noise_per_m2 = ec.noise.resolution_per_m2 + ec.noise.random_error_per_m2;
+  lc.rays = ec.rays;
+  auto lines = extract_edge_lines(out.cloud_detect, out.edges, lc);
   out.components = lines.components;
   out.small_components = lines.small_components;
   out.timing.components = lines.components_us / 1000.0;
@@ -126,8 +137,8 @@ Detect3dResult detect_features(const OrganizedCloud& cloud, const Detect3dConfig
   out.lines = std::move(lines.lines);
 
   VertexConfig vc = config.vertices;
-  vc.noise_mm = ec.scan.resolution_mm + ec.scan.random_error_mm;
-  vc.noise_per_m2 = ec.noise.resolution_per_m2 + ec.noise.random_error_per_m2;
+  vc.noise_mm = lc.noise_mm;
+  vc.noise_per_m2 = lc.noise_per_m2;
   vc.rays = ec.rays;
   auto vertices = detect_vertices(out.lines, vc);
   out.vertex_candidates = vertices.candidates;

@@ -157,7 +157,9 @@ TEST(Detect3d, DetectionIsInvariantToRigidMotionsOfTheCloud) {
 // ecd7864; the noise of each run of a profile at its own range, local pairs in the line fit and
 // side tests through a box's own side faces since h3dcam's first commit: the floor's noise no
 // longer hides the box tops' edges, 2043 -> 2781 jump pixels, 2064 -> 36 crease pixels of
-// noise, 2 -> 3 boxes; 4 before the seam rule of ff84499 refused one on this scene).
+// noise, 2 -> 3 boxes; 4 before the seam rule of ff84499 refused one on this scene; line
+// inliers at the noise of the line's range, pieces fitted one by one, 30 mm lines: 2573 -> 2597
+// line pixels, 27 -> 26 vertex candidates, 25 -> 26 vertices).
 struct StageCounts {
   int valid, mixed, spikes, isolated;  // range filter
   int lines_scanned, jump, crease;     // range edges
@@ -217,7 +219,7 @@ TEST(Detect3d, StageOutputsArePinnedOnTheBenchmarkSweep) {
 
 TEST(Detect3d, StageOutputsArePinnedOnTheBenchmarkCameraCloud) {
   expect_counts(stage_counts(detect_benchmark_scene(sim::SensorKind::camera)),
-                {284954, 1515, 18287, 6, 1120, 2781, 36, 68, 43, 46, 2573, 27, 25, 3, 0});
+                {284954, 1515, 18287, 6, 1120, 2781, 36, 68, 43, 46, 2597, 26, 26, 3, 0});
 }
 
 TEST(Detect3d, ALoneCartonIsOneBoxNotTwoTouchingTrays) {

@@ -155,8 +155,13 @@ algo::Detect3dResult features_of(const OrganizedCloud& cloud) {
 // strict score (shadow strips belong to no class) is 45 / 76 = 59 % and is held as a regression
 // floor. Since the camera profiles are segmented at the noise of each run's own range (h3dcam:
 // the simulated camera's box edges over the far floor): 51 / 63 = 81 %, strict 34 / 63 = 54 %
-// (objects nearer than the background now get their own, lower noise), floor lowered to 0.5. The
-// vertex count is held too: a detector keeping only a few sure vertices is no answer. All 25 clouds
+// (objects nearer than the background now get their own, lower noise), floor lowered to 0.5.
+// Since the camera's line inliers follow the noise at each line's range and the pieces a line
+// leaves are fitted one by one (more corners get both edges): 100 vertices (was 63), 82 = 82 %
+// shadow-aware, strict 53 = 53 %; the strict 80 % is out of reach of vertex placement (corners
+// against a shadow strip, trihedral corners inside one object's label: docs/detect3d.md). The
+// vertex count is held too (>= 3.5 per cloud, measured 4.0): a detector keeping only a few sure
+// vertices is no answer. All 25 clouds
 // also under the sanitizers (~12 s there): the bar is a figure over the whole set, and a subset of
 // 7 clouds held too few vertices to measure it.
 TEST(LabelBoundaryRealData, MosdVerticesNearObjectBoundaries) {
@@ -180,19 +185,21 @@ TEST(LabelBoundaryRealData, MosdVerticesNearObjectBoundaries) {
   std::cout << "mOSD overall: " << total.near << " of " << total.vertices << " = "
             << total.fraction() << "; counting camera shadows " << total.near_shadowed << " = "
             << total.fraction_shadowed() << "\n";
-  EXPECT_GE(2 * total.vertices, 3 * static_cast<int>(files.size()))
-      << "fewer than 1.5 vertices per cloud";
+  EXPECT_GE(2 * total.vertices, 7 * static_cast<int>(files.size()))
+      << "fewer than 3.5 vertices per cloud";
   EXPECT_GE(total.fraction_shadowed(), 0.8);
   EXPECT_GE(total.fraction(), 0.5);
 }
 
-// The Kinect frames (a static scene) run through every stage with stable vertex counts, and
-// the vertices are where the other frames see them: of each frame's vertices, at least half
-// have one within 40 mm in each other frame (measured: 6 / 7, 6 / 7, 5 / 8, 5 / 8, 7 / 7,
-// 6 / 7; the others come and go between frames; at ~1.3 m the disparity step is ~5 mm and the
-// frames' depths differ by 3-8 mm in the median, so 40 mm is a few steps of extrapolated line
-// ends). Each frame's support plane gives its own detection frame, so the positions are
-// compared in the cloud frame.
+// The Kinect frames (a static scene) run through every stage, and their vertices are where the
+// other frames see them: of each frame's vertices, at least two thirds have one within 40 mm
+// (cloud frame) in each other frame (measured 8 / 8, 7 / 8, 10 / 12, 9 / 12, 9 / 9, 9 / 9; at
+// ~1.3 m the disparity step is ~5 mm and the frames' depths differ by 3-8 mm in the median, so
+// 40 mm is a few steps of extrapolated line ends). Each frame's support plane gives its own
+// detection frame, so the positions are compared in the cloud frame. This replaced "vertex
+// counts within 2 of each other" when the camera's lines reached more corners (8, 12, 9
+// vertices; before: 7, 8, 7 with 6 / 7, 6 / 7, 5 / 8, 5 / 8, 7 / 7, 6 / 7 found again, which the
+// two thirds here would refuse).
 TEST(LabelBoundaryRealData, KinectFramesRunThroughTheStagesStably) {
   DEPAL_REQUIRE_SHARED_DATA(dir, "kinect_frames");
   const auto files = pcds_in(dir);
@@ -208,9 +215,7 @@ TEST(LabelBoundaryRealData, KinectFramesRunThroughTheStagesStably) {
     for (const algo::SceneVertex& v : r.vertices)
       corners_cloud.back().push_back(r.T_detect_cloud.inverse() * v.position);
   }
-  const auto [lo, hi] = std::minmax_element(counts.begin(), counts.end());
-  EXPECT_GE(*lo, 3);
-  EXPECT_LE(*hi - *lo, 2);
+  EXPECT_GE(*std::min_element(counts.begin(), counts.end()), 3);
   for (size_t i = 0; i < corners_cloud.size(); ++i)
     for (size_t j = 0; j < corners_cloud.size(); ++j) {
       if (i == j) continue;
@@ -220,7 +225,7 @@ TEST(LabelBoundaryRealData, KinectFramesRunThroughTheStagesStably) {
                             [&](const Vec3& q) { return (p - q).norm() <= 40.0; });
       std::cout << files[i].filename().string() << ": " << seen << " of " << corners_cloud[i].size()
                 << " vertices within 40 mm of one in " << files[j].filename().string() << "\n";
-      EXPECT_GE(2 * seen, static_cast<int>(corners_cloud[i].size())) << i << " in " << j;
+      EXPECT_GE(3 * seen, 2 * static_cast<int>(corners_cloud[i].size())) << i << " in " << j;
     }
 }
 

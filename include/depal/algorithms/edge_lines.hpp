@@ -23,12 +23,30 @@ struct EdgeLineConfig {
   double min_length_mm = 50.0;  ///< shorter segments are not kept
   double max_gap_mm = 40.0;     ///< a run of inliers along the line breaks at larger gaps
   int max_lines_per_component = 12;
+  /// After each line, the pixels left of the piece it came from are split into their connected
+  /// pieces (link_radius_px), fitted one by one. Removing a box outline's long edge leaves its
+  /// short edges (a top face's sides seen end-on) as separate pieces; fitted together, pairs
+  /// across them give the direction of neither, and the corner gets no second line.
+  bool split_pieces = false;
   /// Collinear pieces (of one edge broken by missed pixels) are merged when their directions
   /// differ by less than merge_angle_deg, each one's ends lie within merge_distance_mm of the
   /// other's line and the gap between them is below merge_gap_mm.
   double merge_angle_deg = 4.0;
   double merge_distance_mm = 12.0;
   double merge_gap_mm = 15.0;
+  /// Depth cameras: an edge's pixels scatter about its 3D line by about the depth noise, which
+  /// grows with range^2 (a Kinect: ~3 mm at 0.7 m, ~19 mm at 2 m). A fixed robust.inlier_mm
+  /// sized for the far range makes a line near the camera take the pixels of every edge meeting
+  /// it within that distance: up to ~11 px of each perpendicular edge at a corner, which then
+  /// lacks the pixels for a line of its own, and the corner gives no vertex. > 0: each line's
+  /// inliers are the pixels within min(robust.inlier_mm, inlier_errors * (noise_mm +
+  /// noise_per_m2 * r^2)) of it, r = the distance (m) of its inliers' centroid from the ray
+  /// origin (`rays`). detect_features fills noise_mm, noise_per_m2 and rays from its edge config.
+  /// 0 = off (line scanners: constant noise).
+  double inlier_errors = 0.0;
+  double noise_mm = 0.0;      ///< depth noise (quantisation step + 1-sigma error) at range 0, mm
+  double noise_per_m2 = 0.0;  ///< its growth with the squared range, mm per m^2
+  SensorRays rays;            ///< the sensor's rays (same frame as the cloud)
 };
 
 struct EdgeLine {
