@@ -29,6 +29,7 @@ void run(benchmark::State& state, sim::SensorKind sensor) {
     sum.components += t.components;
     sum.lines += t.lines;
     sum.vertices += t.vertices;
+    sum.regions += t.regions;
     sum.recognition += t.recognition;
     sum.rotate += t.rotate;
     boxes += static_cast<double>(r.boxes.size());
@@ -42,6 +43,7 @@ void run(benchmark::State& state, sim::SensorKind sensor) {
   state.counters["components_ms"] = sum.components / n;
   state.counters["lines_ms"] = sum.lines / n;
   state.counters["vertices_ms"] = sum.vertices / n;
+  state.counters["regions_ms"] = sum.regions / n;
   state.counters["recognition_ms"] = sum.recognition / n;
   state.counters["rotate_ms"] = sum.rotate / n;
   state.counters["boxes"] = boxes / n;

@@ -76,9 +76,18 @@ FaceFrame face_frame(const OrientedBox& box, int face) {
   return f;
 }
 
+std::vector<double> ray_lengths(const OrganizedCloud& cloud, const SensorRays& rays) {
+  std::vector<double> out(cloud.points_mm.size(), 0.0);
+  for (size_t i = 0; i < out.size(); ++i) {
+    const Vec3& p = cloud.points_mm[i];
+    if (OrganizedCloud::valid(p)) out[i] = (p - rays.origin_for(p)).norm();
+  }
+  return out;
+}
+
 BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, const Vec2& seed_pixel,
-                        const SensorRays& rays, const EvidenceConfig& config,
-                        EvidenceWorkspace& ws) {
+                        const SensorRays& rays, const EvidenceConfig& config, EvidenceWorkspace& ws,
+                        std::span<const double> lengths) {
   BoxEvidence ev;
   const int w = cloud.width, h = cloud.height;
   const size_t n = cloud.points_mm.size();
@@ -108,7 +117,7 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
     const Vec3 o = rays.origin_for(p);
     const Vec3 d = p - o;
     BoxRay q;
-    q.range = d.norm();
+    q.range = lengths.empty() ? d.norm() : lengths[i];
     if (q.range < 1e-9) return 0;
     q.origin_box = central ? origin_central_box : Vec3(Rt * (o - c));
     // 1 / the unit direction's components, s / d_i (0: parallel to that axis' faces).

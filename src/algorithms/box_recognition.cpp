@@ -150,7 +150,8 @@ class Recogniser {
     loose_.side_outward_mm += config_.hypothesis_slack_mm;
     loose_.side_band_mm += config_.hypothesis_slack_mm;
     loose_.riser_beyond_mm += config_.hypothesis_slack_mm;
-    EvidencePrefetch prefetch(cloud_, rays_, loose_, predicted_tests(),
+    lengths_ = ray_lengths(cloud_, rays_);
+    EvidencePrefetch prefetch(cloud_, rays_, loose_, lengths_, predicted_tests(),
                               static_cast<int>(vertices_.size()), config_.parallel);
     prefetch_ = &prefetch;
     const bool completed = each_vertex_hypothesis(
@@ -322,7 +323,7 @@ class Recogniser {
     const OrientedBox first = box;
     for (int it = 0; it < config_.refine_iterations; ++it) {
       box = refine_box_pose(box, ev, config_.side_bias_mm);
-      ev = measure_box(cloud_, box, seed_pixel, rays_, config_.evidence, ws_);
+      ev = measure_box(cloud_, box, seed_pixel, rays_, config_.evidence, ws_, lengths_);
       rec.stage = it + 1;
       note(rec, box, ev);
       if (const auto why = check(ev, box, true, min_side)) return refuse(rec, *why);
@@ -538,6 +539,7 @@ class Recogniser {
   std::vector<char> used_;
   EvidenceConfig loose_;  // the evidence config of unrefined hypotheses
   EvidencePrefetch* prefetch_ = nullptr;
+  std::vector<double> lengths_;  // ray_lengths(cloud_, rays_)
   std::vector<int> adjacent_;
   std::vector<Compatible> compatible_;
   EvidenceWorkspace ws_;

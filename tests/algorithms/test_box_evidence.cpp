@@ -178,6 +178,10 @@ TEST(BoxEvidence, AReusedWorkspaceGivesTheSameEvidenceAsAFreshOne) {
   const BoxEvidence b = measure_box(cloud, truth, pixel_of(10, 5), rays, config, reused);
   expect_same_evidence(a, b);
   for (double support : a.side_support) EXPECT_DOUBLE_EQ(support, 1.0);
+  // The ray lengths computed once for the cloud give the same evidence.
+  EvidenceWorkspace third;
+  expect_same_evidence(
+      a, measure_box(cloud, truth, pixel_of(10, 5), rays, config, third, ray_lengths(cloud, rays)));
 }
 
 }  // namespace

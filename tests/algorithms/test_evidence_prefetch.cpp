@@ -46,7 +46,8 @@ TEST(EvidencePrefetch, GivesMeasureBoxsResultWhateverWasPredicted) {
       }
   ASSERT_GE(requests.size(), 8u);
   for (const bool parallel : {true, false}) {
-    EvidencePrefetch prefetch(sc.features.cloud_detect, rays, config, requests,
+    const std::vector<double> lengths = ray_lengths(sc.features.cloud_detect, rays);
+    EvidencePrefetch prefetch(sc.features.cloud_detect, rays, config, lengths, requests,
                               static_cast<int>(vertices.size()), parallel);
     EvidenceWorkspace ws, fresh;
     int asked = 0, measured = 0;

@@ -136,10 +136,16 @@ SeamEvidence seam_evidence(const OrganizedCloud& cloud, const FaceFrame& face,
                            const BoxEvidence& evidence, int axis, double offset_mm,
                            const SeamConfig& config);
 
+/// Per pixel of `cloud`: the length of its ray (from rays.origin_for(p) to p, mm; 0 for invalid
+/// pixels), which measure_box needs of every pixel it classifies: computed once per cloud for all
+/// its hypotheses.
+std::vector<double> ray_lengths(const OrganizedCloud& cloud, const SensorRays& rays);
+
 /// `cloud` and `rays` are in the detection frame (z up).
-/// seed_pixel is (col, row).
+/// seed_pixel is (col, row). `lengths`: ray_lengths(cloud, rays), or empty (computed per pixel;
+/// the same result).
 BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, const Vec2& seed_pixel,
-                        const SensorRays& rays, const EvidenceConfig& config,
-                        EvidenceWorkspace& ws);
+                        const SensorRays& rays, const EvidenceConfig& config, EvidenceWorkspace& ws,
+                        std::span<const double> lengths = {});
 
 }  // namespace depal::algo
