@@ -1,6 +1,5 @@
 #include "depal/algorithms/corners.hpp"
 
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -317,16 +316,18 @@ double direction_var(const LocalSide& side) {
 
 /// Joint least squares of two perpendicular lines n . p = c1 (side 1) and (R n) . p = c2
 /// (side 2), R = rotation by +90 deg, each side weighted by its inverse orthogonal variance:
-/// minimise n^T (S1 / v1 + R^T S2 R / v2) n, the smallest eigenvector. Returns the corner
+/// minimise n^T (S1 / v1 + R^T S2 R / v2) n, the smallest eigenvector, in closed form: of a
+/// symmetric 2x2 matrix it is perpendicular to the principal axis. Returns the corner
 /// (intersection) and n.
 std::pair<Vec2, Vec2> square_fit(const LocalSide& a, const LocalSide& b, const Vec2& n_guess) {
-  Mat2 R;
-  R << 0, -1, 1, 0;
-  const Mat2 M = a.scatter / a.sigma2 + R.transpose() * b.scatter * R / b.sigma2;
-  Eigen::SelfAdjointEigenSolver<Mat2> es(M);
-  Vec2 n = es.eigenvectors().col(0);
+  const Mat2 &S1 = a.scatter, &S2 = b.scatter;  // R^T S2 R = [s2_11, -s2_01; -s2_01, s2_00]
+  const auto axis = LineAxis::of_scatter(Vec2::Zero(), S1(0, 0) / a.sigma2 + S2(1, 1) / b.sigma2,
+                                         S1(0, 1) / a.sigma2 - S2(0, 1) / b.sigma2,
+                                         S1(1, 1) / a.sigma2 + S2(0, 0) / b.sigma2);
+  // A vanishing M (no scatter) leaves every direction equally good.
+  Vec2 n = axis ? Vec2(-axis->axis.y(), axis->axis.x()).normalized() : n_guess;
   if (n.dot(n_guess) < 0) n = -n;
-  const Vec2 m = R * n;
+  const Vec2 m(-n.y(), n.x());  // R n
   const double c1 = n.dot(a.mean), c2 = m.dot(b.mean);
   // n and m are orthonormal: the point with n.p = c1 and m.p = c2.
   return {Vec2(c1 * n + c2 * m), n};
