@@ -1,6 +1,7 @@
 #include "depal/algorithms/detect3d.hpp"
 
 #include <chrono>
+#include <future>
 #include <stdexcept>
 #include <utility>
 
@@ -85,10 +86,9 @@ SensorRays detection_rays(const Detect3dConfig& config, const Iso3& T_detect_clo
              : config.rays_cloud.transformed(T_detect_cloud);
 }
 
-}  // namespace
-
-Detect3dResult detect_features(const OrganizedCloud& cloud, const Detect3dConfig& config) {
-  const auto t_total = Clock::now();
+// Rotation to z up, mixed-pixel filter and edges: the stages every later one reads.
+Detect3dResult detect_edges(const OrganizedCloud& cloud, const Detect3dConfig& config,
+                            RangeEdgeConfig& ec) {
   if (!(config.up_cloud.norm() > 1e-9) || !config.up_cloud.allFinite())
     throw std::invalid_argument("detect: the up vector must be finite and non-zero");
   Detect3dResult out;
@@ -115,7 +115,7 @@ Detect3dResult detect_features(const OrganizedCloud& cloud, const Detect3dConfig
   out.timing.filter = filtered.time_us / 1000.0;
   out.cloud_detect = std::move(filtered.cloud);
 
-  RangeEdgeConfig ec = config.edges;
+  ec = config.edges;
   ec.rays = detection_rays(config, out.T_detect_cloud);
   auto edges = detect_range_edges(out.cloud_detect, ec);
   out.lines_scanned = edges.lines_scanned;
@@ -124,7 +124,12 @@ Detect3dResult detect_features(const OrganizedCloud& cloud, const Detect3dConfig
   out.timing.edges_rows = edges.rows_us / 1000.0;
   out.timing.edges_cols = edges.cols_us / 1000.0;
   out.edges = std::move(edges.map);
+  return out;
+}
 
+// Edge lines and vertices of `out` (after detect_edges with the edge settings `ec`).
+void detect_lines_and_vertices(Detect3dResult& out, const Detect3dConfig& config,
+                               const RangeEdgeConfig& ec) {
   EdgeLineConfig lc = config.lines;
   lc.noise_mm = ec.scan.resolution_mm + ec.scan.random_error_mm;
   lc.noise_per_m2 = ec.noise.resolution_per_m2 + ec.noise.random_error_per_m2;
@@ -150,6 +155,15 @@ Detect3dResult detect_features(const OrganizedCloud& cloud, const Detect3dConfig
         v.pixel = *px;
   }
   out.timing.vertices = vertices.time_us / 1000.0;
+}
+
+}  // namespace
+
+Detect3dResult detect_features(const OrganizedCloud& cloud, const Detect3dConfig& config) {
+  const auto t_total = Clock::now();
+  RangeEdgeConfig ec;
+  Detect3dResult out = detect_edges(cloud, config, ec);
+  detect_lines_and_vertices(out, config, ec);
   out.timing.total = ms_since(t_total);
   return out;
 }
@@ -157,15 +171,23 @@ Detect3dResult detect_features(const OrganizedCloud& cloud, const Detect3dConfig
 Detect3dResult detect_boxes(const OrganizedCloud& cloud, const ModelDatabase& db,
                             const Detect3dConfig& config) {
   const auto t_total = Clock::now();
-  Detect3dResult out = detect_features(cloud, config);
-  const SensorRays rays = detection_rays(config, out.T_detect_cloud);
+  RangeEdgeConfig ec;
+  Detect3dResult out = detect_edges(cloud, config, ec);
+  // The face regions read only the filtered cloud and the edges, as the lines and vertices do:
+  // they run on a second thread meanwhile (both only read `out`'s cloud and edges until joined).
   FaceRegionResult regions;
+  std::future<void> regions_done;
+  if (config.face_regions)
+    regions_done = std::async(std::launch::async, [&] {
+      regions = find_face_regions(out.cloud_detect, out.edges, config.regions);
+    });
+  detect_lines_and_vertices(out, config, ec);
   if (config.face_regions) {
-    regions = find_face_regions(out.cloud_detect, out.edges, config.regions);
+    regions_done.get();
     out.face_regions = static_cast<int>(regions.regions.size());
     out.timing.regions = regions.time_us / 1000.0;
   }
-  out.recognition = recognise_boxes(out.cloud_detect, out.vertices, db, rays, config.recognition,
+  out.recognition = recognise_boxes(out.cloud_detect, out.vertices, db, ec.rays, config.recognition,
                                     regions.regions);
   out.timing.recognition = out.recognition.time_us / 1000.0;
   out.boxes = std::move(out.recognition.boxes);

@@ -3,11 +3,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 
 namespace depal::algo {
 
 namespace {
+
+constexpr std::uint8_t kJoinsRight = 1, kJoinsDown = 2;  // link bits of a pixel
 
 double cross2(const Vec2& o, const Vec2& a, const Vec2& b) {
   return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
@@ -63,9 +66,11 @@ Rect min_area_rect(const std::vector<Vec2>& hull) {
 
 // Plane, outliers dropped, rectangle: nullopt when the region is not an upward planar face.
 std::optional<FaceRegion> measure_region(const OrganizedCloud& cloud, const std::vector<int>& pix,
-                                         const FaceRegionConfig& config, std::vector<Vec3>& pts) {
-  pts.clear();
-  for (int p : pix) pts.push_back(cloud.points_mm[static_cast<size_t>(p)]);
+                                         const FaceRegionConfig& config, std::vector<Vec3>& pts,
+                                         std::vector<Vec3>& all) {
+  all.clear();
+  for (int p : pix) all.push_back(cloud.points_mm[static_cast<size_t>(p)]);
+  pts = all;
   auto plane = fit_plane(pts);
   if (!plane) return std::nullopt;
   const double lim = std::max(config.outlier_floor_mm, config.outlier_rms * plane->rms);
@@ -94,10 +99,13 @@ std::optional<FaceRegion> measure_region(const OrganizedCloud& cloud, const std:
   f.v = n.cross(f.u);
   f.size_mm = size;
   double best = 1e300;
-  for (int p : pix) {
-    const double d = (cloud.points_mm[static_cast<size_t>(p)] - f.centre).squaredNorm();
-    if (d < best) best = d, f.seed_pixel = Vec2(p % cloud.width, p / cloud.width);
+  size_t nearest = 0;
+  for (size_t k = 0; k < all.size(); ++k) {
+    const double d = (all[k] - f.centre).squaredNorm();
+    if (d < best) best = d, nearest = k;
   }
+  const int p = pix[nearest];
+  f.seed_pixel = Vec2(p % cloud.width, p / cloud.width);
   return f;
 }
 
@@ -110,13 +118,29 @@ FaceRegionResult find_face_regions(const OrganizedCloud& cloud, const EdgeMap& e
     throw std::invalid_argument("face regions: edge map and cloud differ in size");
   const auto t0 = std::chrono::steady_clock::now();
   FaceRegionResult out;
-  const int w = cloud.width, h = cloud.height;
+  const int w = cloud.width, h = cloud.height, n = w * h;
+  const Vec3* const pts3 = cloud.points_mm.data();
   std::vector<char> open(cloud.points_mm.size());
   for (size_t i = 0; i < open.size(); ++i)
-    open[i] = !edges.flags[i] && OrganizedCloud::valid(cloud.points_mm[i]) ? 1 : 0;
+    open[i] = !edges.flags[i] && OrganizedCloud::valid(pts3[i]) ? 1 : 0;
+  // Which open 4-neighbours join (heights within max_step_mm), computed once per pair in one
+  // pass over the image: the grower then reads bytes, not points scattered over the image.
+  std::vector<std::uint8_t> link(open.size(), 0);
+  const auto joins = [&](int a, int b) {
+    return open[static_cast<size_t>(b)] &&
+           !(std::abs(pts3[b].z() - pts3[a].z()) > config.max_step_mm);
+  };
+  for (int r = 0; r < h; ++r)
+    for (int c = 0; c < w; ++c) {
+      const int i = r * w + c;
+      if (!open[static_cast<size_t>(i)]) continue;
+      link[static_cast<size_t>(i)] =
+          static_cast<std::uint8_t>((c + 1 < w && joins(i, i + 1) ? kJoinsRight : 0) |
+                                    (r + 1 < h && joins(i, i + w) ? kJoinsDown : 0));
+    }
   std::vector<int> region, stack;
-  std::vector<Vec3> pts;
-  for (int start = 0; start < w * h; ++start) {
+  std::vector<Vec3> pts, all;
+  for (int start = 0; start < n; ++start) {
     if (!open[static_cast<size_t>(start)]) continue;
     open[static_cast<size_t>(start)] = 0;
     region.clear();
@@ -125,22 +149,21 @@ FaceRegionResult find_face_regions(const OrganizedCloud& cloud, const EdgeMap& e
       const int p = stack.back();
       stack.pop_back();
       region.push_back(p);
-      const int r = p / w, c = p % w;
-      const double z = cloud.points_mm[static_cast<size_t>(p)].z();
-      const int nbr[4][2] = {{r, c - 1}, {r, c + 1}, {r - 1, c}, {r + 1, c}};
-      for (const auto& q : nbr) {
-        if (q[0] < 0 || q[1] < 0 || q[0] >= h || q[1] >= w) continue;
-        const int qi = q[0] * w + q[1];
-        if (!open[static_cast<size_t>(qi)] ||
-            std::abs(cloud.points_mm[static_cast<size_t>(qi)].z() - z) > config.max_step_mm)
-          continue;
-        open[static_cast<size_t>(qi)] = 0;
-        stack.push_back(qi);
+      // Left, right, up, down (the link bits of the pixel at the end of the row never join).
+      const bool join[4] = {p > 0 && (link[static_cast<size_t>(p - 1)] & kJoinsRight),
+                            (link[static_cast<size_t>(p)] & kJoinsRight) != 0,
+                            p >= w && (link[static_cast<size_t>(p - w)] & kJoinsDown),
+                            (link[static_cast<size_t>(p)] & kJoinsDown) != 0};
+      const int nbr[4] = {p - 1, p + 1, p - w, p + w};
+      for (int k = 0; k < 4; ++k) {
+        if (!join[k] || !open[static_cast<size_t>(nbr[k])]) continue;
+        open[static_cast<size_t>(nbr[k])] = 0;
+        stack.push_back(nbr[k]);
       }
     }
     if (static_cast<int>(region.size()) < config.min_pixels) continue;
     ++out.components;
-    if (auto f = measure_region(cloud, region, config, pts)) out.regions.push_back(*f);
+    if (auto f = measure_region(cloud, region, config, pts, all)) out.regions.push_back(*f);
   }
   out.time_us =
       std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();

@@ -1,6 +1,7 @@
 #include "depal/algorithms/range_filter.hpp"
 
 #include <chrono>
+#include <cstdint>
 #include <limits>
 #include <stdexcept>
 #include <utility>
@@ -9,6 +10,8 @@
 namespace depal::algo {
 
 namespace {
+
+constexpr std::uint8_t kValid = 1, kNearRight = 2, kNearDown = 4;  // per-pixel bits
 
 struct Tests {
   double jump2;
@@ -44,23 +47,39 @@ RangeFilterResult filter_range_image(OrganizedCloud&& cloud, const RangeFilterCo
   const Tests t{config.jump_mm * config.jump_mm, config.between_slack};
   const int w = cloud.width, h = cloud.height;
   const Vec3* const pts = cloud.points_mm.data();
+  // Per pixel, computed once: bit kValid, and whether it is near its right / lower neighbour
+  // (each pair's distance once, not once from either side).
+  std::vector<std::uint8_t> bits(cloud.points_mm.size(), 0);
+  for (size_t i = 0; i < bits.size(); ++i) bits[i] = OrganizedCloud::valid(pts[i]) ? kValid : 0;
+  for (int r = 0; r < h; ++r)
+    for (int c = 0; c < w; ++c) {
+      const ptrdiff_t i = static_cast<ptrdiff_t>(r) * w + c;
+      if (!(bits[static_cast<size_t>(i)] & kValid)) continue;
+      if (c + 1 < w && (bits[static_cast<size_t>(i + 1)] & kValid) && t.near(pts[i], pts[i + 1]))
+        bits[static_cast<size_t>(i)] |= kNearRight;
+      if (r + 1 < h && (bits[static_cast<size_t>(i + w)] & kValid) && t.near(pts[i], pts[i + w]))
+        bits[static_cast<size_t>(i)] |= kNearDown;
+    }
   // The valid point at (r, c), nullptr outside the image or for an invalid pixel.
   const auto get = [&](int r, int c) -> const Vec3* {
     if (r < 0 || c < 0 || r >= h || c >= w) return nullptr;
-    const Vec3* q = pts + static_cast<ptrdiff_t>(r) * w + c;
-    return OrganizedCloud::valid(*q) ? q : nullptr;
+    const ptrdiff_t i = static_cast<ptrdiff_t>(r) * w + c;
+    return (bits[static_cast<size_t>(i)] & kValid) ? pts + i : nullptr;
+  };
+  const auto bit = [&](const Vec3* q, std::uint8_t b) {
+    return (bits[static_cast<size_t>(q - pts)] & b) != 0;
   };
   // Every test reads the unfiltered input; the removals are applied at the end.
   std::vector<int> removed;
   for (int r = 0; r < h; ++r) {
     for (int c = 0; c < w; ++c) {
       const Vec3& p = pts[static_cast<ptrdiff_t>(r) * w + c];
-      if (!OrganizedCloud::valid(p)) continue;
+      if (!(bits[static_cast<size_t>(&p - pts)] & kValid)) continue;
       ++out.valid_in;
       const Vec3 *left = get(r, c - 1), *right = get(r, c + 1), *up = get(r - 1, c),
                  *down = get(r + 1, c);
-      const bool near_l = left && t.near(p, *left), near_r = right && t.near(p, *right),
-                 near_u = up && t.near(p, *up), near_d = down && t.near(p, *down);
+      const bool near_l = left && bit(left, kNearRight), near_r = right && bit(&p, kNearRight),
+                 near_u = up && bit(up, kNearDown), near_d = down && bit(&p, kNearDown);
       const int valid = (left ? 1 : 0) + (right ? 1 : 0) + (up ? 1 : 0) + (down ? 1 : 0);
       if (valid == 0) {
         if (!config.remove_isolated) {
