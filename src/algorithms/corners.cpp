@@ -84,24 +84,27 @@ struct LaneTests {
 #if defined(__SSE2__)
 /// One round of a local side's growth: the prediction tests of up to kLanes points q_0..q_{L-1}
 /// (L = count; the rest repeat q_{L-1} and are ignored), lane j against the fit through m's
-/// points and q_0..q_{j-1}, as if all of them joined. Each lane repeats the arithmetic of
-/// LineMoments::add, LineMoments::axis, LineAxis::of_scatter, orthogonal_var and
-/// outside_prediction operation by operation (SSE2 is IEEE double, and without FMA nothing is
-/// contracted), so its decision is bit for bit that of grow_serial, while the lanes' divisions
-/// and square roots run two at a time and side by side instead of each waiting for the previous
-/// point's fit. `exact` is clear for a lane whose fit is degenerate (axis() nullopt, or
-/// of_scatter's fallback axis): grow_serial decides those.
+/// points and q_0..q_{j-1}, as if all of them joined, two lanes per SSE2 register, so that the
+/// lanes' square roots run side by side instead of each waiting for the previous point's fit.
+/// outside_prediction's test is scaled to need no division: by W^4 / W (W = the fit's weight;
+/// with W q = W (p - ref) - S and the centred scatter W C = W Sxx - Sx Sx, ..., the axis, lmax,
+/// along, across and |axis|^2 scale by W, W, W^2, W^2 and W^2) and by |p|^2 (orthogonal_var's
+/// cos^2 i = (n . p)^2 / |p|^2).
+/// It rounds differently from outside_prediction: `exact` is clear for a lane within kTie of a tie,
+/// and for a lane whose fit is degenerate (axis() nullopt, or of_scatter's fallback axis), so
+/// grow_serial decides those and the decisions are the same.
 LaneTests test_lanes(const LineMoments& m, const std::array<const Vec2*, kLanes>& q, int count,
                      const Vec2& normal, const CornerConfig& cfg) {
   // The moments before each lane's point: LineMoments::add with weight 1.
   LaneTests out;
   auto &w = out.w, &sx = out.sx, &sy = out.sy, &sxx = out.sxx, &sxy = out.sxy, &syy = out.syy;
-  std::array<double, kLanes> px{}, py{};
+  std::array<double, kLanes> dxs{}, dys{}, px{}, py{};
   w[0] = m.w, sx[0] = m.sx, sy[0] = m.sy, sxx[0] = m.sxx, sxy[0] = m.sxy, syy[0] = m.syy;
   for (size_t j = 0; j < kLanes; ++j) {
     const Vec2& p = *q[std::min(j, static_cast<size_t>(count - 1))];
     px[j] = p.x(), py[j] = p.y();
     const double dx = p.x() - m.ref.x(), dy = p.y() - m.ref.y();
+    dxs[j] = dx, dys[j] = dy;
     w[j + 1] = w[j] + 1.0, sx[j + 1] = sx[j] + dx, sy[j + 1] = sy[j] + dy;
     sxx[j + 1] = sxx[j] + dx * dx, sxy[j + 1] = sxy[j] + dx * dy, syy[j + 1] = syy[j] + dy * dy;
   }
@@ -111,49 +114,47 @@ LaneTests test_lanes(const LineMoments& m, const std::array<const Vec2*, kLanes>
   for (size_t h = 0; h < kLanes; h += 2) {
     const auto pair = [&](const auto& v) { return _mm_set_pd(v[h + 1], v[h]); };
     const auto scalar = [](double v) { return _mm_set1_pd(v); };
+    const auto mul = [](__m128d a, __m128d b) { return _mm_mul_pd(a, b); };
     const __m128d W = pair(w), SX = pair(sx), SY = pair(sy), SXX = pair(sxx), SXY = pair(sxy),
-                  SYY = pair(syy), PX = pair(px), PY = pair(py);
-    // LineMoments::axis
-    const __m128d mx = _mm_div_pd(SX, W), my = _mm_div_pd(SY, W);
-    const __m128d wmx = _mm_mul_pd(W, mx), wmy = _mm_mul_pd(W, my);
-    const __m128d cxx = _mm_sub_pd(SXX, _mm_mul_pd(wmx, mx)),
-                  cxy = _mm_sub_pd(SXY, _mm_mul_pd(wmx, my)),
-                  cyy = _mm_sub_pd(SYY, _mm_mul_pd(wmy, my));
+                  SYY = pair(syy), PX = pair(px), PY = pair(py), DX = pair(dxs), DY = pair(dys);
+    // W times LineMoments::axis' centred scatter
+    const __m128d cxx = _mm_sub_pd(mul(W, SXX), mul(SX, SX)),
+                  cxy = _mm_sub_pd(mul(W, SXY), mul(SX, SY)),
+                  cyy = _mm_sub_pd(mul(W, SYY), mul(SY, SY));
     const __m128d tr = _mm_add_pd(cxx, cyy);
-    // LineAxis::of_scatter
-    const __m128d det = _mm_sub_pd(_mm_mul_pd(cxx, cyy), _mm_mul_pd(cxy, cxy));
-    const __m128d disc = _mm_sqrt_pd(
-        _mm_max_pd(_mm_sub_pd(_mm_mul_pd(tr, tr), _mm_mul_pd(scalar(4.0), det)), scalar(0.0)));
-    const __m128d lmax = _mm_mul_pd(scalar(0.5), _mm_add_pd(tr, disc));
+    // LineAxis::of_scatter, scaled by W
+    const __m128d det = _mm_sub_pd(mul(cxx, cyy), mul(cxy, cxy));
+    const __m128d disc =
+        _mm_sqrt_pd(_mm_max_pd(_mm_sub_pd(mul(tr, tr), mul(scalar(4.0), det)), scalar(0.0)));
+    const __m128d lmax = mul(scalar(0.5), _mm_add_pd(tr, disc));
     const __m128d v1x = _mm_sub_pd(lmax, cyy), v2y = _mm_sub_pd(lmax, cxx);
-    const __m128d cxy2 = _mm_mul_pd(cxy, cxy);
-    const __m128d n1 = _mm_add_pd(_mm_mul_pd(v1x, v1x), cxy2),
-                  n2 = _mm_add_pd(cxy2, _mm_mul_pd(v2y, v2y));
+    const __m128d cxy2 = mul(cxy, cxy);
+    const __m128d n1 = _mm_add_pd(mul(v1x, v1x), cxy2), n2 = _mm_add_pd(cxy2, mul(v2y, v2y));
     const __m128d first = _mm_cmpge_pd(n1, n2);
     const auto select = [&](__m128d a, __m128d b) {
       return _mm_or_pd(_mm_and_pd(first, a), _mm_andnot_pd(first, b));
     };
     const __m128d ax = select(v1x, cxy), ay = select(cxy, v2y), vv = select(n1, n2);
-    const __m128d exact =
-        _mm_and_pd(_mm_and_pd(_mm_cmpgt_pd(tr, _mm_mul_pd(scalar(1e-12), _mm_add_pd(SXX, SYY))),
-                              _mm_cmpgt_pd(tr, scalar(1e-18))),
-                   _mm_cmpgt_pd(vv, scalar(1e-300)));
-    // outside_prediction, with the centroid ref + (mx, my)
-    const __m128d qx = _mm_sub_pd(PX, _mm_add_pd(scalar(m.ref.x()), mx)),
-                  qy = _mm_sub_pd(PY, _mm_add_pd(scalar(m.ref.y()), my));
-    const __m128d along = _mm_add_pd(_mm_mul_pd(ax, qx), _mm_mul_pd(ay, qy)),
-                  across = _mm_sub_pd(_mm_mul_pd(ax, qy), _mm_mul_pd(ay, qx));
-    // orthogonal_var
-    const __m128d np =
-        _mm_add_pd(_mm_mul_pd(scalar(normal.x()), PX), _mm_mul_pd(scalar(normal.y()), PY));
-    const __m128d pp = _mm_add_pd(_mm_mul_pd(PX, PX), _mm_mul_pd(PY, PY));
-    const __m128d var =
-        _mm_add_pd(_mm_mul_pd(scalar(s2), _mm_div_pd(_mm_mul_pd(np, np), pp)), scalar(f2));
-    const __m128d lhs = _mm_mul_pd(_mm_mul_pd(_mm_mul_pd(across, across), lmax), W);
+    const __m128d W2 = mul(W, W);  // for the degenerate axis test
+    __m128d exact =
+        _mm_and_pd(_mm_and_pd(_mm_cmpgt_pd(tr, mul(mul(scalar(1e-12), W), _mm_add_pd(SXX, SYY))),
+                              _mm_cmpgt_pd(tr, mul(scalar(1e-18), W))),
+                   _mm_cmpgt_pd(vv, mul(scalar(1e-300), W2)));
+    // outside_prediction, q = p - centroid scaled by W
+    const __m128d qx = _mm_sub_pd(mul(W, DX), SX), qy = _mm_sub_pd(mul(W, DY), SY);
+    const __m128d along = _mm_add_pd(mul(ax, qx), mul(ay, qy)),
+                  across = _mm_sub_pd(mul(ax, qy), mul(ay, qx));
+    // orthogonal_var times |p|^2
+    const __m128d np = _mm_add_pd(mul(scalar(normal.x()), PX), mul(scalar(normal.y()), PY));
+    const __m128d pp = _mm_add_pd(mul(PX, PX), mul(PY, PY));
+    const __m128d var = _mm_add_pd(mul(scalar(s2), mul(np, np)), mul(scalar(f2), pp));
+    const __m128d lhs = mul(mul(mul(across, across), lmax), pp);
     const __m128d rhs =
-        _mm_mul_pd(_mm_mul_pd(scalar(k2), var),
-                   _mm_add_pd(_mm_mul_pd(_mm_mul_pd(vv, lmax), _mm_add_pd(W, scalar(1.0))),
-                              _mm_mul_pd(_mm_mul_pd(W, along), along)));
+        mul(mul(mul(scalar(k2), var), W),
+            _mm_add_pd(mul(mul(vv, lmax), _mm_add_pd(W, scalar(1.0))), mul(along, along)));
+    // Within kTie of a tie: grow_serial decides.
+    exact = _mm_and_pd(exact, _mm_or_pd(_mm_cmpgt_pd(lhs, mul(rhs, scalar(1.0 + kTie))),
+                                        _mm_cmplt_pd(lhs, mul(rhs, scalar(1.0 - kTie)))));
     out.outside |= static_cast<unsigned>(_mm_movemask_pd(_mm_cmpgt_pd(lhs, rhs))) << h;
     out.exact |= static_cast<unsigned>(_mm_movemask_pd(exact)) << h;
     out.positive |= static_cast<unsigned>(_mm_movemask_pd(_mm_cmpgt_pd(across, scalar(0.0)))) << h;
