@@ -42,6 +42,15 @@ std::optional<Slab> slab(const BoxRay& ray, const Vec3& h) {
   return Slab{t_in, t_out, face};
 }
 
+// Where the ray from `origin` through p crosses the face's plane (nullopt: parallel to it).
+std::optional<Vec3> crossing_of_face_plane(const Vec3& origin, const Vec3& p,
+                                           const FaceFrame& face) {
+  const Vec3 d = p - origin;
+  const double dn = d.dot(face.normal);
+  if (std::abs(dn) < 1e-9 * d.norm()) return std::nullopt;
+  return Vec3(origin + d * ((face.centre - origin).dot(face.normal) / dn));
+}
+
 }  // namespace
 
 double BoxEvidence::min_side_support() const {
@@ -151,6 +160,11 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
     }
     return ws.mark[i] != 0;
   };
+  // Whether the ray to q crosses the grasp face's plane beyond p along `outward` (in-plane).
+  auto passes_outward = [&](const Vec3& q, const Vec3& p, const Vec3& outward) {
+    const auto at = crossing_of_face_plane(central ? rays.point : rays.origin_for(q), q, ff);
+    return at && (*at - p).dot(outward) > 0.0;
+  };
   auto filled = [&](int row, int col) {
     return (ws.mark[static_cast<size_t>(row * w + col)] & kFilledMark) != 0;
   };
@@ -250,7 +264,10 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
             continue;
           }
           const Vec3 dq = q - p;
-          if (dq.dot(outward) <= 0.0) break;
+          // Outward is where q's ray crosses the face plane, not where q lies: a lower surface
+          // seen past the side lies "inward" of it along a tilted face's axis (its depth times
+          // the tilt's sine), and an oblique ray (a scanner's fan) lands it anywhere beyond.
+          if (!passes_outward(q, p, outward)) break;
           if (ws.stamp[static_cast<size_t>(qi)] == id &&
               (ws.mark[static_cast<size_t>(qi)] & kFaceMark))
             break;
@@ -298,7 +315,8 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
 
 std::array<std::vector<Vec2>, 4> side_profiles(const OrganizedCloud& cloud, const FaceFrame& face,
                                                const BoxEvidence& evidence, double inside_mm,
-                                               double outside_mm, int window_px) {
+                                               double outside_mm, int window_px,
+                                               const SensorRays* rays) {
   std::array<std::vector<Vec2>, 4> out;
   if (evidence.row_max < evidence.row_min) return out;
   const int r0 = std::max(0, evidence.row_min - window_px);
@@ -310,9 +328,15 @@ std::array<std::vector<Vec2>, 4> side_profiles(const OrganizedCloud& cloud, cons
       const Vec3& p = cloud.at(r, col);
       if (!OrganizedCloud::valid(p)) continue;
       const Vec3 d = p - face.centre;
-      const double u = d.dot(face.u), v = d.dot(face.v);
-      const double ou = std::abs(u) - face.half.x(), ov = std::abs(v) - face.half.y();
       const double depth = -d.dot(face.normal);
+      Vec3 at = d;
+      if (rays) {
+        const auto crossing = crossing_of_face_plane(rays->origin_for(p), p, face);
+        if (!crossing) continue;
+        at = *crossing - face.centre;
+      }
+      const double u = at.dot(face.u), v = at.dot(face.v);
+      const double ou = std::abs(u) - face.half.x(), ov = std::abs(v) - face.half.y();
       // Within the side's extent (pixels near a corner inside the face count for both sides).
       if (ov <= 0.0 && ou >= -inside_mm && ou <= outside_mm)
         out[u < 0.0 ? 0 : 1].emplace_back(ou, depth);

@@ -358,13 +358,13 @@ class Recogniser {
   }
 
   // True when the face (A x B) equals an n x k grid (n * k >= 2) of some model face plus gaps and
-  // the data do not show that it is one box. The alternative is supported (refused) by a seam
-  // where the smaller boxes would meet (scan lines crossing it dip or break) or by a surface one
-  // tiling-box height below some side. It is refuted (accepted) by the surface one box height
-  // below some side (what the box stands on), or by every seam line crossed cleanly by enough
-  // scan lines at drifting places (a joint along the columns can fall between two beams in every
-  // scan line) while no neighbour stands level with the face (a narrow joint that hides itself
-  // would hide the neighbours' joints too, so level neighbours leave it open).
+  // the data do not show that it is one box. In this order: a seam where the smaller boxes would
+  // meet (scan lines crossing it dip or break) supports them (refused); every seam line crossed
+  // cleanly by enough scan lines at drifting places (a joint along the columns can fall between
+  // two beams in every scan line) while no neighbour stands level with the face (a narrow joint
+  // that hides itself would hide the neighbours' joints too) refutes them (accepted); otherwise
+  // a surface one tiling-box height below some side supports them (refused), and the surface
+  // one box height below some side (what the box stands on) refutes them (accepted).
   bool ambiguous_tiling(const OrientedBox& box, const BoxEvidence& ev) const {
     const FaceFrame ff = face_frame(box, ev.grasp_face);
     const Vec2 size = 2.0 * ff.half;
@@ -428,11 +428,14 @@ class Recogniser {
                             se.gaps <= config_.seam_max_clean_gaps &&
                             se.column_span >= config_.seam_min_column_span;
             }
+          // Scan lines crossing every seam line cleanly outweigh a surface at the tiling boxes'
+          // height nearby (in a pile, any height shows somewhere around a box).
+          if (seams_clean && !level_neighbour()) continue;
           if (stands_on(tile_height, config_.alternative_support_pixels,
                         config_.alternative_support_fraction))
             return true;
-          if (stands_on(height, config_.min_support_pixels, config_.min_support_fraction)) continue;
-          if (!seams_clean || level_neighbour()) return true;
+          if (!stands_on(height, config_.min_support_pixels, config_.min_support_fraction))
+            return true;
         }
     }
     return false;
@@ -445,7 +448,8 @@ class Recogniser {
     const FaceFrame ff = face_frame(box, ev.grasp_face);
     const Vec2 own = 2.0 * ff.half;
     const double tol = config_.tiling_tolerance_mm;
-    const auto profiles = side_profiles(cloud_, ff, ev, tol, tol, config_.support_window_px);
+    const auto profiles =
+        side_profiles(cloud_, ff, ev, tol, tol, config_.support_window_px, &rays_);
     const auto edges = face_edges(profiles, config_.edge_bin_mm, config_.evidence.side_step_mm);
     for (const ModelEntry& m : db_.models) {
       const Vec3& s = m.model.size_mm;

@@ -3,6 +3,9 @@
 #include <cmath>
 
 #include "depal/algorithms/box_evidence.hpp"
+#include "depal/algorithms/range_filter.hpp"
+#include "depal/geometry/pose.hpp"
+#include "depal/sim/sweep.hpp"
 #include "support/evidence_expect.hpp"
 
 namespace depal::algo {
@@ -189,6 +192,83 @@ TEST(BoxEvidence, AReusedWorkspaceGivesTheSameEvidenceAsAFreshOne) {
 
 namespace depal::algo {
 namespace {
+
+// One box seen by the default sweep (LMS fan 1.5 m above the pallet, moving along x), filtered
+// as the detector does; its rays.
+struct SweptBox {
+  OrientedBox box;
+  OrganizedCloud cloud;
+  SensorRays rays;
+  Vec2 seed_pixel;  ///< the pixel nearest the grasp face centre
+};
+
+SweptBox sweep_of(const Vec3& size, const Vec3& centre, const Quat& rotation) {
+  SweptBox out;
+  out.box.size_mm = size;
+  out.box.T_world_box = make_pose(centre, rotation);
+  sim::Scene scene;
+  scene.pallet.size_mm = Vec2(1500, 700);
+  sim::SceneBox b;
+  b.model = "box";
+  b.box = out.box;
+  scene.boxes = {b};
+  const sim::SweepConfig sc;
+  out.cloud = filter_range_image(sim::SweepSensor(sc).scan(scene).cloud, RangeFilterConfig{}).cloud;
+  out.rays = SensorRays::swept(sc.start_world, sc.direction_world);
+  const Vec3 top = face_frame(out.box, grasp_face_of(out.box)).centre;
+  double best = 1e300;
+  for (int r = 0; r < out.cloud.height; ++r)
+    for (int col = 0; col < out.cloud.width; ++col) {
+      const Vec3& p = out.cloud.at(r, col);
+      if (OrganizedCloud::valid(p) && (p - top).squaredNorm() < best)
+        best = (p - top).squaredNorm(), out.seed_pixel = Vec2(col, r);
+    }
+  return out;
+}
+
+Quat yaw_tilt(double yaw_deg, double tilt_deg) {
+  return Quat(Eigen::AngleAxisd(deg2rad(tilt_deg), Vec3::UnitX()) *
+              Eigen::AngleAxisd(deg2rad(yaw_deg), Vec3::UnitZ()));
+}
+
+TEST(BoxEvidence, SidesAreBackedWhereTheRaysPassBeyondThemNotWhereTheyLand) {
+  // The pallet seen past a side lies where the ray lands: 0.6 m below a face tilted by 8 deg that
+  // is ~80 mm "inside" the side along the face's axis, and along the fan's oblique rays up to
+  // ~100 mm sideways. Where the ray crosses the face plane it is beyond the side: the true boxes
+  // (tilted, off the sweep's centre line, turned) have every side backed.
+  const Vec3 tray(300, 200, 120);
+  for (const auto& [centre, rotation] : {std::pair{Vec3(100, -40, 540), yaw_tilt(20, 8)},
+                                         std::pair{Vec3(-200, 230, 540), yaw_tilt(63, 0)},
+                                         std::pair{Vec3(250, 180, 300), yaw_tilt(-35, 6)}}) {
+    const SweptBox s = sweep_of(tray, centre, rotation);
+    EvidenceWorkspace ws;
+    const BoxEvidence ev = measure_box(s.cloud, s.box, s.seed_pixel, s.rays, EvidenceConfig{}, ws);
+    EXPECT_GT(ev.coverage, 0.9) << centre.transpose();
+    for (int sd = 0; sd < 4; ++sd)
+      EXPECT_GE(ev.side_support[static_cast<size_t>(sd)], 0.8) << centre.transpose() << " " << sd;
+  }
+}
+
+TEST(BoxEvidence, FaceEdgesAlongTheRaysAreWhereTheFaceEnds) {
+  // A tray's 300 x 200 top off the sweep's centre line, turned and tilted: its edges located on
+  // the profiles across the sides, at the rays' crossings of the face plane, lie within a bin
+  // or two outside the true sides (a carton's 300 x 180 end, 10 mm narrower on each side, is
+  // told apart); at the points' own positions the pallet seen past a side is "inside" it.
+  const Vec3 tray(300, 200, 120);
+  for (const auto& [centre, rotation] : {std::pair{Vec3(-150, 100, 480), yaw_tilt(25, 0)},
+                                         std::pair{Vec3(200, -210, 380), yaw_tilt(-60, 7)}}) {
+    const SweptBox s = sweep_of(tray, centre, rotation);
+    EvidenceWorkspace ws;
+    const BoxEvidence ev = measure_box(s.cloud, s.box, s.seed_pixel, s.rays, EvidenceConfig{}, ws);
+    const FaceFrame ff = face_frame(s.box, ev.grasp_face);
+    const auto e = face_edges(side_profiles(s.cloud, ff, ev, 35.0, 35.0, 14, &s.rays), 3.0, 20.0);
+    for (int sd = 0; sd < 4; ++sd) {
+      ASSERT_TRUE(e[static_cast<size_t>(sd)].has_value()) << centre.transpose() << " " << sd;
+      EXPECT_GE(*e[static_cast<size_t>(sd)], -1.0) << centre.transpose() << " " << sd;
+      EXPECT_LE(*e[static_cast<size_t>(sd)], 7.0) << centre.transpose() << " " << sd;
+    }
+  }
+}
 
 TEST(BoxEvidence, ASeamShowsWhereTheScanLinesDipAndNotWhereTheyRunOn) {
   // The face of face_on_floor (rows along x, 2 mm apart) and the line x = 0 across it: every row

@@ -219,7 +219,7 @@ TEST(Detect3d, StageOutputsArePinnedOnTheBenchmarkSweep) {
 
 TEST(Detect3d, StageOutputsArePinnedOnTheBenchmarkCameraCloud) {
   expect_counts(stage_counts(detect_benchmark_scene(sim::SensorKind::camera)),
-                {284954, 1515, 18287, 6, 1120, 2781, 36, 68, 43, 46, 2597, 26, 26, 3, 0});
+                {284954, 1515, 18287, 6, 1120, 2781, 36, 68, 43, 46, 2597, 26, 26, 4, 0});
 }
 
 TEST(Detect3d, ALoneCartonIsOneBoxNotTwoTouchingTrays) {
@@ -327,6 +327,26 @@ TEST(Detect3d, ACartonOnAHiddenTrayIsOneBoxWhenItsMiddleIsSeenWhole) {
       EXPECT_GT(r.recognition.rejections[static_cast<size_t>(Rejection::kAmbiguousTiling)], 0);
     }
   }
+}
+
+TEST(Detect3d, ACleanSeamOutweighsASurfaceOneTrayHeightBelowNearby) {
+  // The carton on a hidden tray of the test above (seam oblique to the scan lines, crossed
+  // cleanly), beside a second carton standing on the pallet 40 mm away: its top lies one tray
+  // height (120) below the first carton's, where two trays tiling the top could stand. In a pile
+  // some surface lies at any height near a box; the scan lines across the seam decide.
+  const auto db = build_model_database(models());
+  sim::Scene s;
+  s.pallet.size_mm = Vec2(1500, 700);
+  const Vec3 across(-std::sin(deg2rad(70.0)), std::cos(deg2rad(70.0)), 0.0);
+  s.boxes = {box_at(1, Vec3(37, -21, 60), 160.0), box_at(0, Vec3(37, -21, 210), 70.0),
+             box_at(0, Vec3(37, -21, 90) + 340.0 * across, 70.0)};
+  const auto r = detect_boxes(sweep(s), db, sweep_config());
+  const DetectedBox* d = find(r, db, s.boxes[1]);
+  ASSERT_NE(d, nullptr);
+  EXPECT_LT((d->grasp_position - Vec3(37, -21, 300)).norm(), 5.0);
+  EXPECT_TRUE(d->graspable);
+  for (const DetectedBox& b : r.boxes)
+    EXPECT_TRUE(find(r, db, s.boxes[1]) == &b || find(r, db, s.boxes[2]) == &b);
 }
 
 TEST(Detect3d, TwoTouchingTraysOnACartonAreNeverOneCarton) {

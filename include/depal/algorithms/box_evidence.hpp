@@ -97,10 +97,14 @@ FaceFrame face_frame(const OrientedBox& box, int face);
 /// every valid pixel whose position projects onto a side's extent, between inside_mm inside and
 /// outside_mm outside that side, (offset, depth): offset > 0 outside the side, depth > 0 below the
 /// face plane (mm). Searched within the image window of `evidence`'s region grown by window_px.
-/// What the box stands on, and where its face really ends, show here.
+/// What the box stands on, and where its face really ends, show here. With `rays`, a pixel's
+/// offset is where its ray crosses the face plane (where the face would have been seen) instead
+/// of where the point lies: a lower surface seen past a side lies anywhere beyond it along an
+/// oblique ray (a scanner's fan, a camera), and "inside" it along a tilted face's axis.
 std::array<std::vector<Vec2>, 4> side_profiles(const OrganizedCloud& cloud, const FaceFrame& face,
                                                const BoxEvidence& evidence, double inside_mm,
-                                               double outside_mm, int window_px);
+                                               double outside_mm, int window_px,
+                                               const SensorRays* rays = nullptr);
 
 /// Where the face really ends across each side (offset, mm, > 0 outside): scanning a side's
 /// profile outward in bins of bin_mm, the start of the first bin whose pixels are mostly more

@@ -77,13 +77,13 @@ struct RecognitionConfig {
   double region_min_side_support = 0.7;  ///< min_side_support for face-region hypotheses
   double tiling_tolerance_mm = 35.0;     ///< n faces + gaps match a side within this
   // A face that several touching model faces could tile (a carton top = two tray tops) is
-  // refused when the data support the smaller boxes: a seam where they would meet (scan lines
-  // crossing it dip or break), or a surface one tiling-box height below some side. It is
-  // accepted when the surface one box height below some side shows what it stands on, or when
-  // every seam line is crossed cleanly by enough scan lines, at places drifting over several
-  // columns (a joint along the columns can fall between two beams in every scan line), and no
-  // neighbour stands level with the face (a joint too narrow to show would hide the neighbours'
-  // joints too). Otherwise the data cannot tell: refused.
+  // refused when a seam shows where they would meet (scan lines crossing it dip or break). It is
+  // accepted when every seam line is crossed cleanly by enough scan lines, at places drifting
+  // over several columns (a joint along the columns can fall between two beams in every scan
+  // line), and no neighbour stands level with the face (a joint too narrow to show would hide
+  // the neighbours' joints too). Otherwise a surface one tiling-box height below some side
+  // refuses it, and the surface one box height below some side (what it stands on) accepts it.
+  // Otherwise the data cannot tell: refused.
   double support_tolerance_mm = 15.0;  ///< |depth outside - box height| for "stands on it"
   double support_band_inner_mm = 8.0;  ///< band outside the sides searched for the support, mm
   double support_band_outer_mm = 80.0;
