@@ -474,9 +474,10 @@ bool perpendicular_side_possible(std::span<const Vec2> points, const ScanLineSeg
     const auto walk = perpendicular_walk(points, coarse, near + dir, dir, gap, cfg);
     return walk.b.count >= std::max(2, cfg.min_side_points - 1) && walk.m.axis();
   };
-  // From the innermost seed, and from the end itself: the side's own points past its innermost
-  // seed (which the first walk accepts within its wide gap) are rarely the other side's.
-  return enough(start) && (start == end || enough(end));
+  // From the end itself (first: it fails more often) and from the innermost seed: the side's
+  // own points past its innermost seed, which that walk accepts within its wide gap, are rarely
+  // the other side's.
+  return enough(end) && (start == end || enough(start));
 }
 
 /// False when the beam to p (|p| = r) certainly does not return from farther than
