@@ -4,6 +4,8 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 
 namespace depal::algo {
 
@@ -13,6 +15,23 @@ using Clock = std::chrono::steady_clock;
 
 double micros(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::micro>(b - a).count();
+}
+
+// Two doubles per instruction (SSE2, NEON) through the GCC / Clang vector extensions, for the
+// branch-free per-point loops (two points per round); every lane does the same IEEE operations
+// as the scalar code it replaces, so the results are bitwise those of the scalar code.
+using D2 = double __attribute__((vector_size(16)));
+using M2 = std::int64_t __attribute__((vector_size(16)));
+
+D2 load2(const double* p) {
+  D2 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+
+D2 abs2(D2 v) {
+  const M2 sign = {INT64_MIN, INT64_MIN};
+  return (D2)((M2)v & ~sign);
 }
 
 /// Unit depth direction at p (away from the sensor).
@@ -63,9 +82,23 @@ double distance_to_chord_sq(const Vec2& p, const Vec2& a, const Vec2& b) {
   return cross * cross / len2;
 }
 
+/// distance_to_chord_sq(w[1], w[0], w[2]) for the windows w = w0 and w = w1, one per lane.
+D2 distance_to_chord_sq_pair(const Vec2* w0, const Vec2* w1) {
+  const D2 ax = {w0[0].x(), w1[0].x()}, ay = {w0[0].y(), w1[0].y()};
+  const D2 px = {w0[1].x(), w1[1].x()}, py = {w0[1].y(), w1[1].y()};
+  const D2 bx = {w0[2].x(), w1[2].x()}, by = {w0[2].y(), w1[2].y()};
+  const D2 dx = bx - ax, dy = by - ay;
+  const D2 len2 = dx * dx + dy * dy;
+  const D2 apx = px - ax, apy = py - ay;
+  const D2 cross = dx * apy - dy * apx;
+  const D2 tiny = {1e-24, 1e-24};
+  // The division's lane of a degenerate chord (inf or NaN) is not chosen.
+  return len2 < tiny ? apx * apx + apy * apy : cross * cross / len2;
+}
+
 /// The k-th smallest (0-based) of v by quickselect with branch-free partitions (reorders v):
 /// the noise samples come in no useful order, so the branches of std::nth_element mispredict.
-double kth_smallest(std::vector<double>& v, size_t k) {
+double kth_smallest(std::span<double> v, size_t k) {
   size_t lo = 0, hi = v.size();  // the answer is in v[lo, hi)
   while (hi - lo > 1) {
     const double x0 = v[lo], x1 = v[lo + (hi - lo) / 2], x2 = v[hi - 1];
@@ -97,7 +130,7 @@ double kth_smallest(std::vector<double>& v, size_t k) {
 }
 
 /// Sum of the `keep` smallest values of v (reorders v).
-double sum_of_smallest(std::vector<double>& v, size_t keep) {
+double sum_of_smallest(std::span<double> v, size_t keep) {
   const double cut = kth_smallest(v, keep - 1);
   double sum = 0.0;
   size_t below = 0;
@@ -157,7 +190,14 @@ class Segmenter {
     out_.smooth_points = out_.rejected_points = 0;
     ws_.usable.assign(p_.size(), 1);
     ws_.weights.assign(p_.size(), 1.0);
-    ws_.scratch.clear();
+    ws_.usable_weight.assign(p_.size(), 1.0);
+    ws_.scratch.resize(p_.size());  // at most one noise sample per point
+    ws_.x.resize(p_.size());
+    ws_.y.resize(p_.size());
+    for (size_t i = 0; i < p_.size(); ++i) {
+      ws_.x[i] = p_[i].x();
+      ws_.y[i] = p_[i].y();
+    }
   }
 
   // Stage 1, eq. (5). The robust method also collects, per smooth point, its distance from the
@@ -169,6 +209,7 @@ class Segmenter {
     const double jump = jump_threshold();
     double sum = 0.0;
     int np = 0;
+    size_t samples = 0;
     // One pass, two windows (k - 1, k, k + 1) and (k, k + 1, k + 2) per round; a last single
     // window is paired with itself. The depths roll along.
     const size_t n = p_.size();
@@ -178,25 +219,28 @@ class Segmenter {
       const size_t k1 = k + 2 < n ? k + 1 : k;  // the second window's middle point
       const Eigen::Array2d depth_next = depth_pair(p_[k + 1], p_[k1 + 1], cfg_.depth);
       const Eigen::Array2d rms = rms3_pair(&p_[k - 1], &p_[k1 - 1]);
+      D2 chord_sq = {0.0, 0.0};
+      if (robust_) chord_sq = distance_to_chord_sq_pair(&p_[k - 1], &p_[k1 - 1]);
       const std::array<double, 2> step = {std::abs(depth_next(0) - depth_prev),
                                           std::abs(depth_next(1) - depth_here)};
       depth_prev = depth_next(0);
       depth_here = depth_next(1);
-      for (size_t j = 0; j < 1 + (k1 - k); ++j) {
-        if (step[j] > jump) continue;
-        sum += rms(static_cast<Eigen::Index>(j));
-        ++np;
-        const size_t c = k + j;
-        if (robust_) ws_.scratch.push_back(distance_to_chord_sq(p_[c], p_[c - 1], p_[c + 1]));
+      for (size_t j = 0; j < 1 + (k1 - k); ++j) {  // branch-free: adding 0 leaves sum exact
+        const bool smooth = !(step[j] > jump);
+        sum += smooth ? rms(static_cast<Eigen::Index>(j)) : 0.0;
+        np += smooth;
+        ws_.scratch[samples] = chord_sq[j];
+        samples += robust_ && smooth;
       }
     }
+    const std::span<double> noise(ws_.scratch.data(), samples);
     out_.smooth_points = np;
     out_.rho_mm = np > 0 ? sum / np : 0.0;
     out_.t_split_mm = out_.rho_mm + cfg_.resolution_mm;
-    if (robust_ && !ws_.scratch.empty()) {
-      // scratch holds squared distances: the 90 % cut and the RMS work on them directly.
-      const auto keep = std::max<size_t>(1, ws_.scratch.size() * 9 / 10);
-      const double sq = sum_of_smallest(ws_.scratch, keep);
+    if (!noise.empty()) {
+      // The samples are squared distances: the 90 % cut and the RMS work on them directly.
+      const auto keep = std::max<size_t>(1, noise.size() * 9 / 10);
+      const double sq = sum_of_smallest(noise, keep);
       // Var of N(0, 1) truncated to +-1.645 is 0.6232.
       out_.noise_sigma_mm = std::sqrt(sq / static_cast<double>(keep) / (0.6232 * 1.5));
       out_.t_split_mm =
@@ -220,11 +264,17 @@ class Segmenter {
         ws_.usable[static_cast<size_t>(i)] = 0;
     }
     ws_.kept.clear();
-    for (int i = 0; i < n(); ++i)
-      if (ws_.usable[static_cast<size_t>(i)])
-        ws_.kept.push_back(i);
-      else
-        ws_.weights[static_cast<size_t>(i)] = 0.0;
+    ws_.kept_x.clear();
+    ws_.kept_y.clear();
+    for (size_t i = 0; i < p_.size(); ++i) {
+      if (ws_.usable[i]) {
+        ws_.kept.push_back(static_cast<int>(i));
+        ws_.kept_x.push_back(ws_.x[i]);
+        ws_.kept_y.push_back(ws_.y[i]);
+      } else {
+        ws_.weights[i] = ws_.usable_weight[i] = 0.0;
+      }
+    }
     out_.rejected_points = n() - static_cast<int>(ws_.kept.size());
   }
 
@@ -234,30 +284,48 @@ class Segmenter {
 
   int kept_index(int pos) const { return robust_ ? ws_.kept[static_cast<size_t>(pos)] : pos; }
 
-  /// Farthest point of q[a+1 .. b-1] from the chord q[a] q[b] when farther than t, else -1.
-  /// |cross| is compared against t * |chord| to avoid a division per point; a degenerate chord
-  /// (both ends on one spot) compares plain distances.
-  static int farthest_beyond(std::span<const Vec2> q, int a, int b, double t) {
+  /// Farthest point of q[a+1 .. b-1] (q = (x, y), coordinate arrays) from the chord q[a] q[b]
+  /// when farther than t, else -1; the first of equally far points. |cross| is compared against
+  /// t * |chord| to avoid a division per point; a degenerate chord (both ends on one spot)
+  /// compares plain distances.
+  static int farthest_beyond(const double* x, const double* y, int a, int b, double t) {
+    const double ax = x[a], ay = y[a];
+    const double cx = x[b] - ax, cy = y[b] - ay;
+    const double len = Vec2(cx, cy).norm();
     int best = -1;
-    const Vec2 pa = q[static_cast<size_t>(a)];
-    const Vec2 chord = q[static_cast<size_t>(b)] - pa;
-    const double len = chord.norm();
     if (len < 1e-12) {
       double best_d = t;
       for (int k = a + 1; k < b; ++k) {
-        const double d = (q[static_cast<size_t>(k)] - pa).norm();
+        const double d = Vec2(x[k] - ax, y[k] - ay).norm();
         if (d > best_d) best_d = d, best = k;
       }
       return best;
     }
+    const auto dist = [&](int k) { return std::abs(cx * (y[k] - ay) - cy * (x[k] - ax)); };
+    const D2 vax = {ax, ax}, vay = {ay, ay}, vcx = {cx, cx}, vcy = {cy, cy};
+    const auto dist2 = [&](int k) {  // dist(k), dist(k + 1)
+      return abs2(vcx * (load2(y + k) - vay) - vcy * (load2(x + k) - vax));
+    };
+    const auto max2 = [](D2 u, D2 v) { return u > v ? u : v; };
+    // Blocks of 8 points: their maximum branch-free, two per instruction; the block that holds
+    // the farthest point is searched again for its first point at that distance.
+    constexpr int kBlock = 8;
     double best_d = t * len;
-    const double cx = chord.x(), cy = chord.y();
-    for (int k = a + 1; k < b; ++k) {
-      const Vec2& p = q[static_cast<size_t>(k)];
-      const double d = std::abs(cx * (p.y() - pa.y()) - cy * (p.x() - pa.x()));
+    int best_block = -1;
+    int k = a + 1;
+    for (; k + kBlock <= b; k += kBlock) {
+      const D2 m = max2(max2(dist2(k), dist2(k + 2)), max2(dist2(k + 4), dist2(k + 6)));
+      const double block_d = std::max(m[0], m[1]);
+      if (block_d > best_d) best_d = block_d, best_block = k;
+    }
+    for (; k < b; ++k) {
+      const double d = dist(k);
       if (d > best_d) best_d = d, best = k;
     }
-    return best;
+    if (best >= 0 || best_block < 0) return best;
+    k = best_block;
+    while (dist(k) != best_d) ++k;  // the same arithmetic as in dist2: an exact match
+    return k;
   }
 
   // Stage 2: Duda-Hart iterative end-point fit, depth first so spans come out in scan order.
@@ -266,20 +334,17 @@ class Segmenter {
   void split() {
     ws_.spans.clear();
     ws_.stack.clear();
-    std::span<const Vec2> q = p_;
-    if (robust_) {  // the kept points, contiguous
-      ws_.kept_points.clear();
-      for (int i : ws_.kept) ws_.kept_points.push_back(p_[static_cast<size_t>(i)]);
-      q = ws_.kept_points;
-    }
-    const int m = static_cast<int>(q.size());
+    // The robust method splits the kept points, contiguous.
+    const double* x = robust_ ? ws_.kept_x.data() : ws_.x.data();
+    const double* y = robust_ ? ws_.kept_y.data() : ws_.y.data();
+    const int m = robust_ ? static_cast<int>(ws_.kept.size()) : n();
     if (m == 0) return;
     ws_.stack.emplace_back(0, m - 1);
     const double t = out_.t_split_mm;
     while (!ws_.stack.empty()) {
       const auto [a, b] = ws_.stack.back();
       ws_.stack.pop_back();
-      const int best = farthest_beyond(q, a, b, t);
+      const int best = farthest_beyond(x, y, a, b, t);
       if (best < 0) {
         ws_.spans.emplace_back(a, b);
         continue;
@@ -290,18 +355,36 @@ class Segmenter {
     }
   }
 
+  /// The moments of the usable points of [first, end) about the first point (so that the
+  /// centred scatter keeps precision): LineMoments::add two points per round, one per lane.
+  LineMoments usable_moments(size_t first, size_t end) const {
+    const double rx = ws_.x[first], ry = ws_.y[first];
+    const D2 vrx = {rx, rx}, vry = {ry, ry};
+    D2 w = {0, 0}, sx = w, sy = w, sxx = w, sxy = w, syy = w;
+    size_t i = first;
+    for (; i + 1 < end; i += 2) {
+      const D2 u = load2(&ws_.usable_weight[i]);
+      const D2 dx = load2(&ws_.x[i]) - vrx, dy = load2(&ws_.y[i]) - vry;
+      const D2 udx = u * dx, udy = u * dy;
+      w += u;
+      sx += udx;
+      sy += udy;
+      sxx += udx * dx;
+      sxy += udx * dy;
+      syy += udy * dy;
+    }
+    LineMoments m{Vec2(rx, ry),    w[0] + w[1],     sx[0] + sx[1],  sy[0] + sy[1],
+                  sxx[0] + sxx[1], sxy[0] + sxy[1], syy[0] + syy[1]};
+    if (i < end) m.add(p_[i], ws_.usable_weight[i]);
+    return m;
+  }
+
   // Least-squares fit of points [first, last] (robust: the usable ones); the robust method then
   // drops points beyond trim_sigmas * sigma (at least R) and refits, twice, updating the running
   // moments by the points that left or re-entered only. Returns false when the fit degenerates.
   bool fit(ScanLineSegment& s) {
     const auto first = static_cast<size_t>(s.first), end = static_cast<size_t>(s.last) + 1;
-    LineMoments m{p_[first]};  // about the first point, so that the centred scatter keeps precision
-    if (robust_) {
-      for (size_t i = first; i < end; ++i)
-        if (ws_.usable[i]) m.add(p_[i]);
-    } else {
-      for (size_t i = first; i < end; ++i) m.add(p_[i]);
-    }
+    LineMoments m = usable_moments(first, end);
     std::optional<Line2> line = m.line();
     s.support = static_cast<int>(m.w);
     if (robust_) {

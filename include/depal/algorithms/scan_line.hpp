@@ -109,9 +109,11 @@ struct ScanLineResult {
 /// path does not allocate once the buffers have grown. Not shared between threads.
 struct ScanLineWorkspace {
   std::vector<int> kept;                   ///< indices of the points that survived rejection
-  std::vector<Vec2> kept_points;           ///< those points, contiguous (robust split)
+  std::vector<double> kept_x, kept_y;      ///< those points' coordinates (robust split)
+  std::vector<double> x, y;                ///< per input point: its coordinates (split, fits)
   std::vector<char> usable;                ///< per input point: survived the rejection stage
   std::vector<double> weights;             ///< per input point, 0 = not used in the current fit
+  std::vector<double> usable_weight;       ///< per input point: 1 = usable, 0 = rejected
   std::vector<double> scratch;             ///< noise samples for the robust sigma
   std::vector<std::pair<int, int>> stack;  ///< split recursion (positions in `kept`)
   std::vector<std::pair<int, int>> spans;  ///< split result (positions in `kept`, inclusive)
