@@ -16,6 +16,40 @@ double cross2(const Vec2& o, const Vec2& a, const Vec2& b) {
   return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
 }
 
+// Drops the points that lie well inside the octagon of the extreme points in 8 directions
+// (Akl-Toussaint): they are no hull vertices, and a large region's hull then sorts its boundary
+// points only. "Well inside" (1 um from every side) keeps every point that rounding could put
+// on the hull, so the hull is the one of all points.
+void drop_interior(std::vector<Vec2>& pts) {
+  constexpr double kMarginMm = 1e-3;
+  // Support directions counter-clockwise from -y: their extreme points go round the hull.
+  const Vec2 dirs[8] = {{0, -1}, {1, -1}, {1, 0}, {1, 1}, {0, 1}, {-1, 1}, {-1, 0}, {-1, -1}};
+  if (pts.empty()) return;
+  Vec2 ext[8];
+  double best[8];
+  for (int d = 0; d < 8; ++d) ext[d] = pts.front(), best[d] = dirs[d].dot(pts.front());
+  for (const Vec2& p : pts)
+    for (int d = 0; d < 8; ++d)
+      if (const double s = dirs[d].dot(p); s > best[d]) best[d] = s, ext[d] = p;
+  Vec2 from[8], edge[8];
+  double min_cross[8];
+  int sides = 0;
+  for (int d = 0; d < 8; ++d) {
+    const Vec2 e = ext[(d + 1) % 8] - ext[d];
+    if (e.norm() < kMarginMm) continue;  // repeated extreme point
+    from[sides] = ext[d], edge[sides] = e, min_cross[sides] = kMarginMm * e.norm();
+    ++sides;
+  }
+  if (sides < 3) return;
+  std::erase_if(pts, [&](const Vec2& p) {
+    for (int i = 0; i < sides; ++i) {
+      const Vec2 q = p - from[i];
+      if (edge[i].x() * q.y() - edge[i].y() * q.x() <= min_cross[i]) return false;
+    }
+    return true;
+  });
+}
+
 // Convex hull (counter-clockwise, Andrew's monotone chain); `pts` is sorted in place.
 std::vector<Vec2> convex_hull(std::vector<Vec2>& pts) {
   std::sort(pts.begin(), pts.end(), [](const Vec2& a, const Vec2& b) {
@@ -68,8 +102,20 @@ Rect min_area_rect(const std::vector<Vec2>& hull) {
 std::optional<FaceRegion> measure_region(const OrganizedCloud& cloud, const std::vector<int>& pix,
                                          const FaceRegionConfig& config, std::vector<Vec3>& pts,
                                          std::vector<Vec3>& all) {
-  all.clear();
-  for (int p : pix) all.push_back(cloud.points_mm[static_cast<size_t>(p)]);
+  // The region's pixels come in growing order, scattered over the image (a cache miss each):
+  // their points are prefetched a few pixels ahead.
+  constexpr size_t kAhead = 16;
+  all.resize(pix.size());
+  const Vec3* const points = cloud.points_mm.data();
+  for (size_t k = 0; k < pix.size(); ++k) {
+    if (k + kAhead < pix.size()) {
+      const Vec3* ahead = points + pix[k + kAhead];
+      __builtin_prefetch(ahead);
+      __builtin_prefetch(reinterpret_cast<const char*>(ahead + 1) -
+                         1);  // a point may span two lines
+    }
+    all[k] = points[pix[k]];
+  }
   pts = all;
   auto plane = fit_plane(pts);
   if (!plane) return std::nullopt;
@@ -87,6 +133,7 @@ std::optional<FaceRegion> measure_region(const OrganizedCloud& cloud, const std:
   flat.reserve(pts.size());
   for (const Vec3& p : pts)
     flat.emplace_back(e1.dot(p - plane->centroid), e2.dot(p - plane->centroid));
+  drop_interior(flat);
   const Rect r = min_area_rect(convex_hull(flat));
   FaceRegion f;
   f.pixels = static_cast<int>(pix.size());
