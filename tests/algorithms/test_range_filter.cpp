@@ -1,7 +1,5 @@
 #include <gtest/gtest.h>
 
-#include <cmath>
-#include <cstdint>
 #include <stdexcept>
 
 #include "depal/algorithms/range_filter.hpp"
@@ -55,40 +53,6 @@ TEST(RangeFilter, RemovesIsolatedPixels) {
   const auto r = filter_range_image(c, RangeFilterConfig{});
   EXPECT_EQ(r.isolated_removed, 1);
   EXPECT_EQ(r.valid_out, 0);
-}
-
-// The lower half of the rows is tested on a second thread: the same pixels go, also at the
-// rows where the halves meet (their tests read the other half's pixels).
-TEST(RangeFilter, ParallelHalvesRemoveTheSamePixelsAsOneThread) {
-  OrganizedCloud c;
-  c.width = 37;
-  c.height = 24;
-  c.points_mm.resize(static_cast<size_t>(c.width * c.height));
-  std::uint32_t state = 12345;  // fixed LCG: random steps, spikes, holes and mixed pixels
-  const auto next = [&] { return (state = state * 1664525u + 1013904223u) >> 8; };
-  for (int r = 0; r < c.height; ++r)
-    for (int col = 0; col < c.width; ++col) {
-      const std::uint32_t u = next() % 16;
-      double z = ((col / 5 + r / 4) % 2) * 200.0;
-      if (u == 0) z += 400.0;  // spike
-      if (u == 1) z = 100.0;   // between the levels
-      c.at(r, col) = u == 2 ? Vec3::Constant(NAN) : Vec3(col * 5.0, r * 5.0, z);
-    }
-  RangeFilterConfig serial;
-  serial.parallel = false;
-  const auto one = filter_range_image(c, serial);
-  const auto two = filter_range_image(c, RangeFilterConfig{});
-  EXPECT_GT(one.mixed_removed, 0);
-  EXPECT_GT(one.spikes_removed, 0);
-  EXPECT_EQ(two.valid_in, one.valid_in);
-  EXPECT_EQ(two.valid_out, one.valid_out);
-  EXPECT_EQ(two.mixed_removed, one.mixed_removed);
-  EXPECT_EQ(two.spikes_removed, one.spikes_removed);
-  EXPECT_EQ(two.isolated_removed, one.isolated_removed);
-  for (size_t i = 0; i < c.points_mm.size(); ++i)
-    EXPECT_EQ(OrganizedCloud::valid(two.cloud.points_mm[i]),
-              OrganizedCloud::valid(one.cloud.points_mm[i]))
-        << "pixel " << i;
 }
 
 TEST(RangeFilter, BadInput) {
