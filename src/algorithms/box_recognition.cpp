@@ -510,6 +510,7 @@ class Recogniser {
     d.contradiction_fraction = ev.contradiction_fraction();
     d.plane_rms_mm = ev.face_plane ? ev.face_plane->rms : 0.0;
     d.min_side_support = ev.min_side_support();
+    d.row_min = ev.row_min, d.row_max = ev.row_max, d.col_min = ev.col_min, d.col_max = ev.col_max;
     out_.boxes.push_back(d);
     if (vi >= 0) use(vi);
     for (const Compatible& c : compatible_) use(c.vertex);

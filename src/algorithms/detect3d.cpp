@@ -23,6 +23,9 @@ Detect3dConfig Detect3dConfig::sweep() {
   Detect3dConfig c;
   c.edges.scan.resolution_mm = 1.0;
   c.edges.scan.random_error_mm = 5.0;
+  // The LMS beam's 0.25 deg divergence (sim::SweepConfig::default_lms), a pixel's range the mean
+  // over 5 sub-rays across it, each standing for a fifth of the footprint: 0.25 * 5 / 4 wide.
+  c.refinement.footprint_half_deg = 0.15625;
   return c;
 }
 
@@ -55,6 +58,8 @@ Detect3dConfig Detect3dConfig::camera() {
   // steps, so neighbours of one face differ by 0 or one step; plane rms ~5.4 mm); the image tests
   // at the camera's noise decide as for the vertex hypotheses.
   c.face_regions = true;
+  // The final refinement's tolerances are the sweep's; not tuned for camera noise yet.
+  c.refine = false;
   // Between a face and the surface below it lies the box's own side face, seen obliquely or
   // (grazing) not at all.
   c.recognition.evidence.side_descent_px = 40;
@@ -192,6 +197,12 @@ Detect3dResult detect_boxes(const OrganizedCloud& cloud, const ModelDatabase& db
   out.timing.recognition = out.recognition.time_us / 1000.0;
   out.boxes = std::move(out.recognition.boxes);
   out.recognition.boxes.clear();
+  if (config.refine) {
+    const auto t0 = Clock::now();
+    out.refinements = refine_detected_boxes(out.cloud_detect, rays, config.refinement, out.boxes,
+                                            &cloud, out.T_detect_cloud.linear());
+    out.timing.refine = ms_since(t0);
+  }
   out.chosen = choose_grasp(out.boxes, config.grasp);
   // Back to the cloud frame.
   const Iso3 T_cloud_detect = out.T_detect_cloud.inverse();

@@ -22,19 +22,26 @@ struct Options {
   int count = 20;
   bool json = false;
   bool misses = false;
+  bool pose_errors = false;
   std::vector<std::string> scenes;
   std::vector<std::string> sensors;
 };
 
 struct Summary {
-  double median = 0.0, max = 0.0;
+  double median = 0.0, p95 = 0.0, max = 0.0;
+  nlohmann::json json() const { return {{"median", median}, {"p95", p95}, {"max", max}}; }
 };
 
+// Median, 95th percentile (nearest rank) and maximum.
 Summary summarise(std::vector<double> v) {
   if (v.empty()) return {};
   std::sort(v.begin(), v.end());
-  return {v[v.size() / 2], v.back()};
+  const size_t rank95 = (95 * v.size() + 99) / 100;
+  return {v[v.size() / 2], v[rank95 - 1], v.back()};
 }
+
+// Issue 3's grasp bars: --pose-errors lists the detections beyond any of them.
+constexpr double kPositionBarMm = 5.0, kNormalBarDeg = 1.0, kYawBarDeg = 1.0;
 
 int run_eval3d(const Options& o) {
   if (o.count < 1 || o.count > 1000) throw std::invalid_argument("--count must be in 1..1000");
@@ -52,9 +59,9 @@ int run_eval3d(const Options& o) {
   const auto rows = sim::run_eval3d(config);
   nlohmann::json out = nlohmann::json::array();
   if (!o.json)
-    std::printf("%-8s %-7s %5s %8s %8s %7s %8s %6s %9s %9s %9s %8s %8s\n", "scene", "sensor",
+    std::printf("%-8s %-7s %5s %8s %8s %7s %8s %6s %9s %17s %17s %17s %8s\n", "scene", "sensor",
                 "runs", "eligible", "detected", "recall", "reported", "false", "precision",
-                "pos_max", "nrm_max", "yaw_max", "ms_med");
+                "pos_mm med/95/max", "nrm_deg med/95/max", "yaw_deg med/95/max", "ms_med");
   for (const auto& r : rows) {
     std::vector<double> pos, nrm, yaw;
     for (const auto& e : r.total.errors) {
@@ -66,10 +73,12 @@ int run_eval3d(const Options& o) {
                   t = summarise(r.detect_ms);
     const std::string scene(sim::to_string(r.scene)), sensor(sim::to_string(r.sensor));
     if (!o.json)
-      std::printf("%-8s %-7s %5d %8d %8d %7.3f %8d %6d %9.3f %9.2f %9.2f %8.2f %8.1f\n",
-                  scene.c_str(), sensor.c_str(), r.scenarios, r.total.eligible,
-                  r.total.eligible_detected, r.recall(), r.total.reported, r.total.false_boxes,
-                  r.precision(), p.max, n.max, y.max, t.median);
+      std::printf(
+          "%-8s %-7s %5d %8d %8d %7.3f %8d %6d %9.3f %5.2f/%5.2f/%5.2f %5.2f/%5.2f/%5.2f "
+          "%5.2f/%5.2f/%5.2f %8.1f\n",
+          scene.c_str(), sensor.c_str(), r.scenarios, r.total.eligible, r.total.eligible_detected,
+          r.recall(), r.total.reported, r.total.false_boxes, r.precision(), p.median, p.p95, p.max,
+          n.median, n.p95, n.max, y.median, y.p95, y.max, t.median);
     if (!o.json && !r.total.misses.empty()) {
       std::printf("  missed:");
       for (const auto& [reason, count] : r.total.misses)
@@ -80,6 +89,15 @@ int run_eval3d(const Options& o) {
     }
     if (!o.json && o.misses)
       for (const auto& f : r.total.false_descriptions) std::printf("  false: %s\n", f.c_str());
+    std::vector<std::string> beyond;
+    for (size_t i = 0; i < r.total.errors.size(); ++i) {
+      const auto& e = r.total.errors[i];
+      if (e.grasp_position_mm > kPositionBarMm || e.grasp_normal_deg > kNormalBarDeg ||
+          e.yaw_deg > kYawBarDeg)
+        beyond.push_back(r.total.error_descriptions[i]);
+    }
+    if (!o.json && o.pose_errors)
+      for (const auto& b : beyond) std::printf("  pose: %s\n", b.c_str());
     out.push_back({{"scene", scene},
                    {"sensor", sensor},
                    {"scenarios", r.scenarios},
@@ -94,10 +112,12 @@ int run_eval3d(const Options& o) {
                    {"miss_descriptions", r.total.miss_descriptions},
                    {"precision", r.precision()},
                    {"wrong_picks", r.total.graspable_wrong},
-                   {"grasp_position_error_mm", {{"median", p.median}, {"max", p.max}}},
-                   {"grasp_normal_error_deg", {{"median", n.median}, {"max", n.max}}},
-                   {"yaw_error_deg", {{"median", y.median}, {"max", y.max}}},
-                   {"detect_ms", {{"median", t.median}, {"max", t.max}}}});
+                   {"grasp_position_error_mm", p.json()},
+                   {"grasp_normal_error_deg", n.json()},
+                   {"yaw_error_deg", y.json()},
+                   {"beyond_pose_bars", beyond},
+                   {"matches", r.total.error_descriptions},
+                   {"detect_ms", t.json()}});
   }
   if (o.json)
     std::cout << nlohmann::json{{"seed", o.seed}, {"count", o.count}, {"rows", out}}.dump(2)
@@ -114,6 +134,8 @@ const bool registered = register_command(
       app.add_flag("--json", o->json, "Print JSON instead of the table");
       app.add_flag("--misses", o->misses,
                    "Table: also list every missed eligible box and every false box");
+      app.add_flag("--pose-errors", o->pose_errors,
+                   "Table: also list every detection beyond the grasp bars (5 mm, 1 deg, 1 deg)");
       app.add_option("--scene", o->scenes, "Scene kinds (default: jumbled neat tight)")
           ->check(CLI::IsMember({"jumbled", "neat", "tight"}));
       app.add_option("--sensor", o->sensors, "Sensors (default: sweep camera)")

@@ -1,5 +1,6 @@
 #include "depal/sim/eval3d.hpp"
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdio>
@@ -60,6 +61,37 @@ int sides_with_lines(const std::array<Vec3, 4>& corners, const algo::Detect3dRes
     }
   }
   return mask;
+}
+
+// A correct detection and its errors, one line.
+std::string describe_match(const algo::DetectedBox& det, const algo::BoxRefinement* ref,
+                           const BoxTruth& tr, const DetectionError& e) {
+  const double tilt = rad2deg(std::acos(std::clamp(tr.grasp_normal_world.z(), -1.0, 1.0)));
+  char buf[600];
+  std::snprintf(buf, sizeof buf,
+                "pos %.2f mm, normal %.2f deg, yaw %.2f deg: %s at (%.0f, %.0f, %.0f), tilt %.1f "
+                "deg, grasp face %.0f %% seen; from %s, %s, sides %.2f, coverage %.2f, plane rms "
+                "%.1f mm",
+                e.grasp_position_mm, e.grasp_normal_deg, e.yaw_deg, tr.model.c_str(),
+                tr.box.centre().x(), tr.box.centre().y(), tr.box.centre().z(), tilt,
+                100.0 * tr.grasp_visible_fraction(), det.vertex >= 0 ? "vertex" : "face region",
+                det.kind == algo::BoxKind::kBox ? "box" : "surface", det.min_side_support,
+                det.coverage, det.plane_rms_mm);
+  std::string out = buf;
+  if (ref) {
+    const auto& o = ref->outside_samples;
+    std::snprintf(buf, sizeof buf,
+                  "; refined %s%s%s (plane %d points, rms %.1f mm; outside samples %d %d %d %d, "
+                  "shift %.2f mm, yaw %.2f deg [%.2f, %.2f], normal %.2f deg, violations %d -> %d)",
+                  ref->applied ? (ref->in_plane ? "pose" : "plane") : "no",
+                  ref->reason.empty() ? "" : ": ", ref->reason.c_str(), ref->plane_points,
+                  ref->plane_rms_mm, o[0], o[1], o[2], o[3], ref->shift_mm,
+                  rad2deg(ref->yaw_change_rad), rad2deg(ref->yaw_min_rad),
+                  rad2deg(ref->yaw_max_rad), rad2deg(ref->normal_change_rad),
+                  ref->violations_before, ref->violations_after);
+    out += buf;
+  }
+  return out;
 }
 
 }  // namespace
@@ -181,6 +213,9 @@ ScenarioScore score_detections(const Scenario3d& scenario, const algo::Detect3dR
       matched[static_cast<size_t>(best)] = static_cast<int>(d);
       ++s.correct;
       s.errors.push_back(best_err);
+      s.error_descriptions.push_back(
+          describe_match(det, d < result.refinements.size() ? &result.refinements[d] : nullptr,
+                         scenario.truth[static_cast<size_t>(best)], best_err));
     } else {
       ++s.false_boxes;
       char buf[300];
@@ -250,6 +285,8 @@ std::vector<Eval3dRow> run_eval3d(const Eval3dConfig& config) {
         t.false_boxes += sc.false_boxes;
         t.graspable_wrong += sc.graspable_wrong;
         t.errors.insert(t.errors.end(), sc.errors.begin(), sc.errors.end());
+        for (const std::string& e : sc.error_descriptions)
+          t.error_descriptions.push_back("seed " + std::to_string(s.seed) + ": " + e);
         for (const std::string& f : sc.false_descriptions)
           t.false_descriptions.push_back("seed " + std::to_string(s.seed) + ": " + f);
         for (const auto& [reason, n] : sc.misses) t.misses[reason] += n;

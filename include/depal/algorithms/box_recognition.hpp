@@ -141,6 +141,8 @@ struct DetectedBox {
   /// false): touching boxes of the models could make this face, and the image does not show that
   /// it is one box. Never set with the default config.
   bool may_be_touching_boxes = false;
+  /// Image window (rows, columns) of the verified evidence region, for the final refinement.
+  int row_min = 0, row_max = -1, col_min = 0, col_max = -1;
 };
 
 /// One hypothesis that reached the image tests, and how far it got (diagnostics: which test

@@ -10,6 +10,7 @@
 #include <optional>
 #include <vector>
 
+#include "depal/algorithms/box_refine.hpp"
 #include "depal/algorithms/edge_lines.hpp"
 #include "depal/algorithms/face_regions.hpp"
 #include "depal/algorithms/grasp_choice.hpp"
@@ -36,6 +37,9 @@ struct Detect3dConfig {
   bool face_regions = true;
   FaceRegionConfig regions;
   RecognitionConfig recognition;
+  /// After verification, each box's grasp pose refined from all its face's data (box_refine.hpp).
+  bool refine = true;
+  BoxRefineConfig refinement;
   GraspChoiceConfig grasp;
 
   /// Settings for the swept LMS (1 mm resolution, 5 mm random error).
@@ -46,7 +50,7 @@ struct Detect3dConfig {
 
 struct Detect3dTimings {  ///< milliseconds
   double rotate = 0, filter = 0, edges_rows = 0, edges_cols = 0, components = 0, lines = 0,
-         vertices = 0, regions = 0, recognition = 0, total = 0;
+         vertices = 0, regions = 0, recognition = 0, refine = 0, total = 0;
 };
 
 struct Detect3dResult {
@@ -64,6 +68,7 @@ struct Detect3dResult {
   int vertex_candidates = 0;
   int face_regions = 0;           ///< planar upward face regions measured (detect_boxes only)
   RecognitionResult recognition;  ///< its boxes are moved into `boxes`
+  std::vector<BoxRefinement> refinements;  ///< per box of `boxes` (empty when refine is off)
   Detect3dTimings timing;
 };
 

@@ -62,6 +62,10 @@ struct ScenarioScore {
   int false_boxes = 0;                 ///< reported boxes matching none (precision failures)
   int graspable_wrong = 0;             ///< the chosen box is not a free true box
   std::vector<DetectionError> errors;  ///< of the correct detections
+  /// One line per correct detection (same order as errors): the true box (model, centre, tilt,
+  /// grasp face seen), where the detection came from (vertex / face region, box / surface) and
+  /// its evidence; for finding where the worst pose errors come from.
+  std::vector<std::string> error_descriptions;
   std::vector<std::string> false_descriptions;  ///< what the false boxes were
   std::map<std::string, int> misses;            ///< eligible boxes not detected, by miss_reason
   std::vector<std::string> miss_descriptions;   ///< one line per missed eligible box

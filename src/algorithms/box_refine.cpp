@@ -1,0 +1,601 @@
+#include "depal/algorithms/box_refine.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <stdexcept>
+#include <vector>
+
+#include "depal/geometry/fit.hpp"
+#include "depal/geometry/pose.hpp"
+
+namespace depal::algo {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Pixel classes relative to the fitted plane.
+enum : char { kInvalid, kFace, kLevel, kAmbiguous, kDrop, kStop };
+
+// Where a face pixel says the face reaches: its ray's crossing of the plane (exact for a point
+// on the face, whatever its range error) and the point's normal projection (exact for a point on
+// the box's own side face just below the edge, whose ray crosses the plane outside the face).
+// Per side the one nearer the face centre is used. An edge point located inside a beam's
+// footprint reaches to its position less its uncertainty (`spread`).
+struct InsideSample {
+  Vec2 crossing, projection;
+  Vec2 spread;     // uncertainty of the reach (face coordinates; 0 for a face pixel)
+  int near_sides;  // bit per side within the boundary band of it
+};
+
+// Where the face ends before: the ray of the first pixel off the face crossed the plane outside
+// it. For a mixed pixel (partly on the face, its range between the face and the surface beyond)
+// and an edge point, only that the edge lies before the crossing plus `footprint`.
+struct OutsideSample {
+  Vec2 crossing;
+  Vec2 footprint;  // half-extent of the uncertainty (mixed) or of the footprint, face coordinates
+  int side;
+  bool mixed;  // the bound moves outward by the footprint (else inward)
+};
+
+// Unit direction of axis k (0 = u, 1 = v) of the face turned by theta.
+Vec2 axis_dir(int k, double theta) {
+  const double c = std::cos(theta), s = std::sin(theta);
+  return k == 0 ? Vec2(c, s) : Vec2(-s, c);
+}
+
+// Outward coordinate of x beyond side sd of a rectangle (half sizes `half`) centred at the
+// origin of the face coordinates: > 0 outside.
+double outward(const Vec2& x, int sd, const Vec2& half) {
+  const double coord = sd < 2 ? x.x() : x.y();
+  return ((sd & 1) ? coord : -coord) - half[sd / 2];
+}
+
+// Trimmed extreme of a bound group: the (m + 1)-th largest (lower bounds) or smallest (upper).
+double trimmed_extreme(std::vector<double>& vals, double trim, bool lower) {
+  if (vals.empty()) return lower ? -kInf : kInf;
+  const auto m = static_cast<size_t>(trim * static_cast<double>(vals.size()));
+  auto nth = vals.begin() + static_cast<long>(m);
+  if (lower)
+    std::nth_element(vals.begin(), nth, vals.end(), std::greater<>());
+  else
+    std::nth_element(vals.begin(), nth, vals.end());
+  return *nth;
+}
+
+// The feasible interval of the rectangle's offset along each axis (turned by theta), and the
+// rectangle's centre (face coordinates) for the middle of the intervals.
+struct Interval {
+  std::array<double, 2> lo{}, hi{};
+  double weight = 0.0;  // product of the seen axes' widths (0: infeasible)
+  Vec2 centre = Vec2::Zero();
+};
+
+// Where an outside sample bounds its side, along d (the side's axis turned by the yaw).
+double outside_reach(const OutsideSample& s, const Vec2& d) {
+  const double out_sign = (s.side & 1) ? 1.0 : -1.0;
+  return s.crossing.dot(d) + (s.mixed ? 1.0 : -1.0) * out_sign * std::abs(s.footprint.dot(d));
+}
+
+class RectangleFit {
+ public:
+  RectangleFit(const std::vector<InsideSample>& inside, const std::vector<OutsideSample>& outside,
+               const Vec2& half, const std::array<bool, 2>& seen, const BoxRefineConfig& config)
+      : inside_(inside), outside_(outside), half_(half), seen_(seen), config_(config) {}
+
+  Interval at(double theta) {
+    Interval out;
+    out.weight = 1.0;
+    std::array<double, 2> mid{};
+    for (int k = 0; k < 2; ++k) {
+      if (!seen_[static_cast<size_t>(k)]) continue;
+      const Vec2 d = axis_dir(k, theta);
+      const double h = half_[k];
+      // Offset c of the rectangle along d: side -k needs inside x.d >= c - h (c <= x.d + h),
+      // outside x.d <= c - h (c >= x.d + h); side +k inside c >= x.d - h, outside c <= x.d - h.
+      for (auto& g : groups_) g.clear();
+      for (const InsideSample& s : inside_) {
+        // The sample's reach nearer the centre for this side.
+        const double cc = s.crossing.dot(d), fp = std::abs(s.spread.dot(d));
+        const double cp = s.projection.dot(d);
+        if (s.near_sides >> (2 * k + 1) & 1) groups_[0].push_back(std::min(cc - fp, cp) - h);
+        if (s.near_sides >> (2 * k) & 1) groups_[1].push_back(std::max(cc + fp, cp) + h);
+      }
+      for (const OutsideSample& s : outside_) {
+        if (s.side / 2 != k) continue;
+        const double c = outside_reach(s, d);
+        if (s.side & 1)
+          groups_[3].push_back(c - h);  // upper
+        else
+          groups_[2].push_back(c + h);  // lower
+      }
+      const double tr = config_.trim_fraction;
+      const double lo =
+          std::max(trimmed_extreme(groups_[0], tr, true), trimmed_extreme(groups_[2], tr, true)) -
+          config_.tolerance_mm;
+      const double hi =
+          std::min(trimmed_extreme(groups_[1], tr, false), trimmed_extreme(groups_[3], tr, false)) +
+          config_.tolerance_mm;
+      out.lo[static_cast<size_t>(k)] = lo;
+      out.hi[static_cast<size_t>(k)] = hi;
+      // An axis bounded on one side only does not fix the rectangle.
+      out.weight *= std::isfinite(hi - lo) ? std::max(0.0, hi - lo) : 0.0;
+      mid[static_cast<size_t>(k)] = 0.5 * (lo + hi);
+    }
+    // An axis with no side seen keeps the centre's face coordinate (the rectangle turns about
+    // the centre only).
+    const double t = std::tan(theta);
+    if (!seen_[0]) mid[0] = mid[1] * t;
+    if (!seen_[1]) mid[1] = -mid[0] * t;
+    out.centre = mid[0] * axis_dir(0, theta) + mid[1] * axis_dir(1, theta);
+    return out;
+  }
+
+  // Samples violating the rectangle (centre, theta) by more than the tolerance.
+  int violations(const Vec2& centre, double theta) const {
+    int n = 0;
+    const double tol = config_.tolerance_mm;
+    auto local = [&](const Vec2& x) {
+      const Vec2 q = x - centre;
+      return Vec2(q.dot(axis_dir(0, theta)), q.dot(axis_dir(1, theta)));
+    };
+    for (const InsideSample& s : inside_) {
+      const Vec2 a = local(s.crossing), b = local(s.projection);
+      for (int sd = 0; sd < 4; ++sd) {
+        const double fp = std::abs(s.spread.dot(axis_dir(sd / 2, theta)));
+        if (std::min(outward(a, sd, half_) - fp, outward(b, sd, half_)) > tol) {
+          ++n;
+          break;
+        }
+      }
+    }
+    for (const OutsideSample& s : outside_) {
+      const Vec2 d = axis_dir(s.side / 2, theta);
+      const double o = ((s.side & 1) ? 1.0 : -1.0) * (outside_reach(s, d) - centre.dot(d));
+      if (o - half_[s.side / 2] < -tol) ++n;
+    }
+    return n;
+  }
+
+ private:
+  const std::vector<InsideSample>& inside_;
+  const std::vector<OutsideSample>& outside_;
+  Vec2 half_;
+  std::array<bool, 2> seen_;
+  const BoxRefineConfig& config_;
+  std::array<std::vector<double>, 4> groups_;
+};
+
+// Trimmed plane fit: fit, drop points beyond the robust limit, refit.
+std::optional<Plane> trimmed_plane(std::vector<Vec3>& pts, const BoxRefineConfig& config,
+                                   int& trimmed) {
+  std::optional<Plane> plane;
+  std::vector<double> res;
+  for (int pass = 0; pass < config.plane_passes; ++pass) {
+    plane = fit_plane(pts);
+    if (!plane || pass + 1 == config.plane_passes) break;
+    res.clear();
+    for (const Vec3& p : pts) res.push_back(std::abs(plane->signed_distance(p)));
+    std::vector<double> sorted = res;
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2),
+                     sorted.end());
+    const double sigma = 1.4826 * sorted[sorted.size() / 2];
+    const double lim = std::max(config.plane_trim_floor_mm, config.plane_trim_sigmas * sigma);
+    size_t kept = 0;
+    for (size_t i = 0; i < pts.size(); ++i)
+      if (res[i] <= lim) pts[kept++] = pts[i];
+    if (kept == pts.size()) break;
+    trimmed += static_cast<int>(pts.size() - kept);
+    pts.resize(kept);
+    if (static_cast<int>(kept) < config.min_plane_points) return std::nullopt;
+  }
+  return plane;
+}
+
+double rms_to(const std::vector<Vec3>& pts, const Vec3& normal, const Vec3& point) {
+  double ss = 0.0;
+  for (const Vec3& p : pts) ss += std::pow(normal.dot(p - point), 2);
+  return pts.empty() ? 0.0 : std::sqrt(ss / static_cast<double>(pts.size()));
+}
+
+// Where the ray o + s d crosses the plane (normal n through c); nullopt when parallel.
+std::optional<Vec3> ray_crossing(const Vec3& o, const Vec3& d, const Vec3& n, const Vec3& c) {
+  const double dn = n.dot(d);
+  if (std::abs(dn) < 1e-9 * d.norm()) return std::nullopt;
+  return o + (n.dot(c - o) / dn) * d;
+}
+
+// ... for the ray of pixel point p.
+std::optional<Vec3> ray_crossing(const SensorRays& rays, const Vec3& p, const Vec3& n,
+                                 const Vec3& c) {
+  const Vec3 o = rays.origin_for(p);
+  return ray_crossing(o, p - o, n, c);
+}
+
+}  // namespace
+
+void BoxRefineConfig::validate() const {
+  auto fail = [](const char* what) {
+    throw std::invalid_argument(std::string("BoxRefineConfig: ") + what);
+  };
+  if (!(face_margin_mm >= 0.0)) fail("face_margin_mm must be >= 0");
+  if (!(face_tolerance_mm > 0.0)) fail("face_tolerance_mm must be > 0");
+  if (min_plane_points < 3) fail("min_plane_points must be >= 3");
+  if (!(plane_trim_sigmas > 0.0) || !(plane_trim_floor_mm >= 0.0) || plane_passes < 1)
+    fail("plane trimming: sigmas > 0, floor >= 0, passes >= 1");
+  if (!(boundary_band_mm > 0.0) || window_grow_px < 0) fail("boundary_band_mm > 0, grow >= 0");
+  if (!(drop_mm > face_tolerance_mm)) fail("drop_mm must exceed face_tolerance_mm");
+  if (max_walk_px < 1) fail("max_walk_px must be >= 1");
+  if (!(mixed_mm > 0.0)) fail("mixed_mm must be > 0");
+  if (!(edge_point_min_drop_mm > 0.0)) fail("edge_point_min_drop_mm must be > 0");
+  if (!(edge_point_spread >= 0.0 && edge_point_spread <= 1.0)) fail("edge_point_spread in [0, 1]");
+  if (!(footprint_half_deg >= 0.0 && footprint_half_deg < 5.0)) fail("footprint_half_deg");
+  if (!(corner_margin_mm >= 0.0) || min_side_samples < 1) fail("corner margin / side samples");
+  if (!(trim_fraction >= 0.0 && trim_fraction < 0.5)) fail("trim_fraction in [0, 0.5)");
+  if (!(tolerance_mm >= 0.0)) fail("tolerance_mm must be >= 0");
+  if (!(max_yaw_deg > 0.0 && max_yaw_deg < 45.0)) fail("max_yaw_deg in (0, 45)");
+  if (!(coarse_step_deg > 0.0 && fine_step_deg > 0.0 && fine_step_deg <= coarse_step_deg))
+    fail("0 < fine_step_deg <= coarse_step_deg");
+  if (!(max_shift_mm >= 0.0) || !(max_normal_deg >= 0.0)) fail("max_shift_mm, max_normal_deg");
+}
+
+BoxRefinement refine_verified_box(const OrganizedCloud& cloud, const SensorRays& rays, int row_min,
+                                  int row_max, int col_min, int col_max,
+                                  const BoxRefineConfig& config, OrientedBox& box,
+                                  const OrganizedCloud* unfiltered,
+                                  const Mat3& R_detect_unfiltered) {
+  config.validate();
+  BoxRefinement out;
+  const int w = cloud.width;
+  const int r0 = std::max(0, row_min - config.window_grow_px);
+  const int r1 = std::min(cloud.height - 1, row_max + config.window_grow_px);
+  const int c0 = std::max(0, col_min - config.window_grow_px);
+  const int c1 = std::min(w - 1, col_max + config.window_grow_px);
+  if (row_max < row_min || col_max < col_min || r1 < r0 || c1 < c0) {
+    out.reason = "no image window";
+    return out;
+  }
+  const int face = grasp_face_of(box);
+  const FaceFrame f0 = face_frame(box, face);
+
+  // 1. The plane of the face, from the points inside the shrunk polygon.
+  const Vec2 inner = (f0.half - Vec2::Constant(config.face_margin_mm)).cwiseMax(0.5 * f0.half);
+  std::vector<Vec3> pts;
+  for (int r = r0; r <= r1; ++r)
+    for (int col = c0; col <= c1; ++col) {
+      const Vec3& p = cloud.at(r, col);
+      if (!OrganizedCloud::valid(p)) continue;
+      const Vec3 d = p - f0.centre;
+      if (std::abs(d.dot(f0.normal)) <= config.face_tolerance_mm &&
+          std::abs(d.dot(f0.u)) <= inner.x() && std::abs(d.dot(f0.v)) <= inner.y())
+        pts.push_back(p);
+    }
+  if (static_cast<int>(pts.size()) < config.min_plane_points) {
+    out.reason = "too few plane points (" + std::to_string(pts.size()) + " < " +
+                 std::to_string(config.min_plane_points) + ")";
+    return out;
+  }
+  const auto plane = trimmed_plane(pts, config, out.plane_trimmed);
+  if (!plane) {
+    out.reason = "plane fit failed (too few points after trimming)";
+    return out;
+  }
+  out.plane_points = static_cast<int>(pts.size());
+  out.plane_rms_mm = plane->rms;
+  out.plane_rms_before_mm = rms_to(pts, f0.normal, f0.centre);
+  Vec3 n = plane->normal;
+  if (n.dot(f0.normal) < 0.0) n = -n;
+  Vec3 plane_point = plane->centroid;
+  if (!config.apply_plane) n = f0.normal, plane_point = f0.centre;
+  out.normal_change_rad = std::acos(std::clamp(n.dot(f0.normal), -1.0, 1.0));
+  if (config.apply_plane && out.normal_change_rad > deg2rad(config.max_normal_deg)) {
+    out.reason = "plane normal turns more than max_normal_deg";
+    return out;
+  }
+  // The verified face turned onto the fitted plane, its centre projected onto it.
+  OrientedBox tilted = box;
+  const Mat3 R1 = Quat::FromTwoVectors(f0.normal, n).toRotationMatrix() * box.T_world_box.linear();
+  tilted.T_world_box.linear() = R1;
+  const Vec3 centre1 = f0.centre - n.dot(f0.centre - plane_point) * n;
+  tilted.T_world_box.translation() = centre1 - n * box.half()[f0.axis];
+  const FaceFrame f1 = face_frame(tilted, face);
+  auto uv = [&](const Vec3& x) {
+    const Vec3 d = x - f1.centre;
+    return Vec2(d.dot(f1.u), d.dot(f1.v));
+  };
+
+  // 2. Boundary samples. Pixel classes in the window relative to the fitted plane.
+  const int ww = c1 - c0 + 1, wh = r1 - r0 + 1;
+  std::vector<char> cls(static_cast<size_t>(ww * wh), kInvalid);
+  const Vec2 grown = f1.half + Vec2::Constant(config.boundary_band_mm);
+  std::vector<size_t> queue;
+  for (int r = r0; r <= r1; ++r)
+    for (int col = c0; col <= c1; ++col) {
+      const Vec3& p = cloud.at(r, col);
+      if (!OrganizedCloud::valid(p)) continue;
+      const double hgt = (p - f1.centre).dot(n);
+      const size_t i = static_cast<size_t>((r - r0) * ww + (col - c0));
+      char& k = cls[i];
+      if (std::abs(hgt) <= config.face_tolerance_mm) {
+        const Vec2 q = uv(p);
+        // Level with the face: the face when connected to its inner part (below); beyond the
+        // band or not connected: a neighbour at the same height (no side).
+        k = kStop;
+        if (std::abs(q.x()) <= grown.x() && std::abs(q.y()) <= grown.y()) {
+          k = kLevel;
+          if (std::abs(q.x()) <= inner.x() && std::abs(q.y()) <= inner.y()) {
+            k = kFace;
+            queue.push_back(i);
+          }
+        }
+      } else if (hgt <= -config.drop_mm) {
+        k = kDrop;
+      } else if (hgt < 0.0) {
+        k = kAmbiguous;
+      } else {
+        k = kStop;  // above the face: an occluder or a taller neighbour; the face may go on
+      }
+    }
+  // The face: level pixels 4-connected to the inner polygon's (a neighbour's top across a gap
+  // is level with the face and within the band, but not connected).
+  while (!queue.empty()) {
+    const size_t i = queue.back();
+    queue.pop_back();
+    const int r = static_cast<int>(i) / ww, col = static_cast<int>(i) % ww;
+    for (const auto& dd : {std::array<int, 2>{0, -1}, {0, 1}, {-1, 0}, {1, 0}}) {
+      const int rr = r + dd[0], cc = col + dd[1];
+      if (rr < 0 || cc < 0 || rr >= wh || cc >= ww) continue;
+      char& k = cls[static_cast<size_t>(rr * ww + cc)];
+      if (k != kLevel) continue;
+      k = kFace;
+      queue.push_back(static_cast<size_t>(rr * ww + cc));
+    }
+  }
+  for (char& k : cls)
+    if (k == kLevel) k = kStop;
+  auto class_at = [&](int r, int col) {
+    return cls[static_cast<size_t>((r - r0) * ww + (col - c0))];
+  };
+  // A pixel's ray crossing of the plane and (swept rays) the half-extent of its footprint there:
+  // the footprint spreads within the scan plane, about the motion.
+  const double half_div = deg2rad(config.footprint_half_deg);
+  // The unfiltered point of a pixel (mixed pixels removed from `cloud` are there), detection
+  // frame.
+  auto unfiltered_at = [&](int rr, int cc) -> std::optional<Vec3> {
+    if (!unfiltered || unfiltered->width != cloud.width || unfiltered->height != cloud.height)
+      return std::nullopt;
+    const Vec3& p = unfiltered->at(rr, cc);
+    if (!OrganizedCloud::valid(p)) return std::nullopt;
+    return R_detect_unfiltered * p;
+  };
+  auto crossing_and_footprint = [&](const Vec3& p, Vec2& fp) -> std::optional<Vec3> {
+    fp = Vec2::Zero();
+    const auto x = ray_crossing(rays, p, n, f1.centre);
+    if (!x || half_div <= 0.0 || rays.kind != SensorRays::Kind::kSwept) return x;
+    const Vec3 o = rays.origin_for(p);
+    const Vec3 d = p - o;
+    const auto a = ray_crossing(o, Eigen::AngleAxisd(half_div, rays.direction) * d, n, f1.centre);
+    const auto b = ray_crossing(o, Eigen::AngleAxisd(-half_div, rays.direction) * d, n, f1.centre);
+    if (a && b) fp = 0.5 * (uv(*a) - uv(*b));
+    return x;
+  };
+  std::vector<InsideSample> inside;
+  std::vector<OutsideSample> outside;
+  // The side (0..3) a sample off the face bounds: the one it lies beyond most, within the band
+  // and away from the corners; -1 = none.
+  auto side_of = [&](const Vec2& x) {
+    int best = 0;
+    for (int sd = 1; sd < 4; ++sd)
+      if (outward(x, sd, f1.half) > outward(x, best, f1.half)) best = sd;
+    const double along = best < 2 ? x.y() : x.x();
+    const double along_half = best < 2 ? f1.half.y() : f1.half.x();
+    const double o = outward(x, best, f1.half);
+    return o >= -config.boundary_band_mm && o <= config.boundary_band_mm &&
+                   std::abs(along) <= along_half - config.corner_margin_mm
+               ? best
+               : -1;
+  };
+  auto add_outside = [&](const Vec2& x, const Vec2& fp, bool mixed) {
+    const int sd = side_of(x);
+    if (sd < 0) return;
+    outside.push_back({x, fp, sd, mixed});
+    ++out.outside_samples[static_cast<size_t>(sd)];
+  };
+  auto add_inside = [&](InsideSample s) {
+    for (int sd = 0; sd < 4; ++sd)
+      if (outward(s.projection, sd, f1.half) >= -config.boundary_band_mm) {
+        s.near_sides |= 1 << sd;
+        ++out.inside_samples[static_cast<size_t>(sd)];
+      }
+    if (s.near_sides) inside.push_back(s);
+  };
+  // A mixed pixel m (range between the face and the surface `lower` beyond it): the fraction
+  // of its footprint on the face follows from its range, and so does where the edge crosses the
+  // footprint: an edge point (an inside and an outside sample at one place). Without a deep
+  // enough surface beyond, only that the edge lies within its footprint.
+  auto add_mixed = [&](const Vec3& m, const std::optional<Vec3>& lower) {
+    Vec2 fp;
+    const auto x = crossing_and_footprint(m, fp);
+    if (!x) return;
+    const Vec2 xm = uv(*x);
+    const int sd = side_of(xm);
+    const double depth = lower ? -(*lower - f1.centre).dot(n) : 0.0;
+    if (sd < 0 || fp.isZero() || depth < config.edge_point_min_drop_mm) {
+      add_outside(xm, fp, true);
+      return;
+    }
+    const Vec3 o = rays.origin_for(m);
+    const Vec3 d = (m - o).normalized();
+    const double dn = n.dot(d);
+    const double s_face = n.dot(f1.centre - o) / dn;
+    const double s_off = n.dot(f1.centre - depth * n - o) / dn;
+    const double f = std::clamp((s_off - (m - o).norm()) / (s_off - s_face), 0.0, 1.0);
+    const Vec2 side_normal =
+        sd < 2 ? Vec2(sd == 1 ? 1.0 : -1.0, 0.0) : Vec2(0.0, sd == 3 ? 1.0 : -1.0);
+    const Vec2 fp_out = fp.dot(side_normal) >= 0.0 ? fp : Vec2(-fp);
+    const Vec2 e = xm + (2.0 * f - 1.0) * fp_out;
+    const Vec2 spread = config.edge_point_spread * fp_out;
+    add_outside(e, spread, true);
+    add_inside({e, e, spread, 0});
+    ++out.edge_points;
+  };
+  std::vector<char> used(cls.size(), 0);  // pixels already taken as samples off the face
+  auto in_window = [&](int rr, int cc) { return rr >= r0 && cc >= c0 && rr <= r1 && cc <= c1; };
+  const int dirs[4][2] = {{0, -1}, {0, 1}, {-1, 0}, {1, 0}};
+  for (int r = r0; r <= r1; ++r)
+    for (int col = c0; col <= c1; ++col) {
+      if (class_at(r, col) != kFace) continue;
+      bool boundary = false;
+      for (const auto& dd : dirs) {
+        std::optional<Vec3> removed;  // an unfiltered point passed on the way (maybe mixed)
+        for (int k = 1; k <= config.max_walk_px; ++k) {
+          const int rr = r + k * dd[0], cc = col + k * dd[1];
+          if (!in_window(rr, cc)) {
+            boundary = true;
+            break;
+          }
+          const char q = class_at(rr, cc);
+          if (q == kFace) break;
+          boundary = true;
+          if (q == kStop) break;
+          if (q == kInvalid) {
+            if (!removed) removed = unfiltered_at(rr, cc);
+            continue;
+          }
+          // The first valid pixel below the face, and the one beyond it.
+          const size_t qi = static_cast<size_t>((rr - r0) * ww + (cc - c0));
+          if (used[qi]) break;
+          used[qi] = 1;
+          const Vec3& qp = cloud.at(rr, cc);
+          std::optional<Vec3> beyond;
+          if (in_window(rr + dd[0], cc + dd[1]) &&
+              OrganizedCloud::valid(cloud.at(rr + dd[0], cc + dd[1])))
+            beyond = cloud.at(rr + dd[0], cc + dd[1]);
+          if (q == kAmbiguous || (beyond && (qp - *beyond).dot(n) > config.mixed_mm)) {
+            add_mixed(qp, beyond);
+          } else {
+            // Wholly off the face: its ray crossed the plane outside it (the footprint's inner
+            // end too, but the central crossing is the bound that holds for any beam profile).
+            Vec2 fp;
+            if (const auto x = crossing_and_footprint(qp, fp))
+              add_outside(uv(*x), Vec2::Zero(), false);
+            if (removed) add_mixed(*removed, qp);
+          }
+          break;
+        }
+      }
+      if (!boundary) continue;
+      const Vec3& p = cloud.at(r, col);
+      Vec2 fp;
+      const auto x = crossing_and_footprint(p, fp);
+      const Vec2 proj = uv(p);
+      add_inside({x ? uv(*x) : proj, proj, Vec2::Zero(), 0});
+    }
+  for (int sd = 0; sd < 4; ++sd)
+    if (out.outside_samples[static_cast<size_t>(sd)] >= config.min_side_samples)
+      out.sides_seen |= 1 << sd;
+  const std::array<bool, 2> seen{(out.sides_seen & 3) != 0, (out.sides_seen & 12) != 0};
+  // Outside samples of unseen sides are too few to trust: left out.
+  std::erase_if(outside, [&](const OutsideSample& s) { return !(out.sides_seen >> s.side & 1); });
+
+  // 3. The rectangle: yaw and offsets from the feasible region of the samples.
+  double theta = 0.0;
+  Vec2 centre = Vec2::Zero();
+  std::string kept_in_plane;
+  if (!seen[0] && !seen[1]) {
+    kept_in_plane = "no side seen";
+  } else {
+    RectangleFit fit(inside, outside, f1.half, seen, config);
+    const double max_t = deg2rad(config.max_yaw_deg), coarse = deg2rad(config.coarse_step_deg);
+    const int nc = static_cast<int>(std::floor(max_t / coarse));
+    int first = nc + 1, last = -nc - 1;
+    for (int i = -nc; i <= nc; ++i) {
+      if (fit.at(i * coarse).weight > 0.0) first = std::min(first, i), last = std::max(last, i);
+    }
+    if (first > last) {
+      kept_in_plane = "no rectangle of the model's size fits the boundary samples";
+    } else if (first == -nc || last == nc) {
+      // The samples do not bound the yaw within the search range: the verified yaw stays.
+      const Interval at0 = fit.at(0.0);
+      if (at0.weight > 0.0)
+        centre = at0.centre;
+      else
+        kept_in_plane = "yaw not measured and the verified yaw does not fit the samples";
+    } else {
+      out.yaw_measured = true;
+      const double fine = deg2rad(config.fine_step_deg);
+      const double t0 = (first - 1) * coarse, t1 = (last + 1) * coarse;
+      double sw = 0.0, st = 0.0;
+      Vec2 sc = Vec2::Zero();
+      double tmin = kInf, tmax = -kInf;
+      for (double t = t0; t <= t1 + 1e-12; t += fine) {
+        const Interval it = fit.at(t);
+        if (it.weight <= 0.0) continue;
+        sw += it.weight;
+        st += it.weight * t;
+        sc += it.weight * it.centre;
+        tmin = std::min(tmin, t);
+        tmax = std::max(tmax, t);
+      }
+      theta = st / sw;
+      centre = sc / sw;
+      out.yaw_min_rad = tmin;
+      out.yaw_max_rad = tmax;
+    }
+    out.violations_before = fit.violations(Vec2::Zero(), 0.0);
+    out.violations_after = fit.violations(centre, theta);
+    if (kept_in_plane.empty() && out.violations_after > out.violations_before) {
+      kept_in_plane = "the refined rectangle violates more samples than the verified one";
+      theta = 0.0;
+      centre = Vec2::Zero();
+    }
+  }
+
+  if (centre.norm() > config.max_shift_mm) {
+    out.position_kept = true;
+    centre = Vec2::Zero();
+  }
+  // 4. The refined pose: the tilted face turned by theta about its normal, moved in its plane.
+  OrientedBox refined = tilted;
+  const Vec3 axis = f1.u.cross(f1.v).normalized();
+  refined.T_world_box.linear() = Eigen::AngleAxisd(theta, axis).toRotationMatrix() * R1;
+  const Vec3 centre2 = f1.centre + centre.x() * f1.u + centre.y() * f1.v;
+  refined.T_world_box.translation() = centre2 - n * box.half()[f0.axis];
+  const Vec3 move = centre2 - f0.centre;
+  out.shift_uv_mm = Vec2(move.dot(f0.u), move.dot(f0.v));
+  out.height_change_mm = move.dot(f0.normal);
+  out.shift_mm = move.norm();
+  out.yaw_change_rad = theta;
+  if (grasp_face_of(refined) != face) {
+    out.reason = "another face would become the grasp face";
+    return out;
+  }
+  out.applied = true;
+  out.in_plane = kept_in_plane.empty();
+  if (!out.in_plane) out.reason = "plane only: " + kept_in_plane;
+  box = refined;
+  return out;
+}
+
+std::vector<BoxRefinement> refine_detected_boxes(const OrganizedCloud& cloud,
+                                                 const SensorRays& rays,
+                                                 const BoxRefineConfig& config,
+                                                 std::vector<DetectedBox>& boxes,
+                                                 const OrganizedCloud* unfiltered,
+                                                 const Mat3& R_detect_unfiltered) {
+  std::vector<BoxRefinement> out;
+  out.reserve(boxes.size());
+  for (DetectedBox& d : boxes) {
+    out.push_back(refine_verified_box(cloud, rays, d.row_min, d.row_max, d.col_min, d.col_max,
+                                      config, d.box, unfiltered, R_detect_unfiltered));
+    if (!out.back().applied) continue;
+    const FaceFrame ff = face_frame(d.box, d.grasp_face);
+    d.grasp_position = ff.centre;
+    d.grasp_normal = ff.normal;
+  }
+  return out;
+}
+
+}  // namespace depal::algo

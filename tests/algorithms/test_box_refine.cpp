@@ -1,0 +1,167 @@
+#include <gtest/gtest.h>
+
+#include <stdexcept>
+
+#include "depal/algorithms/box_refine.hpp"
+#include "depal/algorithms/detect3d.hpp"
+#include "depal/geometry/pose.hpp"
+#include "depal/sim/sweep.hpp"
+
+namespace depal::algo {
+namespace {
+
+// The default sweep (LMS 1.5 m above the pallet, 10 mm between scan lines) over some boxes; the
+// image window of box 0's pixels (as the verification would give it).
+struct Sweep {
+  sim::Scene scene;
+  OrganizedCloud cloud;
+  SensorRays rays;
+  int row_min = 0, row_max = -1, col_min = 0, col_max = -1;
+};
+
+// clean: the LMS model without range error and quantisation (its footprint and mixed pixels
+// stay).
+Sweep sweep_of(const std::vector<sim::SceneBox>& boxes, bool clean) {
+  Sweep s;
+  s.scene.pallet.size_mm = Vec2(1500, 700);
+  s.scene.boxes = boxes;
+  sim::SweepConfig sc;
+  if (clean) sc.lms.random_error_mm = 0.0, sc.lms.resolution_mm = 0.0;
+  sc.lms.seed = 5;
+  s.cloud = sim::SweepSensor(sc).scan(s.scene).cloud;
+  s.rays = SensorRays::swept(sc.start_world, sc.direction_world);
+  s.row_min = s.cloud.height, s.col_min = s.cloud.width;
+  for (int r = 0; r < s.cloud.height; ++r)
+    for (int c = 0; c < s.cloud.width; ++c)
+      if (s.cloud.label[static_cast<size_t>(r * s.cloud.width + c)] == 1) {
+        s.row_min = std::min(s.row_min, r), s.row_max = std::max(s.row_max, r);
+        s.col_min = std::min(s.col_min, c), s.col_max = std::max(s.col_max, c);
+      }
+  return s;
+}
+
+sim::SceneBox box(const Vec3& size, const Vec3& centre, double yaw_deg) {
+  sim::SceneBox b;
+  b.box.size_mm = size;
+  b.box.T_world_box = make_pose(centre, Quat(Eigen::AngleAxisd(deg2rad(yaw_deg), Vec3::UnitZ())));
+  return b;
+}
+
+const Vec3 kTray(300, 200, 120), kCarton(400, 300, 180);
+
+// `b` moved by (du, dv) along its own x, y and turned by yaw_deg about z.
+OrientedBox perturbed(const OrientedBox& b, double du, double dv, double yaw_deg) {
+  OrientedBox p = b;
+  const Mat3 R = b.T_world_box.linear();
+  p.T_world_box.translation() += du * R.col(0) + dv * R.col(1);
+  p.T_world_box.linear() = Eigen::AngleAxisd(deg2rad(yaw_deg), Vec3::UnitZ()) * R;
+  return p;
+}
+
+double grasp_error_mm(const OrientedBox& a, const OrientedBox& b) {
+  return (face_frame(a, grasp_face_of(a)).centre - face_frame(b, grasp_face_of(b)).centre).norm();
+}
+
+double yaw_error_deg(const OrientedBox& a, const OrientedBox& b) {
+  const Vec3 xa = a.T_world_box.linear().col(0), xb = b.T_world_box.linear().col(0);
+  return rad2deg(std::acos(std::min(1.0, std::abs(xa.dot(xb)))));
+}
+
+BoxRefinement refine(const Sweep& s, const BoxRefineConfig& config, OrientedBox& b) {
+  return refine_verified_box(s.cloud, s.rays, s.row_min, s.row_max, s.col_min, s.col_max, config,
+                             b);
+}
+
+// Several poses (yaws from nearly axis-aligned, where the scan lines' staircase hides the yaw,
+// to diagonal) of a tray, the vertex hypothesis 3.5 mm and 2 deg off.
+const std::vector<std::pair<Vec3, double>> kPoses{
+    {Vec3(-210, 20, 60), 0.7}, {Vec3(120, -60, 60), 25.0}, {Vec3(330, 90, 60), -58.0}};
+
+TEST(BoxRefine, APerturbedPoseReturnsToTheTruthOnACleanSweep) {
+  for (const auto& [centre, yaw] : kPoses) {
+    const Sweep s = sweep_of({box(kTray, centre, yaw)}, true);
+    const OrientedBox truth = s.scene.boxes[0].box;
+    OrientedBox b = perturbed(truth, 2.5, -2.5, 2.0);
+    const BoxRefinement r = refine(s, Detect3dConfig::sweep().refinement, b);
+    ASSERT_TRUE(r.applied && r.in_plane) << r.reason;
+    EXPECT_EQ(r.sides_seen, 15);
+    EXPECT_TRUE(r.yaw_measured);
+    EXPECT_LE(r.violations_after, r.violations_before);
+    EXPECT_LT(grasp_error_mm(b, truth), 1.0) << "yaw " << yaw;
+    EXPECT_LT(yaw_error_deg(b, truth), 0.3) << "yaw " << yaw;
+  }
+}
+
+TEST(BoxRefine, APerturbedPoseReturnsWithinTheBarsWithLmsNoise) {
+  for (const auto& [centre, yaw] : kPoses) {
+    const Sweep s = sweep_of({box(kTray, centre, yaw)}, false);
+    const OrientedBox truth = s.scene.boxes[0].box;
+    OrientedBox b = perturbed(truth, 2.5, -2.5, 2.0);
+    BoxRefineConfig config = Detect3dConfig::sweep().refinement;  // the LMS footprint
+    const BoxRefinement r = refine(s, config, b);
+    ASSERT_TRUE(r.applied && r.in_plane) << r.reason;
+    EXPECT_GT(r.edge_points, 20);  // mixed pixels at the sides along the sweep
+    EXPECT_LT(grasp_error_mm(b, truth), 5.0) << "yaw " << yaw;
+    EXPECT_LT(yaw_error_deg(b, truth), 1.0) << "yaw " << yaw;
+    EXPECT_GT(r.plane_points, 500);
+    EXPECT_NEAR(r.plane_rms_mm, 4.5, 1.0);  // the LMS's 5 mm range error along tilted rays
+  }
+}
+
+// A tray between two taller cartons flush against its short sides (1 mm gaps): those sides
+// show no drop, only a riser. Its position along them must not move; across them it does.
+TEST(BoxRefine, ASideNotSeenDoesNotMove) {
+  const Sweep s = sweep_of({box(kTray, Vec3(0, 0, 60), 0.0), box(kCarton, Vec3(351, 0, 90), 0.0),
+                            box(kCarton, Vec3(-351, 0, 90), 0.0)},
+                           false);
+  const OrientedBox truth = s.scene.boxes[0].box;
+  OrientedBox b = perturbed(truth, 3.0, 2.0, 0.0);
+  const OrientedBox verified = b;
+  const BoxRefinement r = refine(s, Detect3dConfig::sweep().refinement, b);
+  ASSERT_TRUE(r.applied && r.in_plane) << r.reason;
+  EXPECT_EQ(r.sides_seen, 12) << "only the long sides (-v, +v) are seen";
+  EXPECT_EQ(r.outside_samples[0] + r.outside_samples[1], 0);
+  // Along u (the unseen sides' axis) the grasp face centre stays where it was.
+  const FaceFrame fv = face_frame(verified, 5), fb = face_frame(b, 5);
+  EXPECT_NEAR((fb.centre - fv.centre).dot(fv.u), 0.0, 1e-9);
+  EXPECT_NEAR(r.shift_uv_mm.x(), 0.0, 1e-9);
+  // Across the seen sides it returns to the truth.
+  EXPECT_NEAR((fb.centre - face_frame(truth, 5).centre).dot(fv.v), 0.0, 1.5);
+}
+
+TEST(BoxRefine, TooFewPointsGiveNoRefinementAndSayWhy) {
+  const Sweep s = sweep_of({box(kTray, Vec3(0, 0, 60), 10.0)}, false);
+  const OrientedBox truth = perturbed(s.scene.boxes[0].box, 3.0, 0.0, 1.0);
+  OrientedBox b = truth;
+  // A 3 x 3 pixel window, not grown: a handful of face points.
+  const int r0 = (s.row_min + s.row_max) / 2, c0 = (s.col_min + s.col_max) / 2;
+  BoxRefineConfig tight;
+  tight.window_grow_px = 0;
+  const BoxRefinement r = refine_verified_box(s.cloud, s.rays, r0, r0 + 2, c0, c0 + 2, tight, b);
+  EXPECT_FALSE(r.applied);
+  EXPECT_NE(r.reason.find("too few plane points"), std::string::npos) << r.reason;
+  EXPECT_EQ(b.T_world_box.matrix(), truth.T_world_box.matrix());
+  // An empty window.
+  const BoxRefinement e = refine_verified_box(s.cloud, s.rays, 0, -1, 0, -1, {}, b);
+  EXPECT_FALSE(e.applied);
+  EXPECT_EQ(e.reason, "no image window");
+  // A box over empty pallet: no face points at all.
+  OrientedBox away = truth;
+  away.T_world_box.translation() += Vec3(0, 0, 300);
+  const BoxRefinement a = refine(s, {}, away);
+  EXPECT_FALSE(a.applied);
+  EXPECT_NE(a.reason.find("too few plane points"), std::string::npos) << a.reason;
+}
+
+TEST(BoxRefine, ABadConfigIsRefusedByName) {
+  BoxRefineConfig c;
+  c.trim_fraction = 0.6;
+  EXPECT_THROW(c.validate(), std::invalid_argument);
+  c = {};
+  c.drop_mm = c.face_tolerance_mm;
+  EXPECT_THROW(c.validate(), std::invalid_argument);
+  EXPECT_NO_THROW(BoxRefineConfig{}.validate());
+}
+
+}  // namespace
+}  // namespace depal::algo
