@@ -231,6 +231,7 @@ void BoxRefineConfig::validate() const {
   if (!(mixed_mm > 0.0)) fail("mixed_mm must be > 0");
   if (!(edge_point_min_drop_mm > 0.0)) fail("edge_point_min_drop_mm must be > 0");
   if (!(edge_point_spread >= 0.0 && edge_point_spread <= 1.0)) fail("edge_point_spread in [0, 1]");
+  if (!(edge_point_max_tilt_deg >= 0.0)) fail("edge_point_max_tilt_deg must be >= 0");
   if (!(footprint_half_deg >= 0.0 && footprint_half_deg < 5.0)) fail("footprint_half_deg");
   if (!(corner_margin_mm >= 0.0) || min_side_samples < 1) fail("corner margin / side samples");
   if (!(trim_fraction >= 0.0 && trim_fraction < 0.5)) fail("trim_fraction in [0, 0.5)");
@@ -415,6 +416,9 @@ BoxRefinement refine_verified_box(const OrganizedCloud& cloud, const SensorRays&
   // of its footprint on the face follows from its range, and so does where the edge crosses the
   // footprint: an edge point (an inside and an outside sample at one place). Without a deep
   // enough surface beyond, only that the edge lies within its footprint.
+  // The footprint fraction assumes the surface beyond parallel to the face (a level face over
+  // a level floor or box top).
+  const bool level = n.z() >= std::cos(deg2rad(config.edge_point_max_tilt_deg));
   auto add_mixed = [&](const Vec3& m, const std::optional<Vec3>& lower) {
     Vec2 fp;
     const auto x = crossing_and_footprint(m, fp);
@@ -422,7 +426,7 @@ BoxRefinement refine_verified_box(const OrganizedCloud& cloud, const SensorRays&
     const Vec2 xm = uv(*x);
     const int sd = side_of(xm);
     const double depth = lower ? -(*lower - f1.centre).dot(n) : 0.0;
-    if (sd < 0 || fp.isZero() || depth < config.edge_point_min_drop_mm) {
+    if (sd < 0 || fp.isZero() || depth < config.edge_point_min_drop_mm || !level) {
       add_outside(xm, fp, true);
       return;
     }

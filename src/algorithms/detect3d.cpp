@@ -199,7 +199,7 @@ Detect3dResult detect_boxes(const OrganizedCloud& cloud, const ModelDatabase& db
   out.recognition.boxes.clear();
   if (config.refine) {
     const auto t0 = Clock::now();
-    out.refinements = refine_detected_boxes(out.cloud_detect, rays, config.refinement, out.boxes,
+    out.refinements = refine_detected_boxes(out.cloud_detect, ec.rays, config.refinement, out.boxes,
                                             &cloud, out.T_detect_cloud.linear());
     out.timing.refine = ms_since(t0);
   }

@@ -23,6 +23,7 @@ struct Options {
   bool json = false;
   bool misses = false;
   bool pose_errors = false;
+  bool no_refine = false;
   std::vector<std::string> scenes;
   std::vector<std::string> sensors;
 };
@@ -48,6 +49,7 @@ int run_eval3d(const Options& o) {
   sim::Eval3dConfig config;
   config.seed = o.seed;
   config.count = o.count;
+  config.refine = !o.no_refine;
   if (!o.scenes.empty()) {
     config.scenes.clear();
     for (const auto& s : o.scenes) config.scenes.push_back(sim::parse_scene_kind(s));
@@ -136,6 +138,8 @@ const bool registered = register_command(
                    "Table: also list every missed eligible box and every false box");
       app.add_flag("--pose-errors", o->pose_errors,
                    "Table: also list every detection beyond the grasp bars (5 mm, 1 deg, 1 deg)");
+      app.add_flag("--no-refine", o->no_refine,
+                   "Detect without the final grasp pose refinement (for comparison)");
       app.add_option("--scene", o->scenes, "Scene kinds (default: jumbled neat tight)")
           ->check(CLI::IsMember({"jumbled", "neat", "tight"}));
       app.add_option("--sensor", o->sensors, "Sensors (default: sweep camera)")

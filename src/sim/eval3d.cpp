@@ -263,6 +263,11 @@ algo::Detect3dConfig detection_config_for(const Scenario3d& scenario) {
 
 std::vector<Eval3dRow> run_eval3d(const Eval3dConfig& config) {
   const algo::ModelDatabase db = algo::build_model_database(config.scenario.scene.models);
+  auto detection_config = [&](const Scenario3d& s) {
+    algo::Detect3dConfig c = detection_config_for(s);
+    c.refine = c.refine && config.refine;
+    return c;
+  };
   std::vector<Eval3dRow> rows;
   for (SceneKind scene : config.scenes) {
     for (SensorKind sensor : config.sensors) {
@@ -272,7 +277,7 @@ std::vector<Eval3dRow> run_eval3d(const Eval3dConfig& config) {
       for (int i = 0; i < config.count; ++i) {
         const Scenario3d s = simulate_scenario(
             scene, sensor, config.seed + static_cast<std::uint64_t>(i), config.scenario);
-        const algo::Detect3dResult r = algo::detect_boxes(s.cloud, db, detection_config_for(s));
+        const algo::Detect3dResult r = algo::detect_boxes(s.cloud, db, detection_config(s));
         const ScenarioScore sc = score_detections(s, r, db, config.match);
         ++row.scenarios;
         row.detect_ms.push_back(r.timing.total);

@@ -82,7 +82,9 @@ TEST(BoxRefine, APerturbedPoseReturnsToTheTruthOnACleanSweep) {
     const Sweep s = sweep_of({box(kTray, centre, yaw)}, true);
     const OrientedBox truth = s.scene.boxes[0].box;
     OrientedBox b = perturbed(truth, 2.5, -2.5, 2.0);
-    const BoxRefinement r = refine(s, Detect3dConfig::sweep().refinement, b);
+    BoxRefineConfig config = Detect3dConfig::sweep().refinement;
+    config.max_shift_mm = 8.0;  // the position too
+    const BoxRefinement r = refine(s, config, b);
     ASSERT_TRUE(r.applied && r.in_plane) << r.reason;
     EXPECT_EQ(r.sides_seen, 15);
     EXPECT_TRUE(r.yaw_measured);
@@ -98,6 +100,7 @@ TEST(BoxRefine, APerturbedPoseReturnsWithinTheBarsWithLmsNoise) {
     const OrientedBox truth = s.scene.boxes[0].box;
     OrientedBox b = perturbed(truth, 2.5, -2.5, 2.0);
     BoxRefineConfig config = Detect3dConfig::sweep().refinement;  // the LMS footprint
+    config.max_shift_mm = 8.0;                                    // the position too
     const BoxRefinement r = refine(s, config, b);
     ASSERT_TRUE(r.applied && r.in_plane) << r.reason;
     EXPECT_GT(r.edge_points, 20);  // mixed pixels at the sides along the sweep
@@ -117,7 +120,9 @@ TEST(BoxRefine, ASideNotSeenDoesNotMove) {
   const OrientedBox truth = s.scene.boxes[0].box;
   OrientedBox b = perturbed(truth, 3.0, 2.0, 0.0);
   const OrientedBox verified = b;
-  const BoxRefinement r = refine(s, Detect3dConfig::sweep().refinement, b);
+  BoxRefineConfig config = Detect3dConfig::sweep().refinement;
+  config.max_shift_mm = 8.0;
+  const BoxRefinement r = refine(s, config, b);
   ASSERT_TRUE(r.applied && r.in_plane) << r.reason;
   EXPECT_EQ(r.sides_seen, 12) << "only the long sides (-v, +v) are seen";
   EXPECT_EQ(r.outside_samples[0] + r.outside_samples[1], 0);

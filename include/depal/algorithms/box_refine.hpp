@@ -72,6 +72,9 @@ struct BoxRefineConfig {
   /// ... located within this fraction of the footprint half-width (one of the LMS model's 5
   /// sub-rays covers 0.2 of it; the rest: range noise).
   double edge_point_spread = 0.45;
+  /// ... and only on a face within this of level (detection frame z up): the fraction assumes the
+  /// surface beyond parallel to the face. A tilted tray (6.6 deg) got its yaw 2.8 deg wrong.
+  double edge_point_max_tilt_deg = 2.0;
   /// Outside samples within this of a face corner (along the side) are not assigned to a side.
   double corner_margin_mm = 10.0;
   int min_side_samples = 5;  ///< a side with fewer outside samples is not seen
@@ -84,8 +87,9 @@ struct BoxRefineConfig {
   double coarse_step_deg = 0.1;  ///< yaw grid of the feasibility search ...
   double fine_step_deg = 0.005;  ///< ... and of the centroid over the feasible yaws
   /// A rectangle shifted farther than this (in the plane) keeps the verified position (the yaw is
-  /// still refined), mm: the largest shifts came from misread samples (docs/detect3d.md).
-  double max_shift_mm = 4.0;
+  /// still refined), mm. 0 (default): only the yaw is refined; with 4 mm the medians improved but
+  /// neat layers' worst position errors grew (misread samples, docs/detect3d.md).
+  double max_shift_mm = 0.0;
   double max_normal_deg = 3.0;  ///< apply_plane: refused when the normal turns more
   /// Throws std::invalid_argument naming the first bad field.
   void validate() const;

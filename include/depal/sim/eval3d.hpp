@@ -85,6 +85,7 @@ struct Eval3dConfig {
   std::vector<SensorKind> sensors{SensorKind::sweep, SensorKind::camera};
   Scenario3dConfig scenario;
   MatchConfig match;
+  bool refine = true;  ///< the detector's final pose refinement (Detect3dConfig::refine)
 };
 
 struct Eval3dRow {
