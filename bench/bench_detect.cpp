@@ -32,6 +32,7 @@ void run(benchmark::State& state, sim::SensorKind sensor) {
     sum.regions += t.regions;
     sum.recognition += t.recognition;
     sum.rotate += t.rotate;
+    sum.refine += t.refine;
     boxes += static_cast<double>(r.boxes.size());
     evidence_tests += static_cast<double>(r.recognition.evidence_tests);
     benchmark::DoNotOptimize(r.boxes.data());
@@ -46,6 +47,7 @@ void run(benchmark::State& state, sim::SensorKind sensor) {
   state.counters["regions_ms"] = sum.regions / n;
   state.counters["recognition_ms"] = sum.recognition / n;
   state.counters["rotate_ms"] = sum.rotate / n;
+  state.counters["refine_ms"] = sum.refine / n;
   state.counters["boxes"] = boxes / n;
   state.counters["evidence_tests"] = evidence_tests / n;
   state.SetLabel(std::to_string(s.cloud.width) + "x" + std::to_string(s.cloud.height));

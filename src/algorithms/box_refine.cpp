@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <future>
 #include <limits>
 #include <optional>
 #include <stdexcept>
@@ -589,16 +590,28 @@ std::vector<BoxRefinement> refine_detected_boxes(const OrganizedCloud& cloud,
                                                  std::vector<DetectedBox>& boxes,
                                                  const OrganizedCloud* unfiltered,
                                                  const Mat3& R_detect_unfiltered) {
-  std::vector<BoxRefinement> out;
-  out.reserve(boxes.size());
-  for (DetectedBox& d : boxes) {
-    out.push_back(refine_verified_box(cloud, rays, d.row_min, d.row_max, d.col_min, d.col_max,
-                                      config, d.box, unfiltered, R_detect_unfiltered));
-    if (!out.back().applied) continue;
-    const FaceFrame ff = face_frame(d.box, d.grasp_face);
-    d.grasp_position = ff.centre;
-    d.grasp_normal = ff.normal;
+  std::vector<BoxRefinement> out(boxes.size());
+  // Each box is refined from the read-only cloud alone, so the boxes are independent: two threads
+  // take the next unrefined box in turn, with the same results as one after the other.
+  std::atomic<size_t> next{0};
+  const auto refine_some = [&] {
+    for (size_t i = next++; i < boxes.size(); i = next++) {
+      DetectedBox& d = boxes[i];
+      out[i] = refine_verified_box(cloud, rays, d.row_min, d.row_max, d.col_min, d.col_max, config,
+                                   d.box, unfiltered, R_detect_unfiltered);
+      if (!out[i].applied) continue;
+      const FaceFrame ff = face_frame(d.box, d.grasp_face);
+      d.grasp_position = ff.centre;
+      d.grasp_normal = ff.normal;
+    }
+  };
+  if (boxes.size() < 2) {
+    refine_some();
+    return out;
   }
+  auto helper = std::async(std::launch::async, refine_some);
+  refine_some();
+  helper.get();
   return out;
 }
 
