@@ -274,8 +274,7 @@ struct Extractor {
 
 EdgeLineResult extract_edge_lines(const OrganizedCloud& cloud, const EdgeMap& edges,
                                   const EdgeLineConfig& config) {
-  if (edges.width != cloud.width || edges.height != cloud.height ||
-      edges.flags.size() != cloud.points_mm.size())
+  if (!edges.matches(cloud))
     throw std::invalid_argument("edge lines: edge map and cloud differ in size");
   EdgeLineResult out;
   auto t0 = Clock::now();

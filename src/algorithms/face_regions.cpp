@@ -160,8 +160,7 @@ std::optional<FaceRegion> measure_region(const OrganizedCloud& cloud, const std:
 
 FaceRegionResult find_face_regions(const OrganizedCloud& cloud, const EdgeMap& edges,
                                    const FaceRegionConfig& config) {
-  if (edges.width != cloud.width || edges.height != cloud.height ||
-      edges.flags.size() != cloud.points_mm.size())
+  if (!edges.matches(cloud))
     throw std::invalid_argument("face regions: edge map and cloud differ in size");
   const auto t0 = std::chrono::steady_clock::now();
   FaceRegionResult out;

@@ -27,6 +27,10 @@ struct EdgeMap {
   int height = 0;
   std::vector<std::uint8_t> flags;  ///< width * height, row-major, EdgeFlag bits (0 = no edge)
   bool edge(int row, int col) const { return flags[static_cast<size_t>(row * width + col)] != 0; }
+  /// True when this map has one flag per pixel of `cloud` (the stages reading both require it).
+  bool matches(const OrganizedCloud& cloud) const {
+    return width == cloud.width && height == cloud.height && flags.size() == cloud.points_mm.size();
+  }
 };
 
 /// Range-dependent noise of a depth camera: its disparity quantisation step and its random error
