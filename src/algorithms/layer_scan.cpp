@@ -33,17 +33,23 @@ void analyse_layer_scan(const PolarScan& scan, const LayerScanConfig& config,
   }
   out.points_sensor.resize(n);
   out.beam_index.resize(n);
+  // Branch-free: every beam's point is written at the next free slot, which only a valid beam
+  // keeps (an invalid beam's NaN point is overwritten by the next one).
+  const Beam* beams = scan.beams.data();
+  double* cached_angle = workspace.beam_angle.data();
+  Vec2* direction = workspace.beam_direction.data();
+  Vec2* points = out.points_sensor.data();
+  int* index = out.beam_index.data();
   size_t count = 0;
   for (size_t i = 0; i < n; ++i) {
-    const Beam& beam = scan.beams[i];
-    if (!beam.valid()) continue;
-    if (workspace.beam_angle[i] != beam.angle_rad) {  // NaN at first: always computed then
-      workspace.beam_angle[i] = beam.angle_rad;
-      workspace.beam_direction[i] = Vec2(std::cos(beam.angle_rad), std::sin(beam.angle_rad));
+    const Beam& beam = beams[i];
+    if (cached_angle[i] != beam.angle_rad) {  // NaN at first: always computed then
+      cached_angle[i] = beam.angle_rad;
+      direction[i] = Vec2(std::cos(beam.angle_rad), std::sin(beam.angle_rad));
     }
-    out.points_sensor[count] = beam.range_mm * workspace.beam_direction[i];
-    out.beam_index[count] = static_cast<int>(i);
-    ++count;
+    points[count] = beam.range_mm * direction[i];
+    index[count] = static_cast<int>(i);
+    count += beam.valid();
   }
   out.points_sensor.resize(count);
   out.beam_index.resize(count);

@@ -189,8 +189,14 @@ class Segmenter {
     out_.rho_mm = out_.t_split_mm = out_.noise_sigma_mm = 0.0;
     out_.smooth_points = out_.rejected_points = 0;
     ws_.usable.assign(p_.size(), 1);
-    ws_.weights.assign(p_.size(), 1.0);
-    ws_.usable_weight.assign(p_.size(), 1.0);
+    // The robust method's rejection stage sets the weights of every point.
+    if (robust_) {
+      ws_.weights.resize(p_.size());
+      ws_.usable_weight.resize(p_.size());
+    } else {
+      ws_.weights.assign(p_.size(), 1.0);
+      ws_.usable_weight.assign(p_.size(), 1.0);
+    }
     ws_.scratch.resize(p_.size());  // at most one noise sample per point
     ws_.x.resize(p_.size());
     ws_.y.resize(p_.size());
@@ -263,19 +269,29 @@ class Segmenter {
           distance_to_chord_sq(p_[i], p_[i + 1], p_[i + 2]) > jump2)
         ws_.usable[static_cast<size_t>(i)] = 0;
     }
-    ws_.kept.clear();
-    ws_.kept_x.clear();
-    ws_.kept_y.clear();
-    for (size_t i = 0; i < p_.size(); ++i) {
-      if (ws_.usable[i]) {
-        ws_.kept.push_back(static_cast<int>(i));
-        ws_.kept_x.push_back(ws_.x[i]);
-        ws_.kept_y.push_back(ws_.y[i]);
-      } else {
-        ws_.weights[i] = ws_.usable_weight[i] = 0.0;
-      }
+    // Branch-free compaction: every point is written at the next free slot, which only a
+    // usable point keeps.
+    const size_t count = p_.size();
+    ws_.kept.resize(count);
+    ws_.kept_x.resize(count);
+    ws_.kept_y.resize(count);
+    const char* usable = ws_.usable.data();
+    const double *x = ws_.x.data(), *y = ws_.y.data();
+    int* kept = ws_.kept.data();
+    double *kept_x = ws_.kept_x.data(), *kept_y = ws_.kept_y.data();
+    double *weights = ws_.weights.data(), *usable_weight = ws_.usable_weight.data();
+    size_t m = 0;
+    for (size_t i = 0; i < count; ++i) {
+      kept[m] = static_cast<int>(i);
+      kept_x[m] = x[i];
+      kept_y[m] = y[i];
+      weights[i] = usable_weight[i] = usable[i] ? 1.0 : 0.0;
+      m += usable[i] != 0;
     }
-    out_.rejected_points = n() - static_cast<int>(ws_.kept.size());
+    ws_.kept.resize(m);
+    ws_.kept_x.resize(m);
+    ws_.kept_y.resize(m);
+    out_.rejected_points = n() - static_cast<int>(m);
   }
 
   double trim_distance() const {
