@@ -365,38 +365,44 @@ PerpendicularWalk perpendicular_walk(std::span<const Vec2> points, const LocalSi
   LocalSide& b = walk.b;
   LineMoments& m = walk.m;
   double sw = 0.0, swt = 0.0, &sv = walk.sv;
-  double far_norm = 0.0;  // |b.far|
+  double mean = 0.0, inv_sw = 0.0;  // swt / sw and 1 / sw, updated as points join
+  double far_norm = 0.0;            // |b.far|
   int leading = 0, last_miss = 0;
   const int count = static_cast<int>(points.size());
   const double behind_min = -cfg.local_sigmas * std::sqrt(a.sigma2);
   for (int k = start; k >= 0 && k < count; k += dir) {
     const Vec2& q = points[static_cast<size_t>(k)];
-    const Vec2 beam = q.normalized();
+    const double r = q.norm();
+    const Vec2 beam = r > 0.0 ? Vec2(q / r) : q;  // q.normalized()
     const double t = d.dot(q), behind = n.dot(a.mean - q);
     const double along = cfg.range_sigma_mm * d.dot(beam);
     const double var = along * along + floor2 + dir_var * behind * behind;
     bool ok;
     double miss = 0.0;
     if (b.count == 0) {
-      ok = t >= t_near - cfg.local_sigmas * std::sqrt(var) && t <= t_near + gap &&
-           behind >= behind_min;
+      // t >= t_near - local_sigmas sqrt(var) on the squares, except within rounding of a tie.
+      const double lead = t_near - t, lead2 = lead * lead, limit2 = k2 * var;
+      const bool within =
+          lead <= 0.0 || lead2 < limit2 * (1.0 - kTie) ||
+          (!(lead2 > limit2 * (1.0 + kTie)) && t >= t_near - cfg.local_sigmas * std::sqrt(var));
+      ok = within && t <= t_near + gap && behind >= behind_min;
       miss = t - t_near;
     } else {
-      const double mean = swt / sw;
       miss = t - mean;
-      ok = miss * miss <= k2 * (var + 1.0 / sw);
+      ok = miss * miss <= k2 * (var + inv_sw);
       // A face is sampled densely where the beams meet it steeply and sparsely at grazing
       // incidence; a step far beyond that spacing (e.g. onto a wall behind, which the wide
       // tolerance of a long lever arm would let in) is a jump to another surface.
       const double cos_i = std::max(std::abs(d.dot(beam)), 0.02);
       const double step2 = (q - b.far).squaredNorm(), noise = cfg.local_sigmas * cfg.range_sigma_mm;
       // The angle between the two beams is at least its sine, |far x q| / (|far| |q|): a step
-      // shorter than the bound with the sine (the common case) needs no atan2 nor root.
-      const double x = b.far.dot(q), y = cross2(b.far, q);
-      const double bound = (2.0 * (std::abs(y) / far_norm / cos_i) + noise) * (1.0 - kTie);
-      if (!(step2 < bound * bound)) {
+      // shorter than the bound with the sine, 2 |far x q| / (|far| |q| cos_i) |q| + noise (the
+      // common case, tested multiplied by (|far| cos_i)^2), needs no atan2, root nor division.
+      const double x = b.far.dot(q), y = cross2(b.far, q), fc = far_norm * cos_i;
+      const double bound = (2.0 * std::abs(y) + noise * fc) * (1.0 - kTie);
+      if (!(step2 * fc * fc < bound * bound)) {
         const double beam_step = std::abs(std::atan2(y, x));
-        const double spacing = q.norm() * beam_step / cos_i;
+        const double spacing = r * beam_step / cos_i;
         if (std::sqrt(step2) > 2.0 * spacing + noise) break;
       }
     }
@@ -419,11 +425,13 @@ PerpendicularWalk perpendicular_walk(std::span<const Vec2> points, const LocalSi
     m.add(q);
     sw += 1.0 / var;
     swt += t / var;
+    mean = swt / sw;
+    inv_sw = 1.0 / sw;
     sv += var;
     ++b.count;
     b.far = q;
     b.far_index = k;
-    far_norm = q.norm();
+    far_norm = r;
   }
   return walk;
 }
