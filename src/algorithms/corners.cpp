@@ -488,11 +488,56 @@ bool perpendicular_side_possible(std::span<const Vec2> points, const ScanLineSeg
   return enough(end) && (start == end || enough(start));
 }
 
+#if defined(__SSE2__)
+/// Two points' coordinates, lane 0 point k, lane 1 point k1.
+struct PointLanes {
+  __m128d x, y;
+};
+PointLanes load_points(std::span<const Vec2> points, int k, int k1) {
+  const __m128d a = _mm_loadu_pd(points[static_cast<size_t>(k)].data()),
+                b = _mm_loadu_pd(points[static_cast<size_t>(k1)].data());
+  return {_mm_unpacklo_pd(a, b), _mm_unpackhi_pd(a, b)};
+}
+#endif
+
 /// False when the beam to p (|p| = r) certainly does not return from farther than
 /// see_through_mm beyond where its ray enters the claimed box through side i (corner c, unit
 /// direction s[i], length len[i], cs[i] = c x s[i], c_norm = |c|): clip_by_free_space's test on the
 /// unnormalised ray, with no division (entry = r cs / (p x s), u = (c x p) / (p x s)), by more than
 /// rounding. Most beams are the sides' own returns, which this rules out.
+#if defined(__SSE2__)
+/// The beams to two points (lanes, r their norms), without branches: bit j for lane j.
+unsigned may_see_through(const PointLanes& p, __m128d r, const Vec2& c, double c_norm,
+                         const std::array<Vec2, 2>& s, const std::array<double, 2>& cs,
+                         const std::array<double, 2>& len, double see_through) {
+  const auto set = [](double v) { return _mm_set1_pd(v); };
+  const auto mul = [](__m128d a, __m128d b) { return _mm_mul_pd(a, b); };
+  const __m128d zero = _mm_setzero_pd(), ones = _mm_cmpeq_pd(zero, zero);
+  const __m128d abs_mask = _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL));
+  const __m128d cp = _mm_sub_pd(mul(set(c.x()), p.y), mul(set(c.y()), p.x)),
+                slack = _mm_add_pd(set(1e-6), mul(set(kTie), r));
+  __m128d may = zero;
+  for (size_t i = 0; i < 2; ++i) {
+    const __m128d den = _mm_sub_pd(mul(p.x, set(s[i].y())), mul(p.y, set(s[i].x())));
+    const __m128d abs_den = _mm_and_pd(den, abs_mask), positive = _mm_cmpgt_pd(den, zero);
+    const __m128d sign =
+        _mm_or_pd(_mm_and_pd(positive, set(1.0)), _mm_andnot_pd(positive, set(-1.0)));
+    const __m128d along = _mm_cmple_pd(abs_den, mul(set(1e-4), r));
+    const __m128d behind_sensor = _mm_cmple_pd(mul(set(cs[i]), sign), zero);
+    const __m128d before_corner = _mm_cmplt_pd(mul(cp, sign), mul(set(-kTie * (1.0 + c_norm)), r));
+    const __m128d past_side = _mm_cmpgt_pd(
+        _mm_and_pd(cp, abs_mask),
+        _mm_add_pd(mul(mul(set(len[i]), abs_den), set(1.0 + kTie)), mul(set(kTie), r)));
+    const __m128d no_gap =
+        _mm_cmpge_pd(mul(mul(r, set(cs[i])), sign),
+                     mul(_mm_add_pd(_mm_sub_pd(r, set(see_through)), slack), abs_den));
+    const __m128d ruled_out =
+        _mm_or_pd(_mm_or_pd(behind_sensor, before_corner), _mm_or_pd(past_side, no_gap));
+    may = _mm_or_pd(may, _mm_or_pd(along, _mm_andnot_pd(ruled_out, ones)));
+  }
+  return static_cast<unsigned>(_mm_movemask_pd(may));
+}
+#else
 bool may_see_through(const Vec2& p, double r, const Vec2& c, double c_norm,
                      const std::array<Vec2, 2>& s, const std::array<double, 2>& cs,
                      const std::array<double, 2>& len, double see_through) {
@@ -509,6 +554,7 @@ bool may_see_through(const Vec2& p, double r, const Vec2& c, double c_norm,
   }
   return false;
 }
+#endif
 
 /// Free space: a beam (points [lo, hi]) whose ray enters the claimed box through one of its two
 /// sides (corner c, unit directions s, seen lengths len) but returns from farther than that
@@ -524,11 +570,10 @@ void clip_by_free_space(std::span<const Vec2> points, int lo, int hi, const Vec2
                              std::numeric_limits<double>::infinity()};
   const std::array<double, 2> cs{cross2(c, s[0]), cross2(c, s[1])};
   const double c_norm = c.norm();
-  for (int k = std::max(0, lo); k <= hi && k < static_cast<int>(points.size()); ++k) {
+  // The test of the beam to point k, for the beams may_see_through does not rule out.
+  const auto test = [&](int k) {
     const Vec2& p = points[static_cast<size_t>(k)];
     const double r = p.norm();
-    if (r <= 0.0) continue;
-    if (!may_see_through(p, r, c, c_norm, s, cs, len, cfg.see_through_mm)) continue;
     const Vec2 b = p / r;
     double entry = std::numeric_limits<double>::infinity(), at_u = 0.0;
     size_t side = 0;
@@ -542,15 +587,34 @@ void clip_by_free_space(std::span<const Vec2> points, int lo, int hi, const Vec2
         side = i;
       }
     }
-    if (!(r > entry + cfg.see_through_mm)) continue;
+    if (!(r > entry + cfg.see_through_mm)) return;
     // Behind side i is along the other side's direction.
     const Vec2& inward = s[1 - side];
     const double depth = inward.dot(p - c);
     const Vec2 normal(-s[side].y(), s[side].x());
     if (depth * depth <= cfg.local_sigmas * cfg.local_sigmas * orthogonal_var(cfg, normal, p))
-      continue;
+      return;
     clip[side] = std::min(clip[side], at_u);
+  };
+  const int first = std::max(0, lo), last = std::min(hi, static_cast<int>(points.size()) - 1);
+#if defined(__SSE2__)
+  for (int k = first; k <= last; k += 2) {  // two beams at a time
+    const int k1 = std::min(k + 1, last);
+    const PointLanes p = load_points(points, k, k1);
+    const __m128d r = _mm_sqrt_pd(_mm_add_pd(_mm_mul_pd(p.x, p.x), _mm_mul_pd(p.y, p.y)));
+    unsigned may = may_see_through(p, r, c, c_norm, s, cs, len, cfg.see_through_mm) &
+                   static_cast<unsigned>(_mm_movemask_pd(_mm_cmpgt_pd(r, _mm_setzero_pd())));
+    if (k1 == k) may &= 1u;
+    if (may & 1u) test(k);
+    if (may & 2u) test(k1);
   }
+#else
+  for (int k = first; k <= last; ++k) {
+    const Vec2& p = points[static_cast<size_t>(k)];
+    const double r = p.norm();
+    if (r > 0.0 && may_see_through(p, r, c, c_norm, s, cs, len, cfg.see_through_mm)) test(k);
+  }
+#endif
   for (size_t i = 0; i < 2; ++i) {
     if (!(clip[i] < len[i])) continue;
     const auto [from, to] = side_points[i];
