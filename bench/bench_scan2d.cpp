@@ -26,13 +26,15 @@ const std::vector<sim::LayerScanSample>& samples() {
 
 void run(benchmark::State& state, algo::SegmentationMethod method, bool whole_core) {
   const auto cfg = algo::LayerScanConfig::for_method(method);
-  // The segmentation-only variant reuses the points of a first pass over the scans.
+  // The segmentation-only variant reuses the points (and ranges) of a first pass over the scans.
   std::vector<std::vector<Vec2>> points;
+  std::vector<std::vector<double>> ranges;
   algo::ScanLineWorkspace ws;
   algo::LayerScanResult r;
   for (const auto& s : samples()) {
     algo::analyse_layer_scan(s.scan, cfg, ws, r);
     points.push_back(r.points_sensor);
+    ranges.push_back(r.range_mm);
   }
   algo::ScanLineTimings sum;
   double points_us = 0.0, corners_us = 0.0;
@@ -45,7 +47,7 @@ void run(benchmark::State& state, algo::SegmentationMethod method, bool whole_co
       corners_us += r.corners_us;
       points_us += r.total_us - r.corners_us - r.segmentation.timing.total_us;
     } else {
-      algo::segment_scan_line(points[k], cfg.segmentation, ws, r.segmentation);
+      algo::segment_scan_line(points[k], ranges[k], cfg.segmentation, ws, r.segmentation);
       benchmark::DoNotOptimize(r.segmentation.segments.data());
     }
     const algo::ScanLineTimings& t = r.segmentation.timing;

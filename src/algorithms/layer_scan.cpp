@@ -33,6 +33,7 @@ void analyse_layer_scan(const PolarScan& scan, const LayerScanConfig& config,
   }
   out.points_sensor.resize(n);
   out.beam_index.resize(n);
+  out.range_mm.resize(n);
   // Branch-free: every beam's point is written at the next free slot, which only a valid beam
   // keeps (an invalid beam's NaN point is overwritten by the next one).
   const Beam* beams = scan.beams.data();
@@ -40,6 +41,7 @@ void analyse_layer_scan(const PolarScan& scan, const LayerScanConfig& config,
   Vec2* direction = workspace.beam_direction.data();
   Vec2* points = out.points_sensor.data();
   int* index = out.beam_index.data();
+  double* range = out.range_mm.data();
   size_t count = 0;
   for (size_t i = 0; i < n; ++i) {
     const Beam& beam = beams[i];
@@ -49,11 +51,14 @@ void analyse_layer_scan(const PolarScan& scan, const LayerScanConfig& config,
     }
     points[count] = beam.range_mm * direction[i];
     index[count] = static_cast<int>(i);
+    range[count] = beam.range_mm;
     count += beam.valid();
   }
   out.points_sensor.resize(count);
   out.beam_index.resize(count);
-  segment_scan_line(out.points_sensor, config.segmentation, workspace, out.segmentation);
+  out.range_mm.resize(count);
+  segment_scan_line(out.points_sensor, out.range_mm, config.segmentation, workspace,
+                    out.segmentation);
   const auto t1 = Clock::now();
   detect_corners(out.points_sensor, out.segmentation, config.corners, out.corners,
                  &out.refused_corners);

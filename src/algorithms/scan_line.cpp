@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <stdexcept>
 
 namespace depal::algo {
 
@@ -41,14 +42,16 @@ Vec2 depth_direction(const Vec2& p, DepthAxis axis) {
   return r > 0.0 ? Vec2(p / r) : Vec2::UnitX();
 }
 
-double depth_of(const Vec2& p, DepthAxis axis) {
-  return axis == DepthAxis::kY ? p.y() : p.norm();
-}
-
-/// The depths of two points (see depth_of), the square roots of kRange in one SIMD instruction.
-Eigen::Array2d depth_pair(const Vec2& p, const Vec2& q, DepthAxis axis) {
-  if (axis == DepthAxis::kY) return {p.y(), q.y()};
-  return Eigen::Array2d(p.squaredNorm(), q.squaredNorm()).sqrt();  // = p.norm(), q.norm()
+/// The depths |p| of the kRange axis, two square roots per SIMD instruction.
+void norms(std::span<const Vec2> p, std::vector<double>& out) {
+  out.resize(p.size());
+  size_t i = 0;
+  for (; i + 1 < p.size(); i += 2) {
+    const Eigen::Array2d r = Eigen::Array2d(p[i].squaredNorm(), p[i + 1].squaredNorm()).sqrt();
+    out[i] = r(0);
+    out[i + 1] = r(1);
+  }
+  if (i < p.size()) out[i] = p[i].norm();
 }
 
 /// RMS orthogonal residual of the least-squares line through three consecutive points a, b, c
@@ -153,9 +156,10 @@ void orient_toward_sensor(Line2& line, DepthAxis axis) {
 
 class Segmenter {
  public:
-  Segmenter(std::span<const Vec2> points, const ScanLineConfig& config, ScanLineWorkspace& ws,
-            ScanLineResult& out)
+  Segmenter(std::span<const Vec2> points, std::span<const double> ranges,
+            const ScanLineConfig& config, ScanLineWorkspace& ws, ScanLineResult& out)
       : p_(points),
+        depths_(ranges),
         cfg_(config),
         ws_(ws),
         out_(out),
@@ -204,6 +208,13 @@ class Segmenter {
       ws_.x[i] = p_[i].x();
       ws_.y[i] = p_[i].y();
     }
+    // The depths of the 2 (R + E) test: the measured ranges when the caller has them.
+    if (cfg_.depth == DepthAxis::kY) {
+      depths_ = ws_.y;
+    } else if (depths_.empty() && !p_.empty()) {
+      norms(p_, ws_.depth);
+      depths_ = ws_.depth;
+    }
   }
 
   // Stage 1, eq. (5). The robust method also collects, per smooth point, its distance from the
@@ -217,20 +228,16 @@ class Segmenter {
     int np = 0;
     size_t samples = 0;
     // One pass, two windows (k - 1, k, k + 1) and (k, k + 1, k + 2) per round; a last single
-    // window is paired with itself. The depths roll along.
+    // window is paired with itself.
     const size_t n = p_.size();
-    double depth_prev = n > 0 ? depth_of(p_[0], cfg_.depth) : 0.0;
-    double depth_here = n > 1 ? depth_of(p_[1], cfg_.depth) : 0.0;
+    const double* depth = depths_.data();
     for (size_t k = 1; k + 1 < n; k += 2) {
       const size_t k1 = k + 2 < n ? k + 1 : k;  // the second window's middle point
-      const Eigen::Array2d depth_next = depth_pair(p_[k + 1], p_[k1 + 1], cfg_.depth);
       const Eigen::Array2d rms = rms3_pair(&p_[k - 1], &p_[k1 - 1]);
       D2 chord_sq = {0.0, 0.0};
       if (robust_) chord_sq = distance_to_chord_sq_pair(&p_[k - 1], &p_[k1 - 1]);
-      const std::array<double, 2> step = {std::abs(depth_next(0) - depth_prev),
-                                          std::abs(depth_next(1) - depth_here)};
-      depth_prev = depth_next(0);
-      depth_here = depth_next(1);
+      const D2 next = {depth[k + 1], depth[k1 + 1]}, prev = {depth[k - 1], depth[k1 - 1]};
+      const D2 step = abs2(next - prev);
       for (size_t j = 0; j < 1 + (k1 - k); ++j) {  // branch-free: adding 0 leaves sum exact
         const bool smooth = !(step[j] > jump);
         sum += smooth ? rms(static_cast<Eigen::Index>(j)) : 0.0;
@@ -596,6 +603,7 @@ class Segmenter {
   }
 
   std::span<const Vec2> p_;
+  std::span<const double> depths_;  ///< per point: its depth along cfg_.depth
   const ScanLineConfig& cfg_;
   ScanLineWorkspace& ws_;
   ScanLineResult& out_;
@@ -606,7 +614,15 @@ class Segmenter {
 
 void segment_scan_line(std::span<const Vec2> points, const ScanLineConfig& config,
                        ScanLineWorkspace& workspace, ScanLineResult& out) {
-  Segmenter(points, config, workspace, out).run();
+  Segmenter(points, {}, config, workspace, out).run();
+}
+
+void segment_scan_line(std::span<const Vec2> points, std::span<const double> ranges_mm,
+                       const ScanLineConfig& config, ScanLineWorkspace& workspace,
+                       ScanLineResult& out) {
+  if (!ranges_mm.empty() && ranges_mm.size() != points.size())
+    throw std::invalid_argument("segment_scan_line: one range per point, or none");
+  Segmenter(points, ranges_mm, config, workspace, out).run();
 }
 
 ScanLineResult segment_scan_line(std::span<const Vec2> points, const ScanLineConfig& config) {

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "depal/algorithms/layer_scan.hpp"
 #include "depal/sim/layer_scene.hpp"
 
@@ -21,6 +23,28 @@ TEST(LayerScan, PointsAndBeamIndexFollowTheValidBeams) {
     const Beam& b = scan.beams[static_cast<size_t>(r.beam_index[k])];
     EXPECT_TRUE(b.valid());
     EXPECT_NEAR((r.points_sensor[k] - b.point_sensor()).norm(), 0.0, 1e-9);
+    EXPECT_EQ(r.range_mm[k], b.range_mm);
+  }
+  EXPECT_EQ(r.range_mm.size(), 6u);
+}
+
+// The 2 (R + E) = 30 mm smoothness test of the quality stage decides on the measured ranges:
+// 10 mm quantised ranges stepping 15 mm per beam on average (1000, 1010, 1030, 1040, 1060, ...)
+// put every point's neighbours exactly 30 mm apart, which is smooth; steps of 20 mm (40 mm
+// apart) are not. The norms of the same points are 30 mm up to rounding, on either side.
+TEST(LayerScan, QuantisedRangeStepOfExactlyTwiceRPlusEIsSmooth) {
+  for (const double step : {15.0, 20.0}) {
+    PolarScan scan;
+    for (int i = 0; i < 41; ++i) {
+      Beam b;
+      b.angle_rad = deg2rad(-10.0 + 0.5 * i);
+      b.range_mm = 1000.0 + 10.0 * std::floor(step * i / 10.0);
+      scan.beams.push_back(b);
+    }
+    for (auto m : {SegmentationMethod::kPaper, SegmentationMethod::kRobust}) {
+      const auto r = analyse_layer_scan(scan, LayerScanConfig::for_method(m));
+      EXPECT_EQ(r.segmentation.smooth_points, step == 15.0 ? 39 : 0) << step;
+    }
   }
 }
 
@@ -95,12 +119,14 @@ TEST(LayerScan, StagesMatchDirectReferenceComputations) {
       analyse_layer_scan(sample.scan, cfg, ws, r);
       const auto& p = r.points_sensor;
       const ScanLineResult& seg = r.segmentation;
-      // Quality, eq. (5): mean RMS of the 3-point least-squares fits over the smooth points.
+      // Quality, eq. (5): mean RMS of the 3-point least-squares fits over the smooth points
+      // (the neighbours' measured ranges differ by at most 2 (R + E)).
+      const auto& range = r.range_mm;
+      ASSERT_EQ(range.size(), p.size());
       double sum = 0.0;
       int smooth = 0;
       for (size_t k = 1; k + 1 < p.size(); ++k) {
-        if (std::abs(p[k + 1].norm() - p[k - 1].norm()) >
-            2.0 * (sc.resolution_mm + sc.random_error_mm))
+        if (std::abs(range[k + 1] - range[k - 1]) > 2.0 * (sc.resolution_mm + sc.random_error_mm))
           continue;
         const std::vector<Vec2> three{p[k - 1], p[k], p[k + 1]};
         sum += fit_line2(three)->rms;

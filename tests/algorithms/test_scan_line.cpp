@@ -167,6 +167,33 @@ TEST(ScanLine, DegenerateInputs) {
   }
 }
 
+TEST(ScanLine, MeasuredRangesDecideTheSmoothnessTest) {
+  const Scene2 sc = corner_scene();
+  const auto pts = scan(sc, 5.0, 10.0, 3);
+  std::vector<double> ranges;
+  for (const Vec2& p : pts) ranges.push_back(p.norm());
+  ScanLineWorkspace ws;
+  ScanLineResult with, without;
+  segment_scan_line(pts, ranges, ScanLineConfig{}, ws, with);
+  segment_scan_line(pts, ScanLineConfig{}, ws, without);
+  EXPECT_EQ(with.smooth_points, without.smooth_points);  // |p| as the ranges: the same test
+  EXPECT_EQ(with.rho_mm, without.rho_mm);
+  // Ranges 100 mm apart from point to point make no point smooth.
+  for (size_t i = 0; i < ranges.size(); ++i) ranges[i] = 1000.0 + 100.0 * static_cast<double>(i);
+  segment_scan_line(pts, ranges, ScanLineConfig{}, ws, with);
+  EXPECT_EQ(with.smooth_points, 0);
+  EXPECT_EQ(with.rho_mm, 0.0);
+  // The (position, depth) axis ignores them.
+  ScanLineConfig profile;
+  profile.depth = DepthAxis::kY;
+  segment_scan_line(pts, ranges, profile, ws, with);
+  segment_scan_line(pts, profile, ws, without);
+  EXPECT_EQ(with.smooth_points, without.smooth_points);
+  EXPECT_GT(with.smooth_points, 0);
+  ranges.pop_back();
+  EXPECT_THROW(segment_scan_line(pts, ranges, ScanLineConfig{}, ws, with), std::invalid_argument);
+}
+
 TEST(ScanLine, WorkspaceReuseGivesIdenticalResults) {
   const Scene2 sc = corner_scene();
   const auto pts = scan(sc, 5.0, 10.0, 7);

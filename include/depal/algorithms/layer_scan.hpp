@@ -21,6 +21,7 @@ struct LayerScanConfig {
 struct LayerScanResult {
   std::vector<Vec2> points_sensor;  ///< the valid beams' end points, in scan order
   std::vector<int> beam_index;      ///< beam index (into PolarScan::beams) of each point
+  std::vector<double> range_mm;     ///< measured range of each point (its beam's range_mm)
   ScanLineResult segmentation;      ///< segment first/last index into points_sensor
   std::vector<Corner> corners;
   std::vector<RefusedCorner> refused_corners;  ///< corner candidates refused, with the reason
@@ -28,7 +29,8 @@ struct LayerScanResult {
   double total_us = 0.0;                       ///< points + segmentation + corners (microseconds)
 };
 
-/// Allocation-free once `workspace` and `out` have grown to the scan's size.
+/// The segmentation's 2 (R + E) smoothness test uses the measured ranges (see
+/// segment_scan_line). Allocation-free once `workspace` and `out` have grown to the scan's size.
 void analyse_layer_scan(const PolarScan& scan, const LayerScanConfig& config,
                         ScanLineWorkspace& workspace, LayerScanResult& out);
 LayerScanResult analyse_layer_scan(const PolarScan& scan, const LayerScanConfig& config);

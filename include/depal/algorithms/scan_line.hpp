@@ -111,6 +111,7 @@ struct ScanLineWorkspace {
   std::vector<int> kept;                   ///< indices of the points that survived rejection
   std::vector<double> kept_x, kept_y;      ///< those points' coordinates (robust split)
   std::vector<double> x, y;                ///< per input point: its coordinates (split, fits)
+  std::vector<double> depth;               ///< per input point: |p| when no ranges are given
   std::vector<char> usable;                ///< per input point: survived the rejection stage
   std::vector<double> weights;             ///< per input point, 0 = not used in the current fit
   std::vector<double> usable_weight;       ///< per input point: 1 = usable, 0 = rejected
@@ -126,6 +127,15 @@ struct ScanLineWorkspace {
 /// Segments `points`; allocation-free once `workspace` and `out` have grown.
 void segment_scan_line(std::span<const Vec2> points, const ScanLineConfig& config,
                        ScanLineWorkspace& workspace, ScanLineResult& out);
+
+/// As above, with the points' measured ranges (mm, ranges_mm[i] for points[i], as a line
+/// scanner returned them; empty = none) as the depths of the 2 (R + E) test of DepthAxis::kRange
+/// (kY ignores them). The test then decides on the measured data: a step of 10 mm quantised
+/// ranges of exactly 2 (R + E) = 30 mm is smooth, while |p| of the same points lands on either
+/// side of 30 mm by rounding. Throws std::invalid_argument unless one range per point or none.
+void segment_scan_line(std::span<const Vec2> points, std::span<const double> ranges_mm,
+                       const ScanLineConfig& config, ScanLineWorkspace& workspace,
+                       ScanLineResult& out);
 
 ScanLineResult segment_scan_line(std::span<const Vec2> points, const ScanLineConfig& config);
 
