@@ -372,9 +372,15 @@ PerpendicularWalk perpendicular_walk(std::span<const Vec2> points, const LocalSi
   const double behind_min = -cfg.local_sigmas * std::sqrt(a.sigma2);
   for (int k = start; k >= 0 && k < count; k += dir) {
     const Vec2& q = points[static_cast<size_t>(k)];
+    const double t = d.dot(q), behind = n.dot(a.mean - q);
+    // A first point beyond the gap or in front of a's line misses whatever its noise (the
+    // common case at a segment's end): no root nor division.
+    if (b.count == 0 && !(t <= t_near + gap && behind >= behind_min)) {
+      if (++leading > 2) break;
+      continue;
+    }
     const double r = q.norm();
     const Vec2 beam = r > 0.0 ? Vec2(q / r) : q;  // q.normalized()
-    const double t = d.dot(q), behind = n.dot(a.mean - q);
     const double along = cfg.range_sigma_mm * d.dot(beam);
     const double var = along * along + floor2 + dir_var * behind * behind;
     bool ok;
@@ -385,7 +391,7 @@ PerpendicularWalk perpendicular_walk(std::span<const Vec2> points, const LocalSi
       const bool within =
           lead <= 0.0 || lead2 < limit2 * (1.0 - kTie) ||
           (!(lead2 > limit2 * (1.0 + kTie)) && t >= t_near - cfg.local_sigmas * std::sqrt(var));
-      ok = within && t <= t_near + gap && behind >= behind_min;
+      ok = within;
       miss = t - t_near;
     } else {
       miss = t - mean;
