@@ -345,14 +345,16 @@ std::pair<Vec2, Vec2> square_fit(const LocalSide& a, const LocalSide& b, const V
 /// within `gap` past a's last point; two misses in a row on the same side of the line end the
 /// side (a jump to another surface), up to two leading misses are skipped (mixed pixels).
 /// The accepted points of perpendicular_side: in `b` its count, near and far points; their
-/// moments and the sum of their variances.
+/// moments and the sum of their variances. With `stop_at` > 0 the walk stops once that many
+/// points have joined (the first ones of the whole walk).
 struct PerpendicularWalk {
   LocalSide b;
   LineMoments m;
   double sv = 0.0;
 };
 PerpendicularWalk perpendicular_walk(std::span<const Vec2> points, const LocalSide& a, int start,
-                                     int dir, double gap, const CornerConfig& cfg) {
+                                     int dir, double gap, const CornerConfig& cfg,
+                                     int stop_at = 0) {
   Vec2 d = a.line.direction;
   if (d.dot(a.near - a.far) < 0.0) d = -d;
   Vec2 n = a.line.normal;  // toward the sensor: behind the line is -n
@@ -370,7 +372,7 @@ PerpendicularWalk perpendicular_walk(std::span<const Vec2> points, const LocalSi
   int leading = 0, last_miss = 0;
   const int count = static_cast<int>(points.size());
   const double behind_min = -cfg.local_sigmas * std::sqrt(a.sigma2);
-  for (int k = start; k >= 0 && k < count; k += dir) {
+  for (int k = start; k >= 0 && k < count && (stop_at == 0 || b.count < stop_at); k += dir) {
     const Vec2& q = points[static_cast<size_t>(k)];
     const double t = d.dot(q), behind = n.dot(a.mean - q);
     // A first point beyond the gap or in front of a's line misses whatever its noise (the
@@ -481,12 +483,17 @@ bool perpendicular_side_possible(std::span<const Vec2> points, const ScanLineSeg
   coarse.sigma2 = orthogonal_var(cfg, s.line.normal, s.line.point);
   const double gap = 2.0 * cfg.max_end_gap_mm + len / std::max(1, s.support - 1);
   // perpendicular_side's result without its line from `near`: enough points, and a line
-  // through them.
+  // through them. The walk stops at enough points when those already have a line (distinct
+  // points: more of them, fewer than a scan has, cannot make the fit degenerate); otherwise it
+  // walks on.
+  const int needed = std::max(2, cfg.min_side_points - 1);
   const auto enough = [&](int near) {
     coarse.near = points[static_cast<size_t>(near)];
     coarse.near_index = near;
-    const auto walk = perpendicular_walk(points, coarse, near + dir, dir, gap, cfg);
-    return walk.b.count >= std::max(2, cfg.min_side_points - 1) && walk.m.axis();
+    const auto first = perpendicular_walk(points, coarse, near + dir, dir, gap, cfg, needed);
+    if (first.b.count < needed) return false;
+    return first.m.axis() ||
+           perpendicular_walk(points, coarse, near + dir, dir, gap, cfg).m.axis().has_value();
   };
   // From the end itself (first: it fails more often) and from the innermost seed: the side's
   // own points past its innermost seed, which that walk accepts within its wide gap, are rarely
