@@ -267,34 +267,47 @@ class Segmenter {
   // grazing angle, lies on the continuation of at least one side.
   void reject_mixed_pixels() {
     const double jump2 = jump_threshold() * jump_threshold();
-    for (int i = 2; i + 2 < n(); ++i) {
-      // The distance from the left extrapolation is at most |p_i - p_i-1| (likewise right):
-      // close neighbours, the common case, settle it without the chord distances.
-      if ((p_[i] - p_[i - 1]).squaredNorm() <= jump2 || (p_[i + 1] - p_[i]).squaredNorm() <= jump2)
-        continue;
-      if (distance_to_chord_sq(p_[i], p_[i - 2], p_[i - 1]) > jump2 &&
-          distance_to_chord_sq(p_[i], p_[i + 1], p_[i + 2]) > jump2)
-        ws_.usable[static_cast<size_t>(i)] = 0;
-    }
-    // Branch-free compaction: every point is written at the next free slot, which only a
-    // usable point keeps.
+    // One pass that decides each point and compacts the usable ones branch-free: every point
+    // is written at the next free slot, which only a usable point keeps.
     const size_t count = p_.size();
     ws_.kept.resize(count);
     ws_.kept_x.resize(count);
     ws_.kept_y.resize(count);
-    const char* usable = ws_.usable.data();
     const double *x = ws_.x.data(), *y = ws_.y.data();
+    char* usable = ws_.usable.data();
     int* kept = ws_.kept.data();
     double *kept_x = ws_.kept_x.data(), *kept_y = ws_.kept_y.data();
     double *weights = ws_.weights.data(), *usable_weight = ws_.usable_weight.data();
     size_t m = 0;
-    for (size_t i = 0; i < count; ++i) {
+    const auto keep = [&](size_t i, bool use) {
       kept[m] = static_cast<int>(i);
       kept_x[m] = x[i];
       kept_y[m] = y[i];
-      weights[i] = usable_weight[i] = usable[i] ? 1.0 : 0.0;
-      m += usable[i] != 0;
+      usable[i] = use;
+      weights[i] = usable_weight[i] = use ? 1.0 : 0.0;
+      m += use;
+    };
+    const auto step_sq = [&](size_t i) {  // |p_i - p_i-1|^2
+      const double dx = x[i] - x[i - 1], dy = y[i] - y[i - 1];
+      return dx * dx + dy * dy;
+    };
+    // The first two and last two points lack the pair of neighbours on one side.
+    const size_t lo = std::min<size_t>(2, count), hi = count >= 4 ? count - 2 : lo;
+    size_t i = 0;
+    for (; i < lo; ++i) keep(i, true);
+    double left = i < hi ? step_sq(i) : 0.0;
+    for (; i < hi; ++i) {
+      const double right = step_sq(i + 1);
+      bool use = true;
+      // The distance from the left extrapolation is at most |p_i - p_i-1| (likewise right):
+      // close neighbours, the common case, settle it without the chord distances.
+      if ((left > jump2) & (right > jump2)) [[unlikely]]
+        use = !(distance_to_chord_sq(p_[i], p_[i - 2], p_[i - 1]) > jump2 &&
+                distance_to_chord_sq(p_[i], p_[i + 1], p_[i + 2]) > jump2);
+      keep(i, use);
+      left = right;
     }
+    for (; i < count; ++i) keep(i, true);
     ws_.kept.resize(m);
     ws_.kept_x.resize(m);
     ws_.kept_y.resize(m);
