@@ -59,7 +59,7 @@ void norms(std::span<const Vec2> p, std::vector<double>& out) {
 /// full fit, for the triples starting at w0 and at w1 at once (one per lane: the square roots,
 /// the bottleneck, go two per SIMD instruction). The scatter is taken about the middle point b
 /// (u = a - b, v = c - b, centroid (u + v) / 3).
-Eigen::Array2d rms3_pair(const Vec2* w0, const Vec2* w1) {
+[[gnu::always_inline]] inline Eigen::Array2d rms3_pair(const Vec2* w0, const Vec2* w1) {
   using A = Eigen::Array2d;
   constexpr double kThird = 1.0 / 3.0;
   const Vec2 u0 = w0[0] - w0[1], v0 = w0[2] - w0[1], s0 = u0 + v0;
@@ -132,14 +132,27 @@ double kth_smallest(std::span<double> v, size_t k) {
   return v[lo];
 }
 
-/// Sum of the `keep` smallest values of v (reorders v).
+/// Sum of the `keep` smallest values of v (reorders v), in four partial sums (two per SIMD
+/// instruction, branch-free): one running sum would wait for every addition's result.
 double sum_of_smallest(std::span<double> v, size_t keep) {
   const double cut = kth_smallest(v, keep - 1);
-  double sum = 0.0;
-  size_t below = 0;
-  for (const double x : v) {
-    const bool in = x < cut;
-    sum += in ? x : 0.0;
+  const D2 vcut = {cut, cut};
+  D2 sum0 = {0.0, 0.0}, sum1 = sum0;
+  M2 below0 = {0, 0}, below1 = below0;  // minus the counts (a true lane of a mask is -1)
+  size_t i = 0;
+  for (; i + 3 < v.size(); i += 4) {
+    const D2 a = load2(&v[i]), b = load2(&v[i + 2]);
+    const M2 in_a = a < vcut, in_b = b < vcut;
+    sum0 += (D2)((M2)a & in_a);
+    sum1 += (D2)((M2)b & in_b);
+    below0 += in_a;
+    below1 += in_b;
+  }
+  double sum = (sum0[0] + sum0[1]) + (sum1[0] + sum1[1]);
+  auto below = static_cast<size_t>(-(below0[0] + below0[1] + below1[0] + below1[1]));
+  for (; i < v.size(); ++i) {
+    const bool in = v[i] < cut;
+    sum += in ? v[i] : 0.0;
     below += in;
   }
   return sum + static_cast<double>(keep - below) * cut;  // the ties at the cut
@@ -415,6 +428,44 @@ class Segmenter {
     return m;
   }
 
+  /// One trimming round of fit(): the usable points of [first, end) within the trim distance
+  /// of `line` get weight 1, the others 0; `m` gains the points that re-entered and loses those
+  /// that left (all usable points count as in before the first round), in scan order. Two
+  /// points per round, branch-free unless one changed; false when none changed.
+  bool trim_points(const Line2& line, size_t first, size_t end, bool first_round, LineMoments& m) {
+    const double trim = trim_distance();
+    const double* usable = ws_.usable_weight.data();
+    double* weights = ws_.weights.data();
+    bool changed = false;
+    const auto update = [&](size_t i, double was, double now) {
+      weights[i] = now;
+      if (now == was) return;
+      m.add(p_[i], now > was ? 1.0 : -1.0);
+      changed = true;
+    };
+    // signed_distance's arithmetic, (n.x x + n.y y) - offset, lane by lane.
+    const D2 nx = {line.normal.x(), line.normal.x()}, ny = {line.normal.y(), line.normal.y()};
+    const D2 offset = {line.offset, line.offset}, limit = {trim, trim};
+    size_t i = first;
+    for (; i + 1 < end; i += 2) {
+      const D2 u = load2(&usable[i]);
+      const D2 now =
+          (D2)((M2)u & (abs2(nx * load2(&ws_.x[i]) + ny * load2(&ws_.y[i]) - offset) <= limit));
+      const D2 was = first_round ? u : load2(&weights[i]);
+      if (now[0] == was[0] && now[1] == was[1]) {
+        std::memcpy(&weights[i], &now, sizeof now);
+        continue;
+      }
+      update(i, was[0], now[0]);
+      update(i + 1, was[1], now[1]);
+    }
+    if (i < end) {
+      const double was = first_round ? usable[i] : weights[i];
+      update(i, was, usable[i] > 0.0 && std::abs(line.signed_distance(p_[i])) <= trim ? 1.0 : 0.0);
+    }
+    return changed;
+  }
+
   // Least-squares fit of points [first, last] (robust: the usable ones); the robust method then
   // drops points beyond trim_sigmas * sigma (at least R) and refits, twice, updating the running
   // moments by the points that left or re-entered only. Returns false when the fit degenerates.
@@ -424,19 +475,8 @@ class Segmenter {
     std::optional<Line2> line = m.line();
     s.support = static_cast<int>(m.w);
     if (robust_) {
-      const double trim = trim_distance();
       for (int iter = 0; iter < 2 && line; ++iter) {
-        bool changed = false;
-        for (size_t i = first; i < end; ++i) {
-          if (!ws_.usable[i]) continue;
-          const bool in = std::abs(line->signed_distance(p_[i])) <= trim;
-          const bool was_in = iter == 0 || ws_.weights[i] > 0.0;  // all usable points start in
-          ws_.weights[i] = in ? 1.0 : 0.0;
-          if (in == was_in) continue;
-          m.add(p_[i], in ? 1.0 : -1.0);
-          changed = true;
-        }
-        if (!changed) break;
+        if (!trim_points(*line, first, end, iter == 0, m)) break;
         line = m.line();
         s.support = static_cast<int>(m.w);
       }
