@@ -66,6 +66,14 @@ bool outside_prediction(const LineAxis& a, double w, const Vec2& p, double var, 
 /// near ties are decided by the original expression, so the decisions stay the same.
 constexpr double kTie = 1e-9;
 
+/// |p - q| <= dist, on the squares except within rounding of a tie.
+bool within_distance(const Vec2& p, const Vec2& q, double dist) {
+  const double d2 = (p - q).squaredNorm(), limit2 = dist * dist;
+  if (d2 < limit2 * (1.0 - kTie)) return true;
+  if (d2 > limit2 * (1.0 + kTie)) return false;
+  return (p - q).norm() <= dist;
+}
+
 /// Points tested per round of a local side's growth (see grow_side), two per SSE2 register.
 constexpr int kLanes = 4;
 
@@ -243,7 +251,7 @@ std::optional<LocalSide> local_side(std::span<const Vec2> points, const ScanLine
   // Seeds at every point within max_end_gap_mm of the segment's end: the corner may lie that
   // far from a side's first point, and the points in between belong to the other side (the
   // split gives the corner's neighbourhood to one segment) or are mixed pixels.
-  for (int start = 0; start < n && (at(start) - at(0)).norm() <= cfg.max_end_gap_mm; ++start) {
+  for (int start = 0; start < n && within_distance(at(start), at(0), cfg.max_end_gap_mm); ++start) {
     // Once a side has grown to the segment's far end, a later seed starts inside it and could
     // add at most the few points it missed (the common case: the first seed grows over the
     // whole segment).
@@ -468,9 +476,8 @@ bool perpendicular_side_possible(std::span<const Vec2> points, const ScanLineSeg
   const int end = from_last ? s.last : s.first, other = from_last ? s.first : s.last;
   const int dir = from_last ? 1 : -1;
   int start = end;
-  while (start != other &&
-         (points[static_cast<size_t>(start - dir)] - points[static_cast<size_t>(end)]).norm() <=
-             cfg.max_end_gap_mm)
+  while (start != other && within_distance(points[static_cast<size_t>(start - dir)],
+                                           points[static_cast<size_t>(end)], cfg.max_end_gap_mm))
     start -= dir;
   LocalSide coarse;
   coarse.line = s.line;
