@@ -18,7 +18,8 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // Pixel classes relative to the fitted plane.
-enum : char { kInvalid, kFace, kLevel, kAmbiguous, kDrop, kStop };
+// kLevelOther: level with the face but not part of it (a neighbour at the same height).
+enum : char { kInvalid, kFace, kLevel, kLevelOther, kAmbiguous, kDrop, kStop };
 
 // Where a face pixel says the face reaches: its ray's crossing of the plane (exact for a point
 // on the face, whatever its range error) and the point's normal projection (exact for a point on
@@ -227,6 +228,7 @@ void BoxRefineConfig::validate() const {
   if (!(plane_trim_sigmas > 0.0) || !(plane_trim_floor_mm >= 0.0) || plane_passes < 1)
     fail("plane trimming: sigmas > 0, floor >= 0, passes >= 1");
   if (!(boundary_band_mm > 0.0) || window_grow_px < 0) fail("boundary_band_mm > 0, grow >= 0");
+  if (!(across_line_margin_mm >= 0.0)) fail("across_line_margin_mm must be >= 0");
   if (!(drop_mm > face_tolerance_mm)) fail("drop_mm must exceed face_tolerance_mm");
   if (max_walk_px < 1) fail("max_walk_px must be >= 1");
   if (!(mixed_mm > 0.0)) fail("mixed_mm must be > 0");
@@ -324,7 +326,7 @@ BoxRefinement refine_verified_box(const OrganizedCloud& cloud, const SensorRays&
         const Vec2 q = uv(p);
         // Level with the face: the face when connected to its inner part (below); beyond the
         // band or not connected: a neighbour at the same height (no side).
-        k = kStop;
+        k = kLevelOther;
         if (std::abs(q.x()) <= grown.x() && std::abs(q.y()) <= grown.y()) {
           k = kLevel;
           if (std::abs(q.x()) <= inner.x() && std::abs(q.y()) <= inner.y()) {
@@ -356,7 +358,30 @@ BoxRefinement refine_verified_box(const OrganizedCloud& cloud, const SensorRays&
     }
   }
   for (char& k : cls)
-    if (k == kLevel) k = kStop;
+    if (k == kLevel) k = kLevelOther;
+  // A neighbour level with the face across a gap that no scan line meets lies on the next line:
+  // 4-connected to the face. Near the verified sides, a face pixel with a level non-face pixel
+  // on the adjacent scan line may be that neighbour's: not the face (the side is then not seen
+  // there). Repeated while pixels change (at most the band's lines).
+  if (rays.kind == SensorRays::Kind::kSwept) {
+    const Vec2 core = (f1.half - Vec2::Constant(config.across_line_margin_mm)).cwiseMax(0.0);
+    for (bool changed = true; changed;) {
+      changed = false;
+      std::vector<size_t> demote;
+      for (int r = 0; r < wh; ++r)
+        for (int col = 0; col < ww; ++col) {
+          const size_t i = static_cast<size_t>(r * ww + col);
+          if (cls[i] != kFace) continue;
+          const bool next_level = (r > 0 && cls[i - static_cast<size_t>(ww)] == kLevelOther) ||
+                                  (r + 1 < wh && cls[i + static_cast<size_t>(ww)] == kLevelOther);
+          if (!next_level) continue;
+          const Vec2 q = uv(cloud.at(r + r0, col + c0));
+          if (std::abs(q.x()) > core.x() || std::abs(q.y()) > core.y()) demote.push_back(i);
+        }
+      for (const size_t i : demote) cls[i] = kLevelOther;
+      changed = !demote.empty();
+    }
+  }
   auto class_at = [&](int r, int col) {
     return cls[static_cast<size_t>((r - r0) * ww + (col - c0))];
   };
@@ -446,6 +471,19 @@ BoxRefinement refine_verified_box(const OrganizedCloud& cloud, const SensorRays&
     add_inside({e, e, spread, 0});
     ++out.edge_points;
   };
+  // A swept scanner's beams spread within the scan plane only. A pixel on the next scan line
+  // can be partly on the face only when its footprint crosses the side it is beyond; along a
+  // side nearly across the sweep it does not, and a surface between the face and the one beyond
+  // (e.g. the layer below a box's end) is not a mixed pixel.
+  auto can_be_mixed = [&](const Vec3& p, bool across_lines) {
+    if (!across_lines || rays.kind != SensorRays::Kind::kSwept) return true;
+    Vec2 fp;
+    const auto x = crossing_and_footprint(p, fp);
+    if (!x) return false;
+    const int sd = side_of(uv(*x));
+    if (sd < 0) return false;
+    return std::abs(sd < 2 ? fp.x() : fp.y()) >= config.tolerance_mm;
+  };
   std::vector<char> used(cls.size(), 0);  // pixels already taken as samples off the face
   auto in_window = [&](int rr, int cc) { return rr >= r0 && cc >= c0 && rr <= r1 && cc <= c1; };
   const int dirs[4][2] = {{0, -1}, {0, 1}, {-1, 0}, {1, 0}};
@@ -464,7 +502,7 @@ BoxRefinement refine_verified_box(const OrganizedCloud& cloud, const SensorRays&
           const char q = class_at(rr, cc);
           if (q == kFace) break;
           boundary = true;
-          if (q == kStop) break;
+          if (q == kStop || q == kLevelOther) break;
           if (q == kInvalid) {
             if (!removed) removed = unfiltered_at(rr, cc);
             continue;
@@ -478,14 +516,21 @@ BoxRefinement refine_verified_box(const OrganizedCloud& cloud, const SensorRays&
           if (in_window(rr + dd[0], cc + dd[1]) &&
               OrganizedCloud::valid(cloud.at(rr + dd[0], cc + dd[1])))
             beyond = cloud.at(rr + dd[0], cc + dd[1]);
-          if (q == kAmbiguous || (beyond && (qp - *beyond).dot(n) > config.mixed_mm)) {
+          auto add_wholly_off = [&](const Vec3& x) {
+            // Its ray crossed the plane outside the face (the footprint's inner end too, but the
+            // central crossing is the bound that holds for any beam profile).
+            Vec2 fp;
+            if (const auto c = crossing_and_footprint(x, fp))
+              add_outside(uv(*c), Vec2::Zero(), false);
+          };
+          if (!can_be_mixed(qp, dd[0] != 0)) {
+            add_wholly_off(qp);
+            if (removed && (*removed - f1.centre).dot(n) <= -config.drop_mm)
+              add_wholly_off(*removed);
+          } else if (q == kAmbiguous || (beyond && (qp - *beyond).dot(n) > config.mixed_mm)) {
             add_mixed(qp, beyond);
           } else {
-            // Wholly off the face: its ray crossed the plane outside it (the footprint's inner
-            // end too, but the central crossing is the bound that holds for any beam profile).
-            Vec2 fp;
-            if (const auto x = crossing_and_footprint(qp, fp))
-              add_outside(uv(*x), Vec2::Zero(), false);
+            add_wholly_off(qp);
             if (removed) add_mixed(*removed, qp);
           }
           break;

@@ -67,14 +67,20 @@ int sides_with_lines(const std::array<Vec3, 4>& corners, const algo::Detect3dRes
 std::string describe_match(const algo::DetectedBox& det, const algo::BoxRefinement* ref,
                            const BoxTruth& tr, const DetectionError& e) {
   const double tilt = rad2deg(std::acos(std::clamp(tr.grasp_normal_world.z(), -1.0, 1.0)));
+  // The grasp position error (world: x along the default sweep) and the true in-plane direction
+  // of the grasp face's first axis (deg from world x, mod 180).
+  const Vec3 dp = det.grasp_position - tr.grasp_position_world;
+  const Vec3 u = algo::face_frame(tr.box, tr.grasp_face).u;
+  const double true_yaw = rad2deg(std::atan2(u.y(), u.x()));
   char buf[600];
   std::snprintf(buf, sizeof buf,
-                "pos %.2f mm, normal %.2f deg, yaw %.2f deg: %s at (%.0f, %.0f, %.0f), tilt %.1f "
-                "deg, grasp face %.0f %% seen; from %s, %s, sides %.2f, coverage %.2f, plane rms "
-                "%.1f mm",
-                e.grasp_position_mm, e.grasp_normal_deg, e.yaw_deg, tr.model.c_str(),
-                tr.box.centre().x(), tr.box.centre().y(), tr.box.centre().z(), tilt,
-                100.0 * tr.grasp_visible_fraction(), det.vertex >= 0 ? "vertex" : "face region",
+                "pos %.2f mm (%+.2f, %+.2f, %+.2f), normal %.2f deg, yaw %.2f deg: %s at (%.0f, "
+                "%.0f, %.0f), yaw %.1f deg, tilt %.1f deg, grasp face %.0f %% seen; from %s, %s, "
+                "sides %.2f, coverage %.2f, plane rms %.1f mm",
+                e.grasp_position_mm, dp.x(), dp.y(), dp.z(), e.grasp_normal_deg, e.yaw_deg,
+                tr.model.c_str(), tr.box.centre().x(), tr.box.centre().y(), tr.box.centre().z(),
+                true_yaw, tilt, 100.0 * tr.grasp_visible_fraction(),
+                det.vertex >= 0 ? "vertex" : "face region",
                 det.kind == algo::BoxKind::kBox ? "box" : "surface", det.min_side_support,
                 det.coverage, det.plane_rms_mm);
   std::string out = buf;

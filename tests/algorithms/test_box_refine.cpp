@@ -134,6 +134,51 @@ TEST(BoxRefine, ASideNotSeenDoesNotMove) {
   EXPECT_NEAR((fb.centre - face_frame(truth, 5).centre).dot(fv.v), 0.0, 1.5);
 }
 
+// Along the sweep a side across it is seen only at the scan lines (x = -750 + 10 k): between
+// the last line on the face and the first one off it. The model's length is a multiple of the
+// line spacing, so both ends fix the same 10 mm interval and its middle is within 5 mm of the
+// truth whatever the phase: at a line (the worst case: the truth at the interval's end), just
+// after one, and half way. Across the sweep the mixed pixels fix the sides within ~1 mm.
+TEST(BoxRefine, AlongTheSweepTheEndsFixTheBoxBetweenTwoScanLines) {
+  for (const double phase : {0.0, 0.2, 5.0, 9.8}) {
+    for (const double yaw : {0.0, 0.4, 90.3}) {
+      const Vec3 centre(10.0 + phase, 20.0, 90.0);
+      const Sweep s = sweep_of({box(kCarton, centre, yaw)}, false);
+      const OrientedBox truth = s.scene.boxes[0].box;
+      OrientedBox b = perturbed(truth, 3.0, -2.0, 1.0);
+      const BoxRefinement r = refine(s, Detect3dConfig::sweep().refinement, b);
+      ASSERT_TRUE(r.applied && r.in_plane) << r.reason;
+      EXPECT_FALSE(r.position_kept);
+      const Vec3 d = face_frame(b, 5).centre - face_frame(truth, 5).centre;
+      EXPECT_LE(std::abs(d.x()), 5.0) << "phase " << phase << " yaw " << yaw;
+      EXPECT_LE(std::abs(d.y()), 1.0) << "phase " << phase << " yaw " << yaw;
+      EXPECT_LT(yaw_error_deg(b, truth), 0.5) << "phase " << phase << " yaw " << yaw;
+    }
+  }
+}
+
+// Neat layers: a neighbour level with the box across a gap that no scan line meets (here 6 mm,
+// between two lines) lies on the line next to the box's last one, 4-connected to its face; and
+// the layer below, seen on the line past a box's end, is a surface, not a mixed pixel (a swept
+// LMS beam spreads within its scan plane only). Neither may pull the box along the sweep: the
+// ends seen fix it within the 10 mm between two lines, the neighbour's end is not the box's.
+TEST(BoxRefine, ALevelNeighbourOnTheNextScanLineIsNotTheFace) {
+  // Tray ends at x = -97 and 203 (lines at -100, -90, ..., 200, 210); the neighbour from 209.
+  const Sweep s = sweep_of({box(kTray, Vec3(53, 0, 240), 0.7), box(kTray, Vec3(359, 0, 240), -0.6),
+                            box(kCarton, Vec3(100, 0, 90), 0.0)},
+                           false);
+  const OrientedBox truth = s.scene.boxes[0].box;
+  for (const double du : {-3.0, 3.0}) {
+    OrientedBox b = perturbed(truth, du, 1.5, -0.8);
+    const BoxRefinement r = refine(s, Detect3dConfig::sweep().refinement, b);
+    ASSERT_TRUE(r.applied && r.in_plane) << r.reason;
+    const Vec3 d = face_frame(b, 5).centre - face_frame(truth, 5).centre;
+    EXPECT_LE(std::abs(d.x()), 5.0) << du;
+    EXPECT_LE(std::abs(d.y()), 1.0) << du;
+    EXPECT_LT(yaw_error_deg(b, truth), 1.0) << du;
+  }
+}
+
 TEST(BoxRefine, TooFewPointsGiveNoRefinementAndSayWhy) {
   const Sweep s = sweep_of({box(kTray, Vec3(0, 0, 60), 10.0)}, false);
   const OrientedBox truth = perturbed(s.scene.boxes[0].box, 3.0, 0.0, 1.0);

@@ -53,6 +53,10 @@ struct BoxRefineConfig {
   /// mm, and within the image window of the verified evidence grown by window_grow_px.
   double boundary_band_mm = 12.0;
   int window_grow_px = 4;
+  /// Swept rays: a face pixel beyond the verified face shrunk by this, next to a pixel on the
+  /// adjacent scan line that is level with the face but not part of it (a neighbour across a
+  /// gap between two scan lines, 4-connected to the face), is not taken as the face, mm.
+  double across_line_margin_mm = 5.0;
   /// A pixel outward of a face pixel is off the face when at least this far below the plane, mm
   /// (the side test's step).
   double drop_mm = 20.0;
@@ -87,9 +91,9 @@ struct BoxRefineConfig {
   double coarse_step_deg = 0.1;  ///< yaw grid of the feasibility search ...
   double fine_step_deg = 0.005;  ///< ... and of the centroid over the feasible yaws
   /// A rectangle shifted farther than this (in the plane) keeps the verified position (the yaw is
-  /// still refined), mm. 0 (default): only the yaw is refined; with 4 mm the medians improved but
-  /// neat layers' worst position errors grew (misread samples, docs/detect3d.md).
-  double max_shift_mm = 0.0;
+  /// still refined), mm: the verified pose is within ~5 mm, and along the sweep the data fixes a
+  /// side only to the 10 mm between two scan lines. 0: only the yaw is refined.
+  double max_shift_mm = 10.0;
   double max_normal_deg = 3.0;  ///< apply_plane: refused when the normal turns more
   /// Throws std::invalid_argument naming the first bad field.
   void validate() const;
