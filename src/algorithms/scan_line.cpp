@@ -206,14 +206,13 @@ class Segmenter {
     out_.rho_mm = out_.t_split_mm = out_.noise_sigma_mm = 0.0;
     out_.smooth_points = out_.rejected_points = 0;
     ws_.usable.assign(p_.size(), 1);
-    // The robust method's rejection stage sets the weights of every point.
-    if (robust_) {
-      ws_.weights.resize(p_.size());
+    // The robust method's rejection stage sets the usable weight of every point; the weights
+    // are set by each fit over its own range (trim_points).
+    ws_.weights.resize(p_.size());
+    if (robust_)
       ws_.usable_weight.resize(p_.size());
-    } else {
-      ws_.weights.assign(p_.size(), 1.0);
+    else
       ws_.usable_weight.assign(p_.size(), 1.0);
-    }
     ws_.scratch.resize(p_.size());  // at most one noise sample per point
     ws_.x.resize(p_.size());
     ws_.y.resize(p_.size());
@@ -290,14 +289,13 @@ class Segmenter {
     char* usable = ws_.usable.data();
     int* kept = ws_.kept.data();
     double *kept_x = ws_.kept_x.data(), *kept_y = ws_.kept_y.data();
-    double *weights = ws_.weights.data(), *usable_weight = ws_.usable_weight.data();
+    double* usable_weight = ws_.usable_weight.data();
     size_t m = 0;
     const auto keep = [&](size_t i, bool use) {
       kept[m] = static_cast<int>(i);
       kept_x[m] = x[i];
       kept_y[m] = y[i];
-      usable[i] = use;
-      weights[i] = usable_weight[i] = use ? 1.0 : 0.0;
+      usable_weight[i] = use ? 1.0 : 0.0;
       m += use;
     };
     const auto step_sq = [&](size_t i) {  // |p_i - p_i-1|^2
@@ -314,9 +312,11 @@ class Segmenter {
       bool use = true;
       // The distance from the left extrapolation is at most |p_i - p_i-1| (likewise right):
       // close neighbours, the common case, settle it without the chord distances.
-      if ((left > jump2) & (right > jump2)) [[unlikely]]
+      if ((left > jump2) & (right > jump2)) [[unlikely]] {
         use = !(distance_to_chord_sq(p_[i], p_[i - 2], p_[i - 1]) > jump2 &&
                 distance_to_chord_sq(p_[i], p_[i + 1], p_[i + 2]) > jump2);
+        usable[i] = use;
+      }
       keep(i, use);
       left = right;
     }

@@ -113,7 +113,7 @@ struct ScanLineWorkspace {
   std::vector<double> x, y;                ///< per input point: its coordinates (split, fits)
   std::vector<double> depth;               ///< per input point: |p| when no ranges are given
   std::vector<char> usable;                ///< per input point: survived the rejection stage
-  std::vector<double> weights;             ///< per input point, 0 = not used in the current fit
+  std::vector<double> weights;             ///< per point in the current fit's range: 1 in, 0 out
   std::vector<double> usable_weight;       ///< per input point: 1 = usable, 0 = rejected
   std::vector<double> scratch;             ///< noise samples for the robust sigma
   std::vector<std::pair<int, int>> stack;  ///< split recursion (positions in `kept`)
