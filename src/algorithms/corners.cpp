@@ -100,36 +100,79 @@ struct LaneTests {
 /// cos^2 i = (n . p)^2 / |p|^2).
 /// It rounds differently from outside_prediction: `exact` is clear for a lane within kTie of a tie,
 /// and for a lane whose fit is degenerate (axis() nullopt, or of_scatter's fallback axis), so
-/// grow_serial decides those and the decisions are the same.
+/// grow_serial decides those and the decisions are the same. Most pairs of lanes join by a
+/// sufficient test without the fit's axis (below), and skip the exact one.
 LaneTests test_lanes(const LineMoments& m, const std::array<const Vec2*, kLanes>& q, int count,
                      const Vec2& normal, const CornerConfig& cfg) {
-  // The moments before each lane's point: LineMoments::add with weight 1.
   LaneTests out;
-  auto &w = out.w, &sx = out.sx, &sy = out.sy, &sxx = out.sxx, &sxy = out.sxy, &syy = out.syy;
-  std::array<double, kLanes> dxs{}, dys{}, px{}, py{};
-  w[0] = m.w, sx[0] = m.sx, sy[0] = m.sy, sxx[0] = m.sxx, sxy[0] = m.sxy, syy[0] = m.syy;
-  for (size_t j = 0; j < kLanes; ++j) {
-    const Vec2& p = *q[std::min(j, static_cast<size_t>(count - 1))];
-    px[j] = p.x(), py[j] = p.y();
-    const double dx = p.x() - m.ref.x(), dy = p.y() - m.ref.y();
-    dxs[j] = dx, dys[j] = dy;
-    w[j + 1] = w[j] + 1.0, sx[j + 1] = sx[j] + dx, sy[j + 1] = sy[j] + dy;
-    sxx[j + 1] = sxx[j] + dx * dx, sxy[j + 1] = sxy[j] + dx * dy, syy[j + 1] = syy[j] + dy * dy;
-  }
   const double s2 = cfg.range_sigma_mm * cfg.range_sigma_mm,
                f2 = cfg.local_floor_mm * cfg.local_floor_mm,
                k2 = cfg.local_sigmas * cfg.local_sigmas;
-  for (size_t h = 0; h < kLanes; h += 2) {
-    const auto pair = [&](const auto& v) { return _mm_set_pd(v[h + 1], v[h]); };
-    const auto scalar = [](double v) { return _mm_set1_pd(v); };
-    const auto mul = [](__m128d a, __m128d b) { return _mm_mul_pd(a, b); };
-    const __m128d W = pair(w), SX = pair(sx), SY = pair(sy), SXX = pair(sxx), SXY = pair(sxy),
-                  SYY = pair(syy), PX = pair(px), PY = pair(py), DX = pair(dxs), DY = pair(dys);
+  const auto scalar = [](double v) { return _mm_set1_pd(v); };
+  const auto mul = [](__m128d a, __m128d b) { return _mm_mul_pd(a, b); };
+  // The running sums before the pair's first lane (both halves), as LineMoments::add with
+  // weight 1 makes them: w, sx, sy, sxx, sxy, syy. Kept in registers: pairs loaded from scalar
+  // stores just made would wait for them (no store forwarding).
+  __m128d run[6] = {scalar(m.w),   scalar(m.sx),  scalar(m.sy),
+                    scalar(m.sxx), scalar(m.sxy), scalar(m.syy)};
+  const std::array<double*, 6> states{out.w.data(),   out.sx.data(),  out.sy.data(),
+                                      out.sxx.data(), out.sxy.data(), out.syy.data()};
+  const auto test_pair = [&](size_t h) __attribute__((always_inline)) {
+    const auto point = [&](size_t j) {
+      return _mm_loadu_pd(q[std::min(j, static_cast<size_t>(count - 1))]->data());
+    };
+    const __m128d p0 = point(h), p1 = point(h + 1);
+    const __m128d PX = _mm_unpacklo_pd(p0, p1), PY = _mm_unpackhi_pd(p0, p1);
+    const __m128d DX = _mm_sub_pd(PX, scalar(m.ref.x())), DY = _mm_sub_pd(PY, scalar(m.ref.y()));
+    // Lane h's sums are the running ones, lane h + 1's add lane h's terms: (s + 0, s + t_h);
+    // adding (t_h, t_{h+1}) to those gives the running sums after the pair, (s + t_h) + t_{h+1}.
+    const __m128d terms[6] = {scalar(1.0), DX, DY, mul(DX, DX), mul(DX, DY), mul(DY, DY)};
+    __m128d sums[6];
+    for (size_t i = 0; i < 6; ++i) {
+      sums[i] = _mm_add_pd(run[i], _mm_unpacklo_pd(_mm_setzero_pd(), terms[i]));
+      _mm_storeu_pd(states[i] + h, sums[i]);
+      const __m128d after = _mm_add_pd(sums[i], terms[i]);
+      run[i] = _mm_unpackhi_pd(after, after);
+    }
+    const auto [W, SX, SY, SXX, SXY, SYY] = sums;
     // W times LineMoments::axis' centred scatter
     const __m128d cxx = _mm_sub_pd(mul(W, SXX), mul(SX, SX)),
                   cxy = _mm_sub_pd(mul(W, SXY), mul(SX, SY)),
                   cyy = _mm_sub_pd(mul(W, SYY), mul(SY, SY));
     const __m128d tr = _mm_add_pd(cxx, cyy);
+    // LineMoments::axis not nullopt: the centred scatter is more than rounding noise.
+    const __m128d scattered = _mm_cmpgt_pd(tr, mul(mul(scalar(1e-12), W), _mm_add_pd(SXX, SYY)));
+    // q = p - centroid scaled by W
+    const __m128d qx = _mm_sub_pd(mul(W, DX), SX), qy = _mm_sub_pd(mul(W, DY), SY);
+    // orthogonal_var times |p|^2
+    const __m128d np = _mm_add_pd(mul(scalar(normal.x()), PX), mul(scalar(normal.y()), PY));
+    const __m128d pp = _mm_add_pd(mul(PX, PX), mul(PY, PY));
+    const __m128d var = _mm_add_pd(mul(scalar(s2), mul(np, np)), mul(scalar(f2), pp));
+    // A sufficient test first, without the fit's axis (no root): in the frame of the segment's
+    // line (unit normal n, direction u), the fit's axis is tilted by at most rho = |C_un| /
+    // (C_uu - C_nn) (rad; C the centred scatter, |tan 2 phi| >= |2 phi|), so the point lies within
+    // |q . n| + |q . u| rho of it; within the prediction interval's local_sigmas sigmas without
+    // its along-line term, sqrt(1 + 1/W), by more than kTie, the point joins (the fit is not
+    // degenerate either: C_uu - C_nn > 0 is at most the eigenvalues' difference). Scaled by
+    // W^2 (C_uu - C_nn)^2 / W and |p|^2.
+    const __m128d diff = _mm_sub_pd(cxx, cyy);
+    const double nx = normal.x(), ny = normal.y(), a = ny * ny - nx * nx, b = nx * ny;
+    const __m128d spread = _mm_sub_pd(mul(scalar(a), diff), mul(scalar(4.0 * b), cxy)),
+                  tilt = _mm_add_pd(mul(scalar(a), cxy), mul(scalar(b), diff));
+    const __m128d abs_mask = _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL));
+    const auto abs = [&](__m128d v) { return _mm_and_pd(v, abs_mask); };
+    const __m128d across_n = _mm_add_pd(mul(scalar(nx), qx), mul(scalar(ny), qy)),
+                  along_u = _mm_sub_pd(mul(scalar(ny), qx), mul(scalar(nx), qy));
+    const __m128d reach = _mm_add_pd(mul(abs(across_n), spread), mul(abs(along_u), abs(tilt)));
+    const __m128d joins = _mm_and_pd(
+        _mm_and_pd(scattered, _mm_cmpgt_pd(spread, mul(scalar(1e-18), W))),
+        _mm_cmplt_pd(mul(mul(mul(reach, reach), pp), W),
+                     mul(mul(mul(scalar(k2 * (1.0 - kTie)), var), _mm_add_pd(W, scalar(1.0))),
+                         mul(mul(W, W), mul(spread, spread)))));
+    if (_mm_movemask_pd(joins) == 3) {
+      out.exact |= 3u << h;
+      return;
+    }
     // LineAxis::of_scatter, scaled by W
     const __m128d det = _mm_sub_pd(mul(cxx, cyy), mul(cxy, cxy));
     const __m128d disc =
@@ -144,18 +187,11 @@ LaneTests test_lanes(const LineMoments& m, const std::array<const Vec2*, kLanes>
     };
     const __m128d ax = select(v1x, cxy), ay = select(cxy, v2y), vv = select(n1, n2);
     const __m128d W2 = mul(W, W);  // for the degenerate axis test
-    __m128d exact =
-        _mm_and_pd(_mm_and_pd(_mm_cmpgt_pd(tr, mul(mul(scalar(1e-12), W), _mm_add_pd(SXX, SYY))),
-                              _mm_cmpgt_pd(tr, mul(scalar(1e-18), W))),
-                   _mm_cmpgt_pd(vv, mul(scalar(1e-300), W2)));
-    // outside_prediction, q = p - centroid scaled by W
-    const __m128d qx = _mm_sub_pd(mul(W, DX), SX), qy = _mm_sub_pd(mul(W, DY), SY);
+    __m128d exact = _mm_and_pd(_mm_and_pd(scattered, _mm_cmpgt_pd(tr, mul(scalar(1e-18), W))),
+                               _mm_cmpgt_pd(vv, mul(scalar(1e-300), W2)));
+    // outside_prediction
     const __m128d along = _mm_add_pd(mul(ax, qx), mul(ay, qy)),
                   across = _mm_sub_pd(mul(ax, qy), mul(ay, qx));
-    // orthogonal_var times |p|^2
-    const __m128d np = _mm_add_pd(mul(scalar(normal.x()), PX), mul(scalar(normal.y()), PY));
-    const __m128d pp = _mm_add_pd(mul(PX, PX), mul(PY, PY));
-    const __m128d var = _mm_add_pd(mul(scalar(s2), mul(np, np)), mul(scalar(f2), pp));
     const __m128d lhs = mul(mul(mul(across, across), lmax), pp);
     const __m128d rhs =
         mul(mul(mul(scalar(k2), var), W),
@@ -166,7 +202,12 @@ LaneTests test_lanes(const LineMoments& m, const std::array<const Vec2*, kLanes>
     out.outside |= static_cast<unsigned>(_mm_movemask_pd(_mm_cmpgt_pd(lhs, rhs))) << h;
     out.exact |= static_cast<unsigned>(_mm_movemask_pd(exact)) << h;
     out.positive |= static_cast<unsigned>(_mm_movemask_pd(_mm_cmpgt_pd(across, scalar(0.0)))) << h;
-  }
+  };
+  // The two pairs written out (a loop over them is not unrolled, and its sums go through memory).
+  static_assert(kLanes == 4);
+  test_pair(0);
+  test_pair(2);
+  for (size_t i = 0; i < 6; ++i) states[i][kLanes] = _mm_cvtsd_f64(run[i]);
   return out;
 }
 #endif
