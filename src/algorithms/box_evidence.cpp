@@ -23,7 +23,7 @@ struct BoxRay {
 constexpr char kRegionMark = 1, kFaceMark = 2, kFilledMark = 4;
 
 // Entry / exit of the infinite ray through the box |x_i| <= h_i.
-std::optional<Slab> slab(const BoxRay& ray, const Vec3& h) {
+[[gnu::always_inline]] inline std::optional<Slab> slab(const BoxRay& ray, const Vec3& h) {
   const Vec3& o = ray.origin_box;
   const Vec3& inv = ray.inv_direction_box;
   double t_in = -1e300, t_out = 1e300;
@@ -263,14 +263,15 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
             ++passed;
             continue;
           }
-          const Vec3 dq = q - p;
+          // A face pixel ends the search (checked first: it is the common case, and cheaper).
+          if (ws.stamp[static_cast<size_t>(qi)] == id &&
+              (ws.mark[static_cast<size_t>(qi)] & kFaceMark))
+            break;
           // Outward is where q's ray crosses the face plane, not where q lies: a lower surface
           // seen past the side lies "inward" of it along a tilted face's axis (its depth times
           // the tilt's sine), and an oblique ray (a scanner's fan) lands it anywhere beyond.
           if (!passes_outward(q, p, outward)) break;
-          if (ws.stamp[static_cast<size_t>(qi)] == id &&
-              (ws.mark[static_cast<size_t>(qi)] & kFaceMark))
-            break;
+          const Vec3 dq = q - p;
           const double dz = dq.dot(ff.normal);
           const Vec3 dqc = q - ff.centre;
           const double q_out = sign * (sd < 2 ? dqc.dot(ff.u) : dqc.dot(ff.v)) - lim;
