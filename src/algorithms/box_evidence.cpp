@@ -96,7 +96,7 @@ std::vector<double> ray_lengths(const OrganizedCloud& cloud, const SensorRays& r
 
 BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, const Vec2& seed_pixel,
                         const SensorRays& rays, const EvidenceConfig& config, EvidenceWorkspace& ws,
-                        std::span<const double> lengths) {
+                        std::span<const double> lengths, const EvidenceLimits* limits) {
   BoxEvidence ev;
   const int w = cloud.width, h = cloud.height;
   const size_t n = cloud.points_mm.size();
@@ -212,26 +212,52 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
   if (ev.row_max < ev.row_min) ev.row_min = 0, ev.col_min = 0;
   ev.face_points = static_cast<int>(ws.face_pixels.size());
 
+  // The tests that refuse before the sides (recognition's order), each as soon as measured.
+  if (limits && (!ev.seeded || limits->contradicted(ev))) {
+    ev.complete = false;
+    return ev;
+  }
+
   // Grasp face: coverage grid, plane fit, sides backed by a height step just outside.
   const double cell = config.coverage_cell_mm;
   const int nu = std::max(1, static_cast<int>(std::ceil(2.0 * ff.half.x() / cell)));
   const int nv = std::max(1, static_cast<int>(std::ceil(2.0 * ff.half.y() / cell)));
   ws.cells.assign(static_cast<size_t>(nu * nv), 0);
+  ws.points.clear();
+  auto face_uv = [&](const Vec3& p) {
+    const Vec3 d = p - ff.centre;
+    return Vec2(d.dot(ff.u), d.dot(ff.v));
+  };
+  for (int idx : ws.face_pixels) {
+    const Vec3& p = cloud.points_mm[static_cast<size_t>(idx)];
+    ws.points.push_back(p);
+    const Vec2 uv = face_uv(p);
+    const int cu = std::clamp(static_cast<int>((uv.x() + ff.half.x()) / cell), 0, nu - 1);
+    const int cv = std::clamp(static_cast<int>((uv.y() + ff.half.y()) / cell), 0, nv - 1);
+    ws.cells[static_cast<size_t>(cv * nu + cu)] = 1;
+  }
+  int covered = 0;
+  for (char x : ws.cells) covered += x;
+  ev.coverage = static_cast<double>(covered) / (nu * nv);
+  if (limits && limits->uncovered(ev)) {
+    ev.complete = false;
+    return ev;
+  }
+  ev.face_plane = fit_plane(ws.points);
+  if (limits && limits->not_planar(ev, ff.normal)) {
+    ev.complete = false;
+    return ev;
+  }
+
   const double bin = config.side_bin_mm;
   const int bins_u = std::max(1, static_cast<int>(std::ceil(2.0 * ff.half.x() / bin)));
   const int bins_v = std::max(1, static_cast<int>(std::ceil(2.0 * ff.half.y() / bin)));
   std::array<std::vector<char>, 4> side_bins;
   for (int sd = 0; sd < 4; ++sd)
     side_bins[static_cast<size_t>(sd)].assign(static_cast<size_t>(sd < 2 ? bins_v : bins_u), 0);
-  ws.points.clear();
   for (int idx : ws.face_pixels) {
     const Vec3& p = cloud.points_mm[static_cast<size_t>(idx)];
-    ws.points.push_back(p);
-    const Vec3 d = p - ff.centre;
-    const Vec2 uv(d.dot(ff.u), d.dot(ff.v));
-    const int cu = std::clamp(static_cast<int>((uv.x() + ff.half.x()) / cell), 0, nu - 1);
-    const int cv = std::clamp(static_cast<int>((uv.y() + ff.half.y()) / cell), 0, nv - 1);
-    ws.cells[static_cast<size_t>(cv * nu + cu)] = 1;
+    const Vec2 uv = face_uv(p);
     for (int sd = 0; sd < 4; ++sd) {
       const double sign = (sd & 1) ? 1.0 : -1.0;
       const double coord = sd < 2 ? uv.x() : uv.y();
@@ -300,10 +326,6 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
           std::clamp(static_cast<int>(along / bin), 0, static_cast<int>(sb.size()) - 1))] = 1;
     }
   }
-  int covered = 0;
-  for (char x : ws.cells) covered += x;
-  ev.coverage = static_cast<double>(covered) / (nu * nv);
-  ev.face_plane = fit_plane(ws.points);
   for (int sd = 0; sd < 4; ++sd) {
     const auto& sb = side_bins[static_cast<size_t>(sd)];
     int hit = 0;

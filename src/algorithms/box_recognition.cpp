@@ -151,8 +151,16 @@ class Recogniser {
     loose_.side_band_mm += config_.hypothesis_slack_mm;
     loose_.riser_beyond_mm += config_.hypothesis_slack_mm;
     lengths_ = ray_lengths(cloud_, rays_);
+    for (int refined = 0; refined < 2; ++refined) {
+      EvidenceLimits& l = limits_[static_cast<size_t>(refined)];
+      l.max_contradiction_fraction = config_.max_contradiction_fraction;
+      l.min_coverage = config_.min_coverage;
+      l.max_plane_rms_mm = config_.max_plane_rms_mm;
+      l.min_plane_cos = std::cos(
+          deg2rad(refined ? config_.max_plane_angle_deg : config_.max_hypothesis_angle_deg));
+    }
     EvidencePrefetch prefetch(cloud_, rays_, loose_, lengths_, predicted_tests(),
-                              static_cast<int>(vertices_.size()), config_.parallel);
+                              static_cast<int>(vertices_.size()), config_.parallel, limits(false));
     prefetch_ = &prefetch;
     const bool completed = each_vertex_hypothesis(
         true, [&](int vi, const SceneVertex& v, int l) { return try_hypothesis(vi, v, l); });
@@ -323,7 +331,8 @@ class Recogniser {
     const OrientedBox first = box;
     for (int it = 0; it < config_.refine_iterations; ++it) {
       box = refine_box_pose(box, ev, config_.side_bias_mm);
-      ev = measure_box(cloud_, box, seed_pixel, rays_, config_.evidence, ws_, lengths_);
+      ev = measure_box(cloud_, box, seed_pixel, rays_, config_.evidence, ws_, lengths_,
+                       limits(true));
       rec.stage = it + 1;
       note(rec, box, ev);
       if (const auto why = check(ev, box, true, min_side)) return refuse(rec, *why);
@@ -477,16 +486,11 @@ class Recogniser {
 
   std::optional<Rejection> check(const BoxEvidence& ev, const OrientedBox& box, bool refined,
                                  double min_side_support) const {
+    const EvidenceLimits& lim = limits_[refined ? 1 : 0];
     if (!ev.seeded) return Rejection::kNoSeed;
-    if (ev.contradiction_fraction() > config_.max_contradiction_fraction)
-      return Rejection::kContradiction;
-    if (ev.coverage < config_.min_coverage) return Rejection::kCoverage;
-    const FaceFrame ff = face_frame(box, ev.grasp_face);
-    if (!ev.face_plane || ev.face_plane->rms > config_.max_plane_rms_mm ||
-        std::abs(ev.face_plane->normal.dot(ff.normal)) <
-            std::cos(
-                deg2rad(refined ? config_.max_plane_angle_deg : config_.max_hypothesis_angle_deg)))
-      return Rejection::kPlaneFit;
+    if (lim.contradicted(ev)) return Rejection::kContradiction;
+    if (lim.uncovered(ev)) return Rejection::kCoverage;
+    if (lim.not_planar(ev, face_frame(box, ev.grasp_face).normal)) return Rejection::kPlaneFit;
     if (ev.min_side_support() < min_side_support) return Rejection::kSideSupport;
     return std::nullopt;
   }
@@ -543,6 +547,12 @@ class Recogniser {
   std::vector<int> order_;  // vertex indices, highest first
   std::vector<char> used_;
   EvidenceConfig loose_;  // the evidence config of unrefined hypotheses
+  // check()'s limits before the sides, unrefined / refined pose.
+  std::array<EvidenceLimits, 2> limits_;
+  // What measure_box may stop at: the limits, or nothing when every test is traced in full.
+  const EvidenceLimits* limits(bool refined) const {
+    return config_.trace_evidence ? nullptr : &limits_[refined ? 1 : 0];
+  }
   EvidencePrefetch* prefetch_ = nullptr;
   std::vector<double> lengths_;  // ray_lengths(cloud_, rays_)
   std::vector<int> adjacent_;

@@ -18,8 +18,9 @@ bool same_request(const EvidencePrefetch::Request& r, const OrientedBox& box, co
 
 EvidencePrefetch::EvidencePrefetch(const OrganizedCloud& cloud, const SensorRays& rays,
                                    const EvidenceConfig& config, std::span<const double> lengths,
-                                   std::vector<Request> requests, int vertex_count, bool parallel)
-    : cloud_(cloud), rays_(rays), config_(config), lengths_(lengths) {
+                                   std::vector<Request> requests, int vertex_count, bool parallel,
+                                   const EvidenceLimits* limits)
+    : cloud_(cloud), rays_(rays), config_(config), lengths_(lengths), limits_(limits) {
   items_.resize(requests.size());
   for (size_t i = 0; i < requests.size(); ++i) items_[i].request = std::move(requests[i]);
   skipped_vertex_.assign(static_cast<size_t>(std::max(0, vertex_count)), 0);
@@ -65,8 +66,8 @@ size_t EvidencePrefetch::ahead(size_t k) const {
 void EvidencePrefetch::run(std::unique_lock<std::mutex>& lock, Item& it, EvidenceWorkspace& ws) {
   it.state = State::kRunning;
   lock.unlock();
-  BoxEvidence ev =
-      measure_box(cloud_, it.request.box, it.request.seed_pixel, rays_, config_, ws, lengths_);
+  BoxEvidence ev = measure_box(cloud_, it.request.box, it.request.seed_pixel, rays_, config_, ws,
+                               lengths_, limits_);
   lock.lock();
   it.evidence = std::move(ev);
   it.state = State::kDone;
@@ -115,7 +116,7 @@ BoxEvidence EvidencePrefetch::measure(const OrientedBox& box, const Vec2& seed_p
     it.state = State::kDropped;  // not started (or dropped): measured here
   }
   lock.unlock();
-  return measure_box(cloud_, box, seed_pixel, rays_, config_, ws, lengths_);
+  return measure_box(cloud_, box, seed_pixel, rays_, config_, ws, lengths_, limits_);
 }
 
 }  // namespace depal::algo

@@ -272,6 +272,7 @@ std::vector<Eval3dRow> run_eval3d(const Eval3dConfig& config) {
   auto detection_config = [&](const Scenario3d& s) {
     algo::Detect3dConfig c = detection_config_for(s);
     c.refine = c.refine && config.refine;
+    c.recognition.trace_evidence = true;  // the miss descriptions print the refused tests' evidence
     return c;
   };
   std::vector<Eval3dRow> rows;

@@ -187,6 +187,67 @@ TEST(BoxEvidence, AReusedWorkspaceGivesTheSameEvidenceAsAFreshOne) {
       a, measure_box(cloud, truth, pixel_of(10, 5), rays, config, third, ray_lengths(cloud, rays)));
 }
 
+TEST(BoxEvidence, LimitsStopAtTheFirstFailedTestAfterMeasuringWhatItNeeds) {
+  // measure_box with limits stops at the first limit the box fails (recognition's order:
+  // through the box, coverage, plane) and leaves the rest unmeasured; what it measured equals
+  // the full measurement, and a box that fails none is measured in full.
+  const OrganizedCloud cloud = face_on_floor();
+  const SensorRays rays = SensorRays::parallel(-Vec3::UnitZ());
+  const EvidenceConfig config;
+  const OrientedBox truth = box_at(Vec3(100, 60, 180), Vec3(0, 0, -40));
+  // 40 mm wider than the face along +x: the floor is seen through its part beyond the face.
+  const OrientedBox wide = box_at(Vec3(140, 60, 180), Vec3(20, 0, -40));
+  EvidenceLimits pass;
+  pass.max_contradiction_fraction = 0.02;
+  pass.min_coverage = 0.6;
+  pass.max_plane_rms_mm = 8.0;
+  pass.min_plane_cos = std::cos(deg2rad(3.0));
+  EvidenceLimits no_coverage = pass, not_planar = pass;
+  no_coverage.min_coverage = 1.01;
+  not_planar.max_plane_rms_mm = -1.0;
+  EvidenceWorkspace ws;
+  auto measure = [&](const OrientedBox& box, const EvidenceLimits* limits) {
+    return measure_box(cloud, box, pixel_of(10, 5), rays, config, ws, {}, limits);
+  };
+  const BoxEvidence full = measure(truth, nullptr);
+  const BoxEvidence limited = measure(truth, &pass);
+  EXPECT_TRUE(full.complete);
+  EXPECT_TRUE(limited.complete);
+  expect_same_evidence(full, limited);
+
+  struct Case {
+    OrientedBox box;
+    const EvidenceLimits* limits;
+    int measured;  // 1 = the region only, 2 = also the coverage, 3 = also the plane
+  };
+  for (const Case& c :
+       {Case{wide, &pass, 1}, Case{truth, &no_coverage, 2}, Case{truth, &not_planar, 3}}) {
+    const BoxEvidence all = measure(c.box, nullptr);
+    const BoxEvidence ev = measure(c.box, c.limits);
+    EXPECT_FALSE(ev.complete) << c.measured;
+    // The full measurement fails the same test, first.
+    const Vec3 normal = face_frame(c.box, all.grasp_face).normal;
+    EXPECT_EQ(c.limits->contradicted(all), c.measured == 1);
+    EXPECT_EQ(!c.limits->contradicted(all) && c.limits->uncovered(all), c.measured == 2);
+    EXPECT_EQ(!c.limits->contradicted(all) && !c.limits->uncovered(all) &&
+                  c.limits->not_planar(all, normal),
+              c.measured == 3);
+    EXPECT_EQ(ev.region_pixels, all.region_pixels);
+    EXPECT_EQ(ev.support, all.support);
+    EXPECT_EQ(ev.contradictions, all.contradictions);
+    EXPECT_EQ(ev.on_top, all.on_top);
+    EXPECT_EQ(ev.face_points, all.face_points);
+    EXPECT_EQ(ev.coverage, c.measured >= 2 ? all.coverage : 0.0);
+    EXPECT_EQ(ev.face_plane.has_value(), c.measured >= 3);
+    for (size_t sd = 0; sd < 4; ++sd) {
+      EXPECT_EQ(ev.side_support[sd], 0.0);
+      EXPECT_TRUE(ev.side_points[sd].empty());
+    }
+  }
+  EXPECT_GT(measure(wide, nullptr).contradictions, 0);
+  EXPECT_GT(measure(wide, nullptr).coverage, 0.6);  // it would have passed the next test
+}
+
 }  // namespace
 }  // namespace depal::algo
 

@@ -117,5 +117,53 @@ TEST(EvidencePrefetch, RecognitionOnTwoThreadsEqualsTheSerialOne) {
   }
 }
 
+TEST(EvidencePrefetch, MeasurementsStoppedAtTheFirstRefusalDecideAsFullOnes) {
+  // RecognitionConfig::trace_evidence false (the default): an image test stops at the first
+  // test that refuses before the side tests. The decisions (boxes, refusals and their reasons,
+  // trace stages) equal those of full measurements; the trace's evidence too wherever the side
+  // tests were reached.
+  for (auto sensor : {sim::SensorKind::sweep, sim::SensorKind::camera}) {
+    const Scene sc = scene(sensor, sim::SceneKind::jumbled, 3);
+    const SensorRays rays = sensor == sim::SensorKind::sweep ? SensorRays::parallel(-Vec3::UnitZ())
+                                                             : sc.config.rays_cloud;
+    const FaceRegionResult regions =
+        find_face_regions(sc.features.cloud_detect, sc.features.edges, sc.config.regions);
+    RecognitionConfig config = sc.config.recognition;
+    config.trace_evidence = true;
+    const RecognitionResult full = recognise_boxes(sc.features.cloud_detect, sc.features.vertices,
+                                                   sc.db, rays, config, regions.regions);
+    config.trace_evidence = false;
+    const RecognitionResult fast = recognise_boxes(sc.features.cloud_detect, sc.features.vertices,
+                                                   sc.db, rays, config, regions.regions);
+    EXPECT_GT(full.boxes.size(), 0u);
+    EXPECT_EQ(full.evidence_tests, fast.evidence_tests);
+    EXPECT_EQ(full.rejections, fast.rejections);
+    ASSERT_EQ(full.boxes.size(), fast.boxes.size());
+    for (size_t i = 0; i < full.boxes.size(); ++i) {
+      EXPECT_EQ(full.boxes[i].box.T_world_box.matrix(), fast.boxes[i].box.T_world_box.matrix());
+      EXPECT_EQ(full.boxes[i].coverage, fast.boxes[i].coverage);
+      EXPECT_EQ(full.boxes[i].plane_rms_mm, fast.boxes[i].plane_rms_mm);
+      EXPECT_EQ(full.boxes[i].min_side_support, fast.boxes[i].min_side_support);
+    }
+    ASSERT_EQ(full.trace.size(), fast.trace.size());
+    int stopped = 0;
+    for (size_t i = 0; i < full.trace.size(); ++i) {
+      const HypothesisRecord &a = full.trace[i], &b = fast.trace[i];
+      EXPECT_EQ(a.box.T_world_box.matrix(), b.box.T_world_box.matrix());
+      EXPECT_EQ(a.stage, b.stage);
+      EXPECT_EQ(a.rejection, b.rejection);
+      EXPECT_EQ(a.contradiction_fraction, b.contradiction_fraction);
+      const bool before_sides = a.rejection && *a.rejection < Rejection::kSideSupport;
+      stopped += before_sides;
+      if (!before_sides) {
+        EXPECT_EQ(a.coverage, b.coverage);
+        EXPECT_EQ(a.plane_rms_mm, b.plane_rms_mm);
+        EXPECT_EQ(a.side_support, b.side_support);
+      }
+    }
+    EXPECT_GT(stopped, 0);
+  }
+}
+
 }  // namespace
 }  // namespace depal::algo

@@ -11,6 +11,7 @@
 // the same height are refused instead of guessed).
 
 #include <array>
+#include <cmath>
 #include <optional>
 #include <span>
 #include <vector>
@@ -75,10 +76,32 @@ struct BoxEvidence {
   /// Side points in face coordinates (u along the face's first axis, v along the second, mm from
   /// the face centre), for the pose refinement.
   std::array<std::vector<Vec2>, 4> side_points;
+  /// false: measure_box stopped at a failed EvidenceLimits test (the measurements after it are
+  /// left at their defaults).
+  bool complete = true;
   double contradiction_fraction() const {
     return support + contradictions > 0 ? double(contradictions) / (support + contradictions) : 1.0;
   }
   double min_side_support() const;
+};
+
+/// The verification's refusal thresholds on the grasp face, in the order it applies them after
+/// the seed (box_recognition.hpp): through the box, coverage, plane fit. Given to measure_box, the
+/// measurement stops at the first one the box fails (`complete` false): the later measurements
+/// (coverage, plane, side tests) cannot change that refusal, so they are not made.
+struct EvidenceLimits {
+  double max_contradiction_fraction = 1.0;
+  double min_coverage = 0.0;
+  double max_plane_rms_mm = 1e300;
+  double min_plane_cos = -1.0;  ///< |fitted plane normal . grasp face normal| below this fails
+  bool contradicted(const BoxEvidence& ev) const {
+    return ev.contradiction_fraction() > max_contradiction_fraction;
+  }
+  bool uncovered(const BoxEvidence& ev) const { return ev.coverage < min_coverage; }
+  bool not_planar(const BoxEvidence& ev, const Vec3& face_normal) const {
+    return !ev.face_plane || ev.face_plane->rms > max_plane_rms_mm ||
+           std::abs(ev.face_plane->normal.dot(face_normal)) < min_plane_cos;
+  }
 };
 
 /// Index (0..5) of the box face whose outward normal is nearest +z (up).
@@ -147,9 +170,11 @@ std::vector<double> ray_lengths(const OrganizedCloud& cloud, const SensorRays& r
 
 /// `cloud` and `rays` are in the detection frame (z up).
 /// seed_pixel is (col, row). `lengths`: ray_lengths(cloud, rays), or empty (computed per pixel;
-/// the same result).
+/// the same result). `limits`: stop at the first failed limit (see EvidenceLimits); nullptr =
+/// measure everything.
 BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, const Vec2& seed_pixel,
                         const SensorRays& rays, const EvidenceConfig& config, EvidenceWorkspace& ws,
-                        std::span<const double> lengths = {});
+                        std::span<const double> lengths = {},
+                        const EvidenceLimits* limits = nullptr);
 
 }  // namespace depal::algo

@@ -70,6 +70,11 @@ struct RecognitionConfig {
   /// Measure the first image tests of later hypotheses on a second thread while the current one
   /// is decided (evidence_prefetch.hpp; the result is the same).
   bool parallel = true;
+  /// Measure every image test in full. false: a measurement stops at the first test that refuses
+  /// the box before its side tests (EvidenceLimits), so the trace of a hypothesis refused there
+  /// has only the values measured up to it (the rest at their defaults); the decisions are the
+  /// same. true for diagnostics that read the trace's evidence (eval3d's miss descriptions).
+  bool trace_evidence = false;
   RegionHypothesisConfig regions;  ///< face regions -> hypotheses
   /// A face region is explained by a verified box when its centre lies on the box's grasp face
   /// (within this of its plane): it gives no hypotheses.
@@ -156,7 +161,8 @@ struct HypothesisRecord {
   int stage = 0;  ///< 0 = tests of the unrefined pose, k = after the k-th refinement; the final
                   ///< tests (refinement shift, tiling, overlap) run at stage refine_iterations
   std::optional<Rejection> rejection;  ///< nullopt: verified (became a DetectedBox)
-  // The last evidence measured.
+  // The last evidence measured (with RecognitionConfig::trace_evidence false, only up to the
+  // test that refused it).
   double coverage = 0.0;
   double contradiction_fraction = 0.0;
   double plane_rms_mm = 0.0;

@@ -31,19 +31,20 @@ class EvidencePrefetch {
     int vertex = -1;
   };
 
-  /// `cloud`, `rays`, `config` and `lengths` (measure_box's) are used by every measurement
-  /// (kept by reference: they must outlive this object). The worker thread starts when
-  /// `parallel` and there are >= 2 requests.
+  /// `cloud`, `rays`, `config`, `lengths` and `limits` (measure_box's) are used by every
+  /// measurement (kept by reference: they must outlive this object). The worker thread starts
+  /// when `parallel` and there are >= 2 requests.
   EvidencePrefetch(const OrganizedCloud& cloud, const SensorRays& rays,
                    const EvidenceConfig& config, std::span<const double> lengths,
-                   std::vector<Request> requests, int vertex_count, bool parallel);
+                   std::vector<Request> requests, int vertex_count, bool parallel,
+                   const EvidenceLimits* limits = nullptr);
   ~EvidencePrefetch();  ///< stops the worker after its current measurement
   EvidencePrefetch(const EvidencePrefetch&) = delete;
   EvidencePrefetch& operator=(const EvidencePrefetch&) = delete;
 
-  /// measure_box(cloud, box, seed_pixel, rays, config, ws, lengths): the worker's result when (box,
-  /// seed_pixel) is bit for bit the next predicted request at or after the previous match (the
-  /// requests passed over are dropped), else measured here with ws.
+  /// measure_box(cloud, box, seed_pixel, rays, config, ws, lengths, limits): the worker's result
+  /// when (box, seed_pixel) is bit for bit the next predicted request at or after the previous
+  /// match (the requests passed over are dropped), else measured here with ws.
   BoxEvidence measure(const OrientedBox& box, const Vec2& seed_pixel, EvidenceWorkspace& ws);
   /// The remaining requests of this vertex will not be asked for.
   void skip_vertex(int vertex);
@@ -66,6 +67,7 @@ class EvidencePrefetch {
   const SensorRays& rays_;
   const EvidenceConfig& config_;
   std::span<const double> lengths_;
+  const EvidenceLimits* limits_;
   std::vector<Item> items_;
   std::vector<char> skipped_vertex_;
   size_t next_ = 0;  // the caller's position in items_
