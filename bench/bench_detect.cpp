@@ -8,6 +8,7 @@
 #include <benchmark/benchmark.h>
 
 #include "depal/algorithms/detect3d.hpp"
+#include "depal/algorithms/face_regions.hpp"
 #include "depal/sim/eval3d.hpp"
 
 namespace {
@@ -68,5 +69,45 @@ BENCHMARK(BM_Detect3d_Camera640x480)
     ->Unit(benchmark::kMillisecond)
     ->MeasureProcessCPUTime()
     ->UseRealTime();
+
+}  // namespace
+
+namespace {
+
+// Recognition alone (recognise_boxes on the features and face regions of the clouds above,
+// computed once), on two threads (arg 1) or serial (arg 0). The CPU column is the calling
+// (deciding) thread's CPU time: on an idle machine its critical path; the Time column the wall
+// time, which on a loaded machine mostly measures waiting for a core.
+void recognition(benchmark::State& state, sim::SensorKind sensor) {
+  const sim::Scenario3d s = sim::simulate_scenario(sim::SceneKind::jumbled, sensor, 3);
+  const algo::ModelDatabase db = algo::build_model_database(s.models);
+  algo::Detect3dConfig config = sim::detection_config_for(s);
+  config.recognition.parallel = state.range(0) != 0;
+  const algo::Detect3dResult f = algo::detect_features(s.cloud, config);
+  // The simulated clouds are z up: the detection frame is the cloud frame.
+  const algo::SensorRays rays = config.rays_cloud.kind == algo::SensorRays::Kind::kParallel
+                                    ? algo::SensorRays::parallel(-Vec3::UnitZ())
+                                    : config.rays_cloud;
+  const algo::FaceRegionResult regions =
+      algo::find_face_regions(f.cloud_detect, f.edges, config.regions);
+  double tests = 0.0;
+  for (auto _ : state) {
+    const algo::RecognitionResult r = algo::recognise_boxes(f.cloud_detect, f.vertices, db, rays,
+                                                            config.recognition, regions.regions);
+    tests += static_cast<double>(r.evidence_tests);
+    benchmark::DoNotOptimize(r.boxes.data());
+  }
+  state.counters["evidence_tests"] = tests / static_cast<double>(state.iterations());
+}
+
+void BM_Recognition_Sweep151x401(benchmark::State& state) {
+  recognition(state, sim::SensorKind::sweep);
+}
+BENCHMARK(BM_Recognition_Sweep151x401)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+void BM_Recognition_Camera640x480(benchmark::State& state) {
+  recognition(state, sim::SensorKind::camera);
+}
+BENCHMARK(BM_Recognition_Camera640x480)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
