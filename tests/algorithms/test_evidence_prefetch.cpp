@@ -90,8 +90,12 @@ TEST(EvidencePrefetch, RecognitionOnTwoThreadsEqualsTheSerialOne) {
       regions = find_face_regions(sc.features.cloud_detect, sc.features.edges, sc.config.regions);
     RecognitionConfig config = sc.config.recognition;
     config.parallel = true;
-    const RecognitionResult a = recognise_boxes(sc.features.cloud_detect, sc.features.vertices,
-                                                sc.db, rays, config, regions.regions);
+    // Whether the worker gets a core in time to measure ahead is up to the scheduler (on a
+    // loaded machine it may not, in one run): up to 5 runs, until one measured ahead.
+    RecognitionResult a;
+    for (int run = 0; run < 5 && a.tests_measured_ahead == 0; ++run)
+      a = recognise_boxes(sc.features.cloud_detect, sc.features.vertices, sc.db, rays, config,
+                          regions.regions);
     config.parallel = false;
     const RecognitionResult b = recognise_boxes(sc.features.cloud_detect, sc.features.vertices,
                                                 sc.db, rays, config, regions.regions);
