@@ -239,6 +239,8 @@ void BoxRefineConfig::validate() const {
   if (!(corner_margin_mm >= 0.0) || min_side_samples < 1) fail("corner margin / side samples");
   if (!(trim_fraction >= 0.0 && trim_fraction < 0.5)) fail("trim_fraction in [0, 0.5)");
   if (!(tolerance_mm >= 0.0)) fail("tolerance_mm must be >= 0");
+  if (!(max_violation_fraction >= 0.0 && max_violation_fraction < 0.5))
+    fail("max_violation_fraction in [0, 0.5)");
   if (!(max_yaw_deg > 0.0 && max_yaw_deg < 45.0)) fail("max_yaw_deg in (0, 45)");
   if (!(coarse_step_deg > 0.0 && fine_step_deg > 0.0 && fine_step_deg <= coarse_step_deg))
     fail("0 < fine_step_deg <= coarse_step_deg");
@@ -596,7 +598,11 @@ BoxRefinement refine_verified_box(const OrganizedCloud& cloud, const SensorRays&
     }
     out.violations_before = fit.violations(Vec2::Zero(), 0.0);
     out.violations_after = fit.violations(centre, theta);
-    if (kept_in_plane.empty() && out.violations_after > out.violations_before) {
+    // The feasible region is that of the trimmed bounds: the refined rectangle may violate
+    // stray samples the trimming left out, up to max_violation_fraction of all samples.
+    const auto allowed = static_cast<int>(config.max_violation_fraction *
+                                          static_cast<double>(inside.size() + outside.size()));
+    if (kept_in_plane.empty() && out.violations_after > std::max(out.violations_before, allowed)) {
       kept_in_plane = "the refined rectangle violates more samples than the verified one";
       theta = 0.0;
       centre = Vec2::Zero();

@@ -179,6 +179,25 @@ TEST(BoxRefine, ALevelNeighbourOnTheNextScanLineIsNotTheFace) {
   }
 }
 
+// A tray tilted by 4.7 deg, its verified pose 6.5 mm off along the sweep (as eval3d jumbled seed
+// 30 before the refined position was applied): the tilted face's ends fix it within the bars.
+TEST(BoxRefine, ATiltedTrayOffAlongTheSweepReturns) {
+  sim::SceneBox tray = box(kTray, Vec3(90, 108, 390), 89.9);
+  tray.box.T_world_box.linear() =
+      Eigen::AngleAxisd(deg2rad(4.7), Vec3(-0.65, 0.76, 0.0).normalized()).toRotationMatrix() *
+      tray.box.T_world_box.linear();
+  const Sweep s = sweep_of({tray}, false);
+  const OrientedBox truth = s.scene.boxes[0].box;
+  for (const double dx : {-6.5, 6.5}) {
+    OrientedBox b = truth;
+    b.T_world_box.translation().x() += dx;
+    const BoxRefinement r = refine(s, Detect3dConfig::sweep().refinement, b);
+    ASSERT_TRUE(r.applied && r.in_plane) << r.reason;
+    EXPECT_LT(grasp_error_mm(b, truth), 5.0) << dx;
+    EXPECT_LT(yaw_error_deg(b, truth), 1.0) << dx;
+  }
+}
+
 TEST(BoxRefine, TooFewPointsGiveNoRefinementAndSayWhy) {
   const Sweep s = sweep_of({box(kTray, Vec3(0, 0, 60), 10.0)}, false);
   const OrientedBox truth = perturbed(s.scene.boxes[0].box, 3.0, 0.0, 1.0);

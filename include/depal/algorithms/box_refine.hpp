@@ -87,6 +87,11 @@ struct BoxRefineConfig {
   double trim_fraction = 0.1;
   /// Each bound may be violated by this much (plane and ray-crossing error), mm.
   double tolerance_mm = 1.0;
+  /// The refined rectangle is accepted when it violates (beyond tolerance_mm) no more samples
+  /// than the verified one, or at most this fraction of all samples (stray samples that the
+  /// trimming left out: a tilted tray's verified pose 6.5 mm off along the sweep violated none,
+  /// its refined pose, 1.5 mm off, one).
+  double max_violation_fraction = 0.02;
   double max_yaw_deg = 5.0;      ///< yaw search range about the verified yaw (and bound)
   double coarse_step_deg = 0.1;  ///< yaw grid of the feasibility search ...
   double fine_step_deg = 0.005;  ///< ... and of the centroid over the feasible yaws
