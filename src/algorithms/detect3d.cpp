@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "depal/algorithms/split_rows.hpp"
 #include "depal/algorithms/support_plane.hpp"
 
 namespace depal::algo {
@@ -103,13 +104,20 @@ Detect3dResult detect_edges(const OrganizedCloud& cloud, const Detect3dConfig& c
   rotated.width = cloud.width;
   rotated.height = cloud.height;
   const Mat3 R = out.T_detect_cloud.linear();
-  if (R == Mat3::Identity()) {
-    rotated.points_mm = cloud.points_mm;  // up is +z already: a plain copy for the in-place filter
-  } else {
-    rotated.points_mm.resize(cloud.points_mm.size());
-    for (size_t i = 0; i < cloud.points_mm.size(); ++i)
-      rotated.points_mm[i] = R * cloud.points_mm[i];
-  }
+  const bool identity = R == Mat3::Identity();  // up is +z already: a plain copy
+  const size_t n = cloud.points_mm.size();
+  rotated.points_mm.resize(n);
+  // Two halves of the rows on two threads; a cloud whose size does not match its width and
+  // height (refused by the filter below) as one row.
+  const bool rows_fit = cloud.width > 0 && cloud.height > 0 &&
+                        n == static_cast<size_t>(cloud.width) * static_cast<size_t>(cloud.height);
+  const size_t w = rows_fit ? static_cast<size_t>(cloud.width) : n;
+  split_rows(rows_fit ? cloud.height : 1, config.filter.parallel, [&](int r0, int r1, int) {
+    const Vec3* in = cloud.points_mm.data();
+    Vec3* to = rotated.points_mm.data();
+    for (size_t i = static_cast<size_t>(r0) * w; i < static_cast<size_t>(r1) * w; ++i)
+      to[i] = identity ? in[i] : Vec3(R * in[i]);
+  });
   out.timing.rotate = ms_since(t0);
 
   auto filtered = filter_range_image(std::move(rotated), config.filter);

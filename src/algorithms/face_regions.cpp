@@ -1,10 +1,16 @@
 #include "depal/algorithms/face_regions.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <future>
+#include <iterator>
 #include <stdexcept>
+#include <utility>
+
+#include "depal/algorithms/split_rows.hpp"
 
 namespace depal::algo {
 
@@ -116,11 +122,12 @@ std::optional<FaceRegion> measure_region(const OrganizedCloud& cloud, const std:
     }
     all[k] = points[pix[k]];
   }
-  pts = all;
-  auto plane = fit_plane(pts);
+  auto plane = fit_plane(all);
   if (!plane) return std::nullopt;
   const double lim = std::max(config.outlier_floor_mm, config.outlier_rms * plane->rms);
-  std::erase_if(pts, [&](const Vec3& p) { return std::abs(plane->signed_distance(p)) > lim; });
+  pts.clear();
+  std::copy_if(all.begin(), all.end(), std::back_inserter(pts),
+               [&](const Vec3& p) { return !(std::abs(plane->signed_distance(p)) > lim); });
   plane = fit_plane(pts);
   if (!plane || static_cast<int>(pts.size()) < config.min_pixels) return std::nullopt;
   if (plane->normal.z() < 0.0) plane->normal = -plane->normal, plane->offset = -plane->offset;
@@ -166,26 +173,31 @@ FaceRegionResult find_face_regions(const OrganizedCloud& cloud, const EdgeMap& e
   FaceRegionResult out;
   const int w = cloud.width, h = cloud.height, n = w * h;
   const Vec3* const pts3 = cloud.points_mm.data();
+  // Which open (valid, non-edge) 4-neighbours join (heights within max_step_mm), computed once
+  // per pair in one pass over the image (its two halves of the rows on two threads): the grower
+  // then reads bytes, not points scattered over the image.
   std::vector<char> open(cloud.points_mm.size());
-  for (size_t i = 0; i < open.size(); ++i)
-    open[i] = !edges.flags[i] && OrganizedCloud::valid(pts3[i]) ? 1 : 0;
-  // Which open 4-neighbours join (heights within max_step_mm), computed once per pair in one
-  // pass over the image: the grower then reads bytes, not points scattered over the image.
   std::vector<std::uint8_t> link(open.size(), 0);
-  const auto joins = [&](int a, int b) {
-    return open[static_cast<size_t>(b)] &&
-           !(std::abs(pts3[b].z() - pts3[a].z()) > config.max_step_mm);
+  const auto is_open = [&](int i) {
+    return !edges.flags[static_cast<size_t>(i)] && OrganizedCloud::valid(pts3[i]);
   };
-  for (int r = 0; r < h; ++r)
-    for (int c = 0; c < w; ++c) {
-      const int i = r * w + c;
-      if (!open[static_cast<size_t>(i)]) continue;
-      link[static_cast<size_t>(i)] =
-          static_cast<std::uint8_t>((c + 1 < w && joins(i, i + 1) ? kJoinsRight : 0) |
-                                    (r + 1 < h && joins(i, i + w) ? kJoinsDown : 0));
-    }
+  const auto joins = [&](int a, int b) {
+    return is_open(b) && !(std::abs(pts3[b].z() - pts3[a].z()) > config.max_step_mm);
+  };
+  split_rows(h, config.parallel, [&](int r0, int r1, int) {
+    for (int r = r0; r < r1; ++r)
+      for (int c = 0; c < w; ++c) {
+        const int i = r * w + c;
+        open[static_cast<size_t>(i)] = is_open(i) ? 1 : 0;
+        if (!open[static_cast<size_t>(i)]) continue;
+        link[static_cast<size_t>(i)] =
+            static_cast<std::uint8_t>((c + 1 < w && joins(i, i + 1) ? kJoinsRight : 0) |
+                                      (r + 1 < h && joins(i, i + w) ? kJoinsDown : 0));
+      }
+  });
+  // The regions of at least min_pixels, in the order they are found.
+  std::vector<std::vector<int>> grown;
   std::vector<int> region, stack;
-  std::vector<Vec3> pts, all;
   for (int start = 0; start < n; ++start) {
     if (!open[static_cast<size_t>(start)]) continue;
     open[static_cast<size_t>(start)] = 0;
@@ -207,10 +219,24 @@ FaceRegionResult find_face_regions(const OrganizedCloud& cloud, const EdgeMap& e
         stack.push_back(nbr[k]);
       }
     }
-    if (static_cast<int>(region.size()) < config.min_pixels) continue;
-    ++out.components;
-    if (auto f = measure_region(cloud, region, config, pts, all)) out.regions.push_back(*f);
+    if (static_cast<int>(region.size()) >= config.min_pixels) grown.push_back(std::move(region));
   }
+  out.components = static_cast<int>(grown.size());
+  // Each region is measured on its own (from the read-only cloud): two threads take the regions
+  // one at a time, the results keep the regions' order.
+  std::vector<std::optional<FaceRegion>> measured(grown.size());
+  std::atomic<size_t> next{0};
+  const auto measure_some = [&] {
+    std::vector<Vec3> pts, all;
+    for (size_t k; (k = next.fetch_add(1)) < grown.size();)
+      measured[k] = measure_region(cloud, grown[k], config, pts, all);
+  };
+  std::future<void> helper;
+  if (config.parallel && grown.size() >= 2) helper = std::async(std::launch::async, measure_some);
+  measure_some();
+  if (helper.valid()) helper.get();
+  for (auto& f : measured)
+    if (f) out.regions.push_back(std::move(*f));
   out.time_us =
       std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
   return out;

@@ -3,6 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <future>
 #include <stdexcept>
@@ -31,6 +32,8 @@ struct LineScratch {
   ScanLineWorkspace workspace;
   ScanLineResult result;
 };
+
+constexpr int kColumnBlock = 16;  // columns gathered together
 
 // One scan direction (rows or columns): its own flags and counters, so that the two directions
 // can run on different threads and be merged afterwards without depending on the scheduling.
@@ -61,14 +64,14 @@ struct LineScanner {
   }
 
   // Columns are gathered a block at a time, row by row: reading a column alone strides through
-  // the image and misses the cache on every pixel.
-  void columns() {
-    constexpr int kBlock = 16;
+  // the image and misses the cache on every pixel. The blocks are taken from `next_block` (shared
+  // by the threads scanning columns; each column is scanned once, by one of them).
+  void columns(std::atomic<int>& next_block) {
     const int w = cloud.width;
-    std::array<std::vector<int>, kBlock> pixel;
-    std::array<std::vector<Vec3>, kBlock> points;
-    for (int c0 = 0; c0 < w; c0 += kBlock) {
-      const int nb = std::min(kBlock, w - c0);
+    std::array<std::vector<int>, kColumnBlock> pixel;
+    std::array<std::vector<Vec3>, kColumnBlock> points;
+    for (int c0; (c0 = kColumnBlock * next_block.fetch_add(1)) < w;) {
+      const int nb = std::min(kColumnBlock, w - c0);
       for (int j = 0; j < nb; ++j) {
         pixel[static_cast<size_t>(j)].clear();
         points[static_cast<size_t>(j)].clear();
@@ -276,25 +279,25 @@ RangeEdgeResult detect_range_edges(const OrganizedCloud& cloud, const RangeEdgeC
   scan_config.depth = DepthAxis::kY;
   std::vector<std::uint8_t> col_flags(cloud.points_mm.size(), 0);
   LineScanner rows{cloud, config, scan_config, out.map.flags.data(), kRowJump, kRowCrease};
+  // The columns are scanned on a second thread; the rows' thread, when done, takes its share of
+  // the columns left (a column's flags are written by the one scan of that column).
   LineScanner cols{cloud, config, scan_config, col_flags.data(), kColJump, kColCrease};
-  const auto scan_columns = [&] {
-    const auto t0 = Clock::now();
-    cols.columns();
-    out.cols_us = micros_since(t0);
-  };
-  std::future<void> columns_done;
-  if (config.parallel) columns_done = std::async(std::launch::async, scan_columns);
+  LineScanner cols_after_rows{cloud, config, scan_config, col_flags.data(), kColJump, kColCrease};
+  std::atomic<int> next_block{0};
   const auto t0 = Clock::now();
+  std::future<void> columns_done;
+  if (config.parallel)
+    columns_done = std::async(std::launch::async, [&] { cols.columns(next_block); });
   rows.rows();
   out.rows_us = micros_since(t0);
-  if (config.parallel)
-    columns_done.get();
-  else
-    scan_columns();
+  cols_after_rows.columns(next_block);
+  if (config.parallel) columns_done.get();
+  out.cols_us = micros_since(t0) - (config.parallel ? 0.0 : out.rows_us);
   for (size_t i = 0; i < col_flags.size(); ++i) out.map.flags[i] |= col_flags[i];
-  out.lines_scanned = rows.lines_scanned + cols.lines_scanned;
-  out.segments = rows.segments + cols.segments;
-  out.rejected_points = rows.rejected_points + cols.rejected_points;
+  out.lines_scanned = rows.lines_scanned + cols.lines_scanned + cols_after_rows.lines_scanned;
+  out.segments = rows.segments + cols.segments + cols_after_rows.segments;
+  out.rejected_points =
+      rows.rejected_points + cols.rejected_points + cols_after_rows.rejected_points;
   for (std::uint8_t f : out.map.flags) {
     if (f & (kRowJump | kColJump))
       ++out.jump_pixels;

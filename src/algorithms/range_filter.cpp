@@ -6,6 +6,8 @@
 #include <utility>
 #include <vector>
 
+#include "depal/algorithms/split_rows.hpp"
+
 namespace depal::algo {
 
 namespace {
@@ -50,43 +52,58 @@ RangeFilterResult filter_range_image(OrganizedCloud&& cloud, const RangeFilterCo
     const Vec3* q = pts + static_cast<ptrdiff_t>(r) * w + c;
     return OrganizedCloud::valid(*q) ? q : nullptr;
   };
-  // Every test reads the unfiltered input; the removals are applied at the end.
-  std::vector<int> removed;
-  for (int r = 0; r < h; ++r) {
-    for (int c = 0; c < w; ++c) {
-      const Vec3& p = pts[static_cast<ptrdiff_t>(r) * w + c];
-      if (!OrganizedCloud::valid(p)) continue;
-      ++out.valid_in;
-      const Vec3 *left = get(r, c - 1), *right = get(r, c + 1), *up = get(r - 1, c),
-                 *down = get(r + 1, c);
-      const bool near_l = left && t.near(p, *left), near_r = right && t.near(p, *right),
-                 near_u = up && t.near(p, *up), near_d = down && t.near(p, *down);
-      const int valid = (left ? 1 : 0) + (right ? 1 : 0) + (up ? 1 : 0) + (down ? 1 : 0);
-      if (valid == 0) {
-        if (!config.remove_isolated) {
-          ++out.valid_out;
+  // Every test reads the unfiltered input; the removals are applied at the end, so the rows'
+  // two halves are filtered on two threads, each with its own counts and removals.
+  struct Band {
+    int valid_in = 0, valid_out = 0, mixed = 0, spikes = 0, isolated = 0;
+    std::vector<int> removed;
+  };
+  Band bands[2];
+  split_rows(h, config.parallel, [&](int r0, int r1, int band) {
+    Band& b = bands[band];
+    for (int r = r0; r < r1; ++r) {
+      for (int c = 0; c < w; ++c) {
+        const Vec3& p = pts[static_cast<ptrdiff_t>(r) * w + c];
+        if (!OrganizedCloud::valid(p)) continue;
+        ++b.valid_in;
+        const Vec3 *left = get(r, c - 1), *right = get(r, c + 1), *up = get(r - 1, c),
+                   *down = get(r + 1, c);
+        const bool near_l = left && t.near(p, *left), near_r = right && t.near(p, *right),
+                   near_u = up && t.near(p, *up), near_d = down && t.near(p, *down);
+        const int valid = (left ? 1 : 0) + (right ? 1 : 0) + (up ? 1 : 0) + (down ? 1 : 0);
+        if (valid == 0) {
+          if (!config.remove_isolated) {
+            ++b.valid_out;
+            continue;
+          }
+          ++b.isolated;
+        } else if ((left && right && !near_l && !near_r &&
+                    t.mixed(p, *left, *right, get(r, c - 2), get(r, c + 2))) ||
+                   (up && down && !near_u && !near_d &&
+                    t.mixed(p, *up, *down, get(r - 2, c), get(r + 2, c)))) {
+          ++b.mixed;
+        } else if (config.remove_spikes && !near_l && !near_r && !near_u && !near_d &&
+                   (!left || left->z() < p.z()) && (!right || right->z() < p.z()) &&
+                   (!up || up->z() < p.z()) && (!down || down->z() < p.z())) {
+          // Far from and above every valid 4-neighbour.
+          ++b.spikes;
+        } else {
+          ++b.valid_out;
           continue;
         }
-        ++out.isolated_removed;
-      } else if ((left && right && !near_l && !near_r &&
-                  t.mixed(p, *left, *right, get(r, c - 2), get(r, c + 2))) ||
-                 (up && down && !near_u && !near_d &&
-                  t.mixed(p, *up, *down, get(r - 2, c), get(r + 2, c)))) {
-        ++out.mixed_removed;
-      } else if (config.remove_spikes && !near_l && !near_r && !near_u && !near_d &&
-                 (!left || left->z() < p.z()) && (!right || right->z() < p.z()) &&
-                 (!up || up->z() < p.z()) && (!down || down->z() < p.z())) {
-        // Far from and above every valid 4-neighbour.
-        ++out.spikes_removed;
-      } else {
-        ++out.valid_out;
-        continue;
+        b.removed.push_back(r * w + c);
       }
-      removed.push_back(r * w + c);
     }
-  }
+  });
   const Vec3 nan = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
-  for (int i : removed) cloud.points_mm[static_cast<size_t>(i)] = nan;
+  for (const Band& b : bands) {
+    out.valid_in += b.valid_in;
+    out.valid_out += b.valid_out;
+    out.mixed_removed += b.mixed;
+    out.spikes_removed += b.spikes;
+    out.isolated_removed += b.isolated;
+    for (int i : b.removed) cloud.points_mm[static_cast<size_t>(i)] = nan;
+  }
   out.cloud = std::move(cloud);
   out.time_us =
       std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();

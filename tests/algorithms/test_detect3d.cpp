@@ -7,6 +7,7 @@
 #include "depal/sim/camera3d.hpp"
 #include "depal/sim/eval3d.hpp"
 #include "depal/sim/sweep.hpp"
+#include "support/sim_fixtures.hpp"
 
 namespace depal::algo {
 namespace {
@@ -149,6 +150,28 @@ TEST(Detect3d, DetectionIsInvariantToRigidMotionsOfTheCloud) {
     EXPECT_LT((got.boxes[i].box.centre() - T * ref.boxes[i].box.centre()).norm(), 0.5);
     EXPECT_LT((got.boxes[i].grasp_normal - T.linear() * ref.boxes[i].grasp_normal).norm(), 1e-4);
   }
+}
+
+TEST(Detect3d, RotationAndFilterOnTwoThreadsGiveTheSameFeatures) {
+  // A camera cloud whose up is not +z: the rotation is computed, not copied.
+  const sim::Scenario3d s =
+      sim::simulate_scenario(sim::SceneKind::jumbled, sim::SensorKind::camera, 5);
+  const Mat3 R = Quat(Eigen::AngleAxisd(0.4, Vec3(1.0, 0.2, 0.0).normalized())).toRotationMatrix();
+  OrganizedCloud tilted = s.cloud;
+  for (Vec3& p : tilted.points_mm)
+    if (OrganizedCloud::valid(p)) p = R * p;
+  Detect3dConfig config = sim::detection_config_for(s);
+  config.up_cloud = R * Vec3::UnitZ();
+  config.rays_cloud = config.rays_cloud.transformed(Iso3(R));
+  config.filter.parallel = true;
+  const Detect3dResult a = detect_features(tilted, config);
+  config.filter.parallel = false;
+  const Detect3dResult b = detect_features(tilted, config);
+  EXPECT_GT(a.mixed_removed, 0);
+  test::expect_identical_clouds(a.cloud_detect, b.cloud_detect);
+  EXPECT_EQ(a.edges.flags, b.edges.flags);
+  EXPECT_EQ(a.lines.size(), b.lines.size());
+  EXPECT_EQ(a.vertices.size(), b.vertices.size());
 }
 
 // What every stage produces on the benchmark scenes (bench/bench_detect.cpp: jumbled, seed 3):

@@ -3,7 +3,9 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "depal/algorithms/detect3d.hpp"
 #include "depal/algorithms/face_regions.hpp"
+#include "depal/sim/eval3d.hpp"
 
 namespace depal::algo {
 namespace {
@@ -90,6 +92,35 @@ TEST(FaceRegions, EdgePixelsBoundRegions) {
   EXPECT_NEAR(r.regions[0].size_mm.y(), 190.0, 1e-6);
   EXPECT_NEAR(r.regions[1].size_mm.x(), 290.0, 1e-6);
   EXPECT_NEAR(r.regions[1].size_mm.y(), 180.0, 1e-6);
+}
+
+TEST(FaceRegions, TwoThreadsGiveTheSameRegions) {
+  for (auto sensor : {sim::SensorKind::sweep, sim::SensorKind::camera}) {
+    const sim::Scenario3d s = sim::simulate_scenario(sim::SceneKind::jumbled, sensor, 5);
+    const Detect3dConfig detect = sim::detection_config_for(s);
+    const Detect3dResult f = detect_features(s.cloud, detect);
+    FaceRegionConfig config = detect.regions;
+    config.parallel = true;
+    const FaceRegionResult a = find_face_regions(f.cloud_detect, f.edges, config);
+    config.parallel = false;
+    const FaceRegionResult b = find_face_regions(f.cloud_detect, f.edges, config);
+    ASSERT_GE(a.regions.size(), 3u);
+    EXPECT_EQ(a.components, b.components);
+    ASSERT_EQ(a.regions.size(), b.regions.size());
+    for (size_t i = 0; i < a.regions.size(); ++i) {
+      const FaceRegion &x = a.regions[i], &y = b.regions[i];
+      EXPECT_EQ(x.pixels, y.pixels) << i;
+      EXPECT_EQ(x.plane.normal, y.plane.normal) << i;
+      EXPECT_EQ(x.plane.offset, y.plane.offset) << i;
+      EXPECT_EQ(x.plane.centroid, y.plane.centroid) << i;
+      EXPECT_EQ(x.plane.rms, y.plane.rms) << i;
+      EXPECT_EQ(x.centre, y.centre) << i;
+      EXPECT_EQ(x.u, y.u) << i;
+      EXPECT_EQ(x.v, y.v) << i;
+      EXPECT_EQ(x.size_mm, y.size_mm) << i;
+      EXPECT_EQ(x.seed_pixel, y.seed_pixel) << i;
+    }
+  }
 }
 
 TEST(FaceRegions, BadInput) {

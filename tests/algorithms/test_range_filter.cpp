@@ -3,6 +3,8 @@
 #include <stdexcept>
 
 #include "depal/algorithms/range_filter.hpp"
+#include "depal/sim/eval3d.hpp"
+#include "support/sim_fixtures.hpp"
 
 namespace depal::algo {
 namespace {
@@ -53,6 +55,24 @@ TEST(RangeFilter, RemovesIsolatedPixels) {
   const auto r = filter_range_image(c, RangeFilterConfig{});
   EXPECT_EQ(r.isolated_removed, 1);
   EXPECT_EQ(r.valid_out, 0);
+}
+
+TEST(RangeFilter, TwoThreadsGiveTheSameResult) {
+  for (auto sensor : {sim::SensorKind::sweep, sim::SensorKind::camera}) {
+    const sim::Scenario3d s = sim::simulate_scenario(sim::SceneKind::jumbled, sensor, 5);
+    RangeFilterConfig config = sim::detection_config_for(s).filter;
+    config.parallel = true;
+    const RangeFilterResult a = filter_range_image(s.cloud, config);
+    config.parallel = false;
+    const RangeFilterResult b = filter_range_image(s.cloud, config);
+    EXPECT_GT(a.mixed_removed + a.spikes_removed, 0);
+    test::expect_identical_clouds(a.cloud, b.cloud);
+    EXPECT_EQ(a.valid_in, b.valid_in);
+    EXPECT_EQ(a.valid_out, b.valid_out);
+    EXPECT_EQ(a.mixed_removed, b.mixed_removed);
+    EXPECT_EQ(a.spikes_removed, b.spikes_removed);
+    EXPECT_EQ(a.isolated_removed, b.isolated_removed);
+  }
 }
 
 TEST(RangeFilter, BadInput) {

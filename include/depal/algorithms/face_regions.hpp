@@ -23,6 +23,9 @@ struct FaceRegionConfig {
   /// dropped before the plane is fitted again and the rectangle measured (mixed pixels).
   double outlier_rms = 3.0;
   double outlier_floor_mm = 10.0;
+  /// Two threads: the neighbour links over the two halves of the rows, then the regions'
+  /// measurements (the result is the same).
+  bool parallel = true;
 };
 
 /// One planar region, detection frame (z up), mm.

@@ -63,7 +63,8 @@ struct RangeEdgeConfig {
   /// The sensor's rays (cloud frame): a profile's depth axis points from the ray origin of its
   /// centroid toward the centroid.
   SensorRays rays;
-  /// Scan the columns on a second thread while the rows are scanned (the result is the same).
+  /// Scan the columns on a second thread while the rows are scanned, the rows' thread taking
+  /// its share of the columns left when done (the result is the same).
   bool parallel = true;
 };
 
@@ -75,7 +76,9 @@ struct RangeEdgeResult {
   int crease_pixels = 0;    ///< pixels with a crease flag and no jump flag
   int rejected_points = 0;  ///< points the segmentation dropped as mixed pixels / outliers
   double rows_us = 0.0;     ///< wall time of the row pass
-  double cols_us = 0.0;     ///< wall time of the column pass (concurrent with the rows if parallel)
+  /// Wall time of the column pass: from the stage's start until the last column is scanned when
+  /// parallel (beside the rows), after the rows otherwise.
+  double cols_us = 0.0;
 };
 
 /// `cloud` must be expressed with z pointing up (away from the pallet / table), mm.

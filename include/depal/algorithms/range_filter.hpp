@@ -22,6 +22,8 @@ struct RangeFilterConfig {
   double between_slack = 1.15;
   bool remove_spikes = true;    ///< remove pixels far from and above every valid 4-neighbour
   bool remove_isolated = true;  ///< remove pixels without a valid 4-neighbour
+  /// Filter the lower half of the rows on a second thread (the result is the same).
+  bool parallel = true;
 };
 
 struct RangeFilterResult {
