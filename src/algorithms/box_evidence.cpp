@@ -51,6 +51,52 @@ std::optional<Vec3> crossing_of_face_plane(const Vec3& origin, const Vec3& p,
   return Vec3(origin + d * ((face.centre - origin).dot(face.normal) / dn));
 }
 
+// Where a pixel's ray crosses the face plane near a side, and what it met there.
+enum class Crossing { kFace, kOccluder, kBehind };
+
+// Length of a side (along it) without its ends (config.corner_margin_mm each).
+double side_length(const FaceFrame& face, int side, const HiddenSideConfig& config) {
+  return 2.0 * ((side < 2 ? face.half.y() : face.half.x()) - config.corner_margin_mm);
+}
+
+// Calls f(o, a, class, depth behind the plane) for every valid pixel of the evidence window (grown
+// by window_px) whose ray crosses the face plane between inside_mm inside side `side` and reach_mm
+// outside it (offset o, > 0 outside), within the side's length (a from 0 to side_length), and which
+// lies on the plane (face), in front of it (occluder) or behind it; pixels in between are left out.
+template <class F>
+void each_side_crossing(const OrganizedCloud& cloud, const FaceFrame& face,
+                        const BoxEvidence& evidence, int side, const SensorRays& rays,
+                        const HiddenSideConfig& config, double inside_mm, double reach_mm, F&& f) {
+  const bool across_u = side < 2;
+  const double sign = (side & 1) ? 1.0 : -1.0;
+  const Vec3& across = across_u ? face.u : face.v;
+  const Vec3& along = across_u ? face.v : face.u;
+  const double half = across_u ? face.half.x() : face.half.y();
+  const double along_len = side_length(face, side, config);
+  const int r0 = std::max(0, evidence.row_min - config.window_px);
+  const int r1 = std::min(cloud.height - 1, evidence.row_max + config.window_px);
+  const int c0 = std::max(0, evidence.col_min - config.window_px);
+  const int c1 = std::min(cloud.width - 1, evidence.col_max + config.window_px);
+  for (int r = r0; r <= r1; ++r)
+    for (int col = c0; col <= c1; ++col) {
+      const Vec3& p = cloud.at(r, col);
+      if (!OrganizedCloud::valid(p)) continue;
+      const auto at = crossing_of_face_plane(rays.origin_for(p), p, face);
+      if (!at) continue;
+      const Vec3 d = *at - face.centre;
+      const double o = sign * d.dot(across) - half;
+      const double a = d.dot(along) + 0.5 * along_len;
+      if (o < -inside_mm || o > reach_mm || a < 0.0 || a >= along_len) continue;
+      const double depth = -(p - face.centre).dot(face.normal);  // > 0 behind the plane
+      if (std::abs(depth) <= config.face_tolerance_mm)
+        f(o, a, Crossing::kFace, depth);
+      else if (depth <= -config.occluder_mm)
+        f(o, a, Crossing::kOccluder, depth);
+      else if (depth >= config.behind_mm)
+        f(o, a, Crossing::kBehind, depth);
+    }
+}
+
 }  // namespace
 
 double BoxEvidence::min_side_support() const {
@@ -367,6 +413,109 @@ std::array<std::vector<Vec2>, 4> side_profiles(const OrganizedCloud& cloud, cons
         out[v < 0.0 ? 2 : 3].emplace_back(ov, depth);
     }
   return out;
+}
+
+HiddenSide hidden_side(const OrganizedCloud& cloud, const FaceFrame& face,
+                       const BoxEvidence& evidence, int side, const SensorRays& rays,
+                       const HiddenSideConfig& config) {
+  HiddenSide out;
+  const double along_len = side_length(face, side, config);
+  if (evidence.row_max < evidence.row_min || along_len <= 0.0) return out;
+  out.bins = std::max(1, static_cast<int>(std::ceil(along_len / config.bin_mm)));
+  // Per bin: (offset outside the side, class) of every crossing.
+  std::vector<std::vector<std::pair<double, Crossing>>> bins(static_cast<size_t>(out.bins));
+  std::vector<double> past;  // offsets of clear looks past the plane beyond the side
+  each_side_crossing(
+      cloud, face, evidence, side, rays, config, config.inside_mm, config.reach_mm,
+      [&](double o, double a, Crossing cls, double depth) {
+        ++(cls == Crossing::kFace       ? out.face_samples
+           : cls == Crossing::kOccluder ? out.occluder_samples
+                                        : out.behind_samples);
+        if (cls == Crossing::kBehind && o > config.outward_mm && depth >= config.open_depth_mm)
+          past.push_back(o);
+        bins[std::min(static_cast<size_t>(a / config.bin_mm), bins.size() - 1)].emplace_back(o,
+                                                                                             cls);
+      });
+  // A mixed or noisy pixel may land behind the plane anywhere: the face ends before the
+  // open_samples-th look past it.
+  if (static_cast<int>(past.size()) >= config.open_samples) {
+    std::nth_element(past.begin(), past.begin() + (config.open_samples - 1), past.end());
+    out.open_until_mm = past[static_cast<size_t>(config.open_samples - 1)];
+  }
+  const double limit = config.outward_mm + config.gap_mm;
+  for (auto& bin : bins) {
+    std::sort(bin.begin(), bin.end());
+    // The face's end in this bin: its farthest sample up to the side's pose uncertainty.
+    double face_end = -config.inside_mm;
+    bool seen = false;
+    for (const auto& [o, cls] : bin)
+      if (cls == Crossing::kFace && o <= config.outward_mm) face_end = o, seen = true;
+    // What follows it up to the side and gap_mm beyond.
+    bool occluded = true, continues = false;
+    double last = face_end;
+    std::optional<Crossing> first;
+    for (const auto& [o, cls] : bin) {
+      if (o <= face_end || o > limit) continue;
+      if (!first) first = cls;
+      if (cls == Crossing::kFace) continues = true;
+      if (cls == Crossing::kBehind && o <= config.outward_mm) occluded = false;
+      if (cls == Crossing::kOccluder) {
+        if ((seen || last > face_end) && o - last > config.gap_mm) occluded = false;
+        last = o;
+      }
+    }
+    if (first == Crossing::kBehind) {
+      // A look past the plane right after the face: the face ends there.
+      if (!seen) continue;
+      if (face_end >= -config.band_mm)
+        ++out.edge_bins, out.face_end_mm = std::max(out.face_end_mm, face_end);
+      else
+        ++out.short_bins;
+      continue;
+    }
+    if (first != Crossing::kOccluder || continues || !occluded || last < -config.band_mm) continue;
+    if (!seen && bin.front().first > -config.inside_mm + config.gap_mm) continue;
+    ++out.hidden_bins;
+    out.face_end_mm = std::max(out.face_end_mm, face_end);
+  }
+  out.hidden = out.short_bins == 0 && out.hidden_bins > 0 &&
+               out.hidden_bins + out.edge_bins >= config.min_fraction * out.bins;
+  return out;
+}
+
+std::optional<double> side_offset(const OrganizedCloud& cloud, const FaceFrame& face,
+                                  const BoxEvidence& evidence, int side, const SensorRays& rays,
+                                  const HiddenSideConfig& config, double range_mm,
+                                  int min_samples) {
+  if (evidence.row_max < evidence.row_min || side_length(face, side, config) <= 0.0)
+    return std::nullopt;
+  // (offset, +1 face sample / -1 look past the plane); occluders say nothing about the edge.
+  std::vector<std::pair<double, int>> samples;
+  int faces = 0;
+  each_side_crossing(cloud, face, evidence, side, rays, config, range_mm, range_mm,
+                     [&](double o, double, Crossing cls, double) {
+                       if (cls == Crossing::kOccluder) return;
+                       samples.emplace_back(o, cls == Crossing::kFace ? 1 : -1);
+                       faces += cls == Crossing::kFace;
+                     });
+  if (faces < min_samples || static_cast<int>(samples.size()) - faces < min_samples)
+    return std::nullopt;
+  std::sort(samples.begin(), samples.end());
+  // Violations of an edge at s: face samples beyond s, looks past the plane before it. Below
+  // every sample all face samples violate; each sample passed changes the count by one.
+  int violations = faces, best = faces;
+  double best_lo = -range_mm, best_hi = samples.front().first;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    violations -= samples[i].second;
+    const double hi = i + 1 < samples.size() ? samples[i + 1].first : range_mm;
+    if (violations < best) {
+      best = violations;
+      best_lo = samples[i].first, best_hi = hi;
+    } else if (violations == best) {
+      best_hi = hi;
+    }
+  }
+  return 0.5 * (best_lo + best_hi);
 }
 
 SeamEvidence seam_evidence(const OrganizedCloud& cloud, const FaceFrame& face,

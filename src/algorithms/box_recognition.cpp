@@ -327,15 +327,19 @@ class Recogniser {
     note(rec, box, ev);
     // A face region has no vertex behind it: its sides must be backed more fully.
     const double min_side = vi >= 0 ? config_.min_side_support : config_.region_min_side_support;
-    if (const auto why = check(ev, box, false, min_side)) return refuse(rec, *why);
+    int hidden = 0;  // bit s: side s is hidden by an occluder
+    if (const auto why = check(ev, box, false, min_side, hidden)) return refuse(rec, *why);
     const OrientedBox first = box;
     for (int it = 0; it < config_.refine_iterations; ++it) {
       box = refine_box_pose(box, ev, config_.side_bias_mm);
+      // Across a hidden side, the box is placed from the opposite side's edge.
+      for (int sd = 0; sd < 4; ++sd)
+        if (hidden & (1 << sd)) box = placed_from_side(box, ev, sd ^ 1);
       ev = measure_box(cloud_, box, seed_pixel, rays_, config_.evidence, ws_, lengths_,
                        limits(true));
       rec.stage = it + 1;
       note(rec, box, ev);
-      if (const auto why = check(ev, box, true, min_side)) return refuse(rec, *why);
+      if (const auto why = check(ev, box, true, min_side, hidden)) return refuse(rec, *why);
     }
     if ((box.centre() - first.centre()).norm() > config_.max_refine_shift_mm ||
         rotation_angle_between(box.T_world_box.linear(), first.T_world_box.linear()) >
@@ -343,11 +347,14 @@ class Recogniser {
       return refuse(rec, Rejection::kRefinement);
     const bool tiled = ambiguous_tiling(box, ev);
     if (tiled && config_.refuse_ambiguous_tiling) return refuse(rec, Rejection::kAmbiguousTiling);
-    if (ambiguous_size(box, ev)) return refuse(rec, Rejection::kAmbiguousSize);
+    // With a hidden side, the extent across it is what the data leave open, not measured.
+    if (hidden ? hidden_extent_ambiguous(box, ev, hidden) : ambiguous_size(box, ev))
+      return refuse(rec, hidden ? Rejection::kHiddenExtent : Rejection::kAmbiguousSize);
     for (const DetectedBox& d : out_.boxes)
       if (overlaps(d.box, box, config_.overlap_margin_mm)) return refuse(rec, Rejection::kOverlap);
     accept(vi, l, model, kind, box, ev);
     out_.boxes.back().may_be_touching_boxes = tiled;
+    out_.boxes.back().hidden_sides = hidden;
     return true;
   }
 
@@ -457,9 +464,7 @@ class Recogniser {
     const FaceFrame ff = face_frame(box, ev.grasp_face);
     const Vec2 own = 2.0 * ff.half;
     const double tol = config_.tiling_tolerance_mm;
-    const auto profiles =
-        side_profiles(cloud_, ff, ev, tol, tol, config_.support_window_px, &rays_);
-    const auto edges = face_edges(profiles, config_.edge_bin_mm, config_.evidence.side_step_mm);
+    const auto edges = measured_edges(ff, ev);
     for (const ModelEntry& m : db_.models) {
       const Vec3& s = m.model.size_mm;
       for (int i = 0; i < 3; ++i)
@@ -468,30 +473,120 @@ class Recogniser {
           const Vec2 other(s[i], s[j]);
           const Vec2 diff = (other - own).cwiseAbs();
           if (diff.maxCoeff() > tol || diff.maxCoeff() < 2.0) continue;
-          for (int k = 0; k < 2; ++k) {
-            if (diff[k] < 2.0) continue;
-            const auto& lo = edges[static_cast<size_t>(2 * k)];
-            const auto& hi = edges[static_cast<size_t>(2 * k + 1)];
-            // Unmeasured, or "ending" well inside sides that the side test found backed by
-            // drops: the profiles do not measure this face.
-            if (!lo || !hi || std::min(*lo, *hi) < -config_.max_edge_inside_mm) return true;
-            const double extent = own[k] + *hi + *lo;
-            if (std::abs(extent - own[k]) + config_.size_margin_mm > std::abs(extent - other[k]))
-              return true;
-          }
+          for (int k = 0; k < 2; ++k)
+            if (diff[k] >= 2.0 && !extent_tells(edges, k, own[k], other[k])) return true;
         }
     }
     return false;
   }
 
+  // Where the face's real edges are across its sides (face_edges of the profiles along the rays).
+  std::array<std::optional<double>, 4> measured_edges(const FaceFrame& ff,
+                                                      const BoxEvidence& ev) const {
+    const double tol = config_.tiling_tolerance_mm;
+    const auto profiles =
+        side_profiles(cloud_, ff, ev, tol, tol, config_.support_window_px, &rays_);
+    return face_edges(profiles, config_.edge_bin_mm, config_.evidence.side_step_mm);
+  }
+
+  // Whether the extent measured between the face's edges across axis k (0 = u) is size_margin_mm
+  // nearer `own` than `other`. Unmeasured, or "ending" well inside sides that the side test found
+  // backed by drops: the profiles do not measure this face.
+  bool extent_tells(const std::array<std::optional<double>, 4>& edges, int k, double own,
+                    double other) const {
+    const auto& lo = edges[static_cast<size_t>(2 * k)];
+    const auto& hi = edges[static_cast<size_t>(2 * k + 1)];
+    if (!lo || !hi || std::min(*lo, *hi) < -config_.max_edge_inside_mm) return false;
+    const double extent = own + *hi + *lo;
+    return std::abs(extent - own) + config_.size_margin_mm <= std::abs(extent - other);
+  }
+
+  // The box moved across side `side` so that the side lies at the face's edge there
+  // (side_offset); unchanged when the edge is not located.
+  OrientedBox placed_from_side(const OrientedBox& box, const BoxEvidence& ev, int side) const {
+    const FaceFrame ff = face_frame(box, ev.grasp_face);
+    const auto at = side_offset(cloud_, ff, ev, side, rays_, config_.hidden,
+                                config_.hidden_edge_range_mm, config_.hidden_edge_samples);
+    if (!at) return box;
+    OrientedBox out = box;
+    out.T_world_box.translation() += *at * ((side & 1) ? 1.0 : -1.0) * (side < 2 ? ff.u : ff.v);
+    return out;
+  }
+
+  // True when another model face fits a face whose sides `hidden` (bits) an occluder hides:
+  // across an axis with a hidden side, an extent that the data leave open (from the face's
+  // farthest sample to the nearest look past the plane beyond the side); across the other axis
+  // the face's extent within the tiling tolerance, unless the measured extent tells them apart.
+  bool hidden_extent_ambiguous(const OrientedBox& box, const BoxEvidence& ev, int hidden) const {
+    const FaceFrame ff = face_frame(box, ev.grasp_face);
+    const Vec2 own = 2.0 * ff.half;
+    const double slack = config_.hidden_extent_slack_mm;
+    std::array<double, 2> lo{}, hi{};
+    std::array<bool, 2> open{};
+    for (int k = 0; k < 2; ++k) {
+      const int sd = (hidden >> (2 * k)) & 1 ? 2 * k : (hidden >> (2 * k + 1)) & 1 ? 2 * k + 1 : -1;
+      if (sd < 0) continue;
+      const HiddenSide hs = hidden_side(cloud_, ff, ev, sd, rays_, config_.hidden);
+      if (!hs.hidden) return true;
+      open[static_cast<size_t>(k)] = true;
+      lo[static_cast<size_t>(k)] = own[k] + hs.face_end_mm - slack;
+      hi[static_cast<size_t>(k)] = hs.open_until_mm ? own[k] + *hs.open_until_mm + slack : 1e300;
+    }
+    std::optional<std::array<std::optional<double>, 4>> edges;
+    auto fits = [&](const Vec2& other, int k) {
+      const auto kk = static_cast<size_t>(k);
+      if (open[kk]) return other[k] >= lo[kk] && other[k] <= hi[kk];
+      const double diff = std::abs(other[k] - own[k]);
+      if (diff > config_.tiling_tolerance_mm) return false;
+      if (diff < 2.0) return true;
+      if (!edges) edges = measured_edges(ff, ev);
+      return !extent_tells(*edges, k, own[k], other[k]);
+    };
+    for (const ModelEntry& m : db_.models) {
+      const Vec3& s = m.model.size_mm;
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) {
+          const Vec2 other(s[i], s[j]);
+          if (i == j || (other - own).cwiseAbs().maxCoeff() < 2.0) continue;
+          if (fits(other, 0) && fits(other, 1)) return true;
+        }
+    }
+    return false;
+  }
+
+  // The image tests of one measurement. `hidden` becomes the sides (bits) that an occluder hides
+  // where no drop backs them (RecognitionConfig::hidden_sides; at most one per axis: the other
+  // places the box), else 0. `refined`: the pose is refined (else the hidden sides are searched
+  // with the hypothesis slack).
   std::optional<Rejection> check(const BoxEvidence& ev, const OrientedBox& box, bool refined,
-                                 double min_side_support) const {
+                                 double min_side_support, int& hidden) const {
+    hidden = 0;
     const EvidenceLimits& lim = limits_[refined ? 1 : 0];
     if (!ev.seeded) return Rejection::kNoSeed;
     if (lim.contradicted(ev)) return Rejection::kContradiction;
     if (lim.uncovered(ev)) return Rejection::kCoverage;
-    if (lim.not_planar(ev, face_frame(box, ev.grasp_face).normal)) return Rejection::kPlaneFit;
-    if (ev.min_side_support() < min_side_support) return Rejection::kSideSupport;
+    const FaceFrame ff = face_frame(box, ev.grasp_face);
+    if (lim.not_planar(ev, ff.normal)) return Rejection::kPlaneFit;
+    if (ev.min_side_support() < min_side_support) {
+      if (!config_.hidden_sides) return Rejection::kSideSupport;
+      HiddenSideConfig hc = config_.hidden;
+      if (!refined) {
+        hc.outward_mm += config_.hypothesis_slack_mm;
+        hc.band_mm += config_.hypothesis_slack_mm;
+      }
+      for (int sd = 0; sd < 4; ++sd)
+        if (ev.side_support[static_cast<size_t>(sd)] < min_side_support) hidden |= 1 << sd;
+      for (int sd = 0; sd < 4; ++sd) {
+        if (!(hidden & (1 << sd))) continue;
+        const HiddenSide hs = hidden_side(cloud_, ff, ev, sd, rays_, hc);
+        const double extent = 2.0 * (sd < 2 ? ff.half.x() : ff.half.y());
+        if ((hidden & (1 << (sd ^ 1))) || !hs.hidden ||
+            hs.face_end_mm < -(1.0 - config_.hidden_min_seen) * extent) {
+          hidden = 0;
+          return Rejection::kSideSupport;
+        }
+      }
+    }
     return std::nullopt;
   }
 
@@ -621,6 +716,8 @@ const char* to_string(Rejection r) {
       return "may_be_touching_boxes";
     case Rejection::kAmbiguousSize:
       return "may_be_another_model";
+    case Rejection::kHiddenExtent:
+      return "hidden_side_ambiguous";
     case Rejection::kCount:
       break;
   }

@@ -61,6 +61,9 @@ Detect3dConfig Detect3dConfig::camera() {
   c.face_regions = true;
   // The final refinement's tolerances are the sweep's; not tuned for camera noise yet.
   c.refine = false;
+  // Sides hidden by an occluder: measured on the sweep only (on the camera the rule found more
+  // boxes, 0 false, but their grasp positions were not checked against the 5 mm bar).
+  c.recognition.hidden_sides = false;
   // Between a face and the surface below it lies the box's own side face, seen obliquely or
   // (grazing) not at all.
   c.recognition.evidence.side_descent_px = 40;

@@ -331,6 +331,42 @@ TEST(BoxEvidence, FaceEdgesAlongTheRaysAreWhereTheFaceEnds) {
   }
 }
 
+TEST(BoxEvidence, ASideHiddenByAnOccluderIsSeenUpToItAndOpenUnderIt) {
+  // Over x = 30..90 mm something stands 100 mm above the face (z = 150): the face (to x = 50)
+  // is seen up to x = 30, the floor again from x = 90 on. Rays along -z.
+  OrganizedCloud c = face_on_floor();
+  for (Vec3& p : c.points_mm)
+    if (p.x() > 30.0 && p.x() <= 90.0 && std::abs(p.y()) <= 40.0) p.z() = 150.0;
+  const FaceFrame f = face(50, 30, Vec3(0, 0, 50));
+  const SensorRays rays = SensorRays::parallel(-Vec3::UnitZ());
+  const HiddenSideConfig config;
+  const HiddenSide plus_x = hidden_side(c, f, region_of_face(), 1, rays, config);
+  EXPECT_TRUE(plus_x.hidden);
+  EXPECT_EQ(plus_x.hidden_bins, plus_x.bins);
+  EXPECT_NEAR(plus_x.face_end_mm, -20.0, 2.0);  // the last face pixel, x = 29.5..30
+  ASSERT_TRUE(plus_x.open_until_mm.has_value());
+  EXPECT_NEAR(*plus_x.open_until_mm, 40.0, 2.0);  // the floor from x = 90 on
+  // The opposite side ends at a drop: an edge, not hidden.
+  const HiddenSide minus_x = hidden_side(c, f, region_of_face(), 0, rays, config);
+  EXPECT_FALSE(minus_x.hidden);
+  EXPECT_EQ(minus_x.edge_bins, minus_x.bins);
+  // The face ending at the floor before the occluder (x = 20..30) is shorter than the box:
+  // not hidden.
+  for (Vec3& p : c.points_mm)
+    if (p.x() > 20.0 && p.x() <= 30.0 && std::abs(p.y()) <= 30.0) p.z() = -130.0;
+  const HiddenSide short_face = hidden_side(c, f, region_of_face(), 1, rays, config);
+  EXPECT_FALSE(short_face.hidden);
+  EXPECT_EQ(short_face.short_bins, short_face.bins);
+  // The opposite side's edge, placed exactly: where the face ends (x = -50, pixels 2 mm apart).
+  const auto at = side_offset(c, f, region_of_face(), 0, rays, config, 25.0, 5);
+  ASSERT_TRUE(at.has_value());
+  EXPECT_NEAR(*at, 0.0, 1.0);
+  const FaceFrame moved = face(50, 30, Vec3(6, 0, 50));  // the box 6 mm off toward +x
+  const auto back = side_offset(c, moved, region_of_face(), 0, rays, config, 25.0, 5);
+  ASSERT_TRUE(back.has_value());
+  EXPECT_NEAR(*back, 6.0, 1.0);
+}
+
 TEST(BoxEvidence, ASeamShowsWhereTheScanLinesDipAndNotWhereTheyRunOn) {
   // The face of face_on_floor (rows along x, 2 mm apart) and the line x = 0 across it: every row
   // within the face (|y| <= 30, 15 mm end margins) crosses it cleanly.

@@ -392,6 +392,69 @@ TEST(Detect3d, TwoTouchingTraysOnACartonAreNeverOneCarton) {
     }
 }
 
+// A tray lying on the pallet with its near side (toward the sweep path, 250 mm off the pallet's
+// axis) in the occlusion shadow of a carton on its side 5 mm away (300 mm tall, longer than the
+// tray along that side): the top face is seen up to the shadow, about 40 mm short of that side.
+// `long_across`: the tray's long axis runs across the sweep path (the hidden side is a short side).
+struct ShadowScene {
+  sim::Scene scene;
+  OrganizedCloud cloud;
+  Detect3dConfig config;
+};
+ShadowScene tray_in_a_shadow(bool long_across) {
+  ShadowScene out;
+  out.scene.pallet.size_mm = Vec2(1500, 700);
+  const double half_y = long_across ? 150.0 : 100.0;
+  sim::SceneBox lying = box_at(1, Vec3(40, -45 - half_y, 60), long_across ? 97.0 : 7.0);
+  sim::SceneBox standing;  // a carton on its side: 400 x 180 footprint, 300 tall
+  standing.model = "carton";
+  standing.box.size_mm = models()[0].size_mm;
+  standing.box.T_world_box =
+      make_pose(Vec3(40, 50, 150), Quat(Eigen::AngleAxisd(deg2rad(90), Vec3::UnitX())));
+  out.scene.boxes = {lying, standing};
+  sim::SweepConfig sc;
+  sc.lms.seed = 11;
+  sc.start_world.y() = 250.0;
+  out.cloud = sim::SweepSensor(sc).scan(out.scene).cloud;
+  out.config = Detect3dConfig::sweep();
+  out.config.rays_cloud = SensorRays::swept(sc.start_world, sc.direction_world);
+  return out;
+}
+
+TEST(Detect3d, ATraySideInATallerNeighboursShadowIsPlacedByTheModelSize) {
+  // The far short side and both long sides are backed by drops; the extent across the hidden
+  // side can only be the tray's (the carton faces of that width are 20 mm narrower, which the
+  // long sides' measured edges rule out). Without the rule the side refuses the tray.
+  const ShadowScene s = tray_in_a_shadow(true);
+  const auto db = build_model_database(models());
+  const auto r = detect_boxes(s.cloud, db, s.config);
+  const DetectedBox* d = find(r, db, s.scene.boxes[0]);
+  ASSERT_NE(d, nullptr);
+  EXPECT_NE(d->hidden_sides, 0);
+  const Vec3 top = s.scene.boxes[0].box.T_world_box.translation() + Vec3(0, 0, 60);
+  EXPECT_LT((d->grasp_position - top).norm(), 5.0);
+  EXPECT_LT(rad2deg(std::acos(std::min(1.0, d->grasp_normal.dot(Vec3::UnitZ())))), 1.0);
+  EXPECT_LT(yaw_error_deg(d->box, s.scene.boxes[0].box), 1.0);
+  for (const DetectedBox& b : r.boxes)
+    EXPECT_TRUE(find(r, db, s.scene.boxes[0]) == &b || find(r, db, s.scene.boxes[1]) == &b);
+  Detect3dConfig without = s.config;
+  without.recognition.hidden_sides = false;
+  const auto r0 = detect_boxes(s.cloud, db, without);
+  EXPECT_EQ(find(r0, db, s.scene.boxes[0]), nullptr);
+}
+
+TEST(Detect3d, AHiddenSideThatAnotherModelsFaceCouldEndUnderIsRefused) {
+  // The tray's short axis (200) across the shadow: a carton standing on its end (top 300 x 180)
+  // would show the same, its hidden side 20 mm nearer, still in the shadow. Refused, with the
+  // reason; nothing else is reported there.
+  const ShadowScene s = tray_in_a_shadow(false);
+  const auto db = build_model_database(models());
+  const auto r = detect_boxes(s.cloud, db, s.config);
+  EXPECT_EQ(find(r, db, s.scene.boxes[0]), nullptr);
+  EXPECT_GT(r.recognition.rejections[static_cast<size_t>(Rejection::kHiddenExtent)], 0);
+  for (const DetectedBox& b : r.boxes) EXPECT_EQ(find(r, db, s.scene.boxes[1]), &b);
+}
+
 TEST(Detect3d, AnEmptyPalletGivesNoBox) {
   sim::Scene s;
   s.pallet.size_mm = Vec2(1500, 700);

@@ -163,6 +163,62 @@ SeamEvidence seam_evidence(const OrganizedCloud& cloud, const FaceFrame& face,
                            const BoxEvidence& evidence, int axis, double offset_mm,
                            const SeamConfig& config);
 
+/// What the image shows across a side of a face that no drop backs: whether the face is seen up
+/// to where something nearer the sensor hides it (the occlusion shadow of a taller neighbour, an
+/// overhang, a box standing on it) and how far the face could reach under that occluder. Every
+/// valid pixel of the window is placed where its ray crosses the face plane; within the side's
+/// extent (bins of bin_mm along it) it is a face sample (on the plane), an occluder (in front of
+/// it: the plane there is hidden) or a look past the plane (behind it: nothing of the face is
+/// where its ray crossed). A bin is hidden when occluders follow its last face sample without a
+/// gap and without a look past the plane up to the side and gap_mm beyond, with no face sample
+/// there; a bin where a look past the plane follows the face within band_mm of the side is an
+/// edge; a bin whose face ends earlier with a look past the plane ends short (the face is
+/// shorter than the hypothesis).
+struct HiddenSideConfig {
+  double face_tolerance_mm = 15.0;  ///< |distance to the plane| of a face sample
+  double occluder_mm = 20.0;        ///< an occluder lies at least this far in front of the plane
+  double behind_mm = 20.0;          ///< a look past the plane lands at least this far behind it
+  double inside_mm = 200.0;         ///< samples from this far inside the side ...
+  double reach_mm = 150.0;          ///< ... to this far outside it
+  double band_mm = 15.0;            ///< an edge within this inside the side backs it
+  double outward_mm = 6.0;          ///< the side's pose uncertainty outward
+  double gap_mm = 25.0;             ///< largest gap between successive crossings of the occluder
+  double bin_mm = 20.0;             ///< bins along the side
+  double corner_margin_mm = 10.0;   ///< the side's ends left out (the adjacent sides' pixels)
+  int window_px = 30;               ///< the evidence region's image window grown by this
+  double min_fraction = 0.8;        ///< hidden + edge bins of all bins for a hidden side
+  /// What bounds the face beyond the side: the open_samples-th nearest look past the plane at
+  /// least open_depth_mm behind it (one mixed or noisy pixel must not fix the extent).
+  double open_depth_mm = 40.0;
+  int open_samples = 3;
+};
+struct HiddenSide {
+  int bins = 0, hidden_bins = 0, edge_bins = 0, short_bins = 0;
+  int face_samples = 0, occluder_samples = 0, behind_samples = 0;
+  /// Farthest face sample of a hidden or edge bin, mm outside the side (<= outward_mm): the face
+  /// reaches at least this far.
+  double face_end_mm = -1e300;
+  /// The open_samples-th nearest clear look past the plane beyond the side (offset > outward_mm,
+  /// within reach_mm): the face ends before it. nullopt: none within reach (it may reach farther).
+  std::optional<double> open_until_mm;
+  /// Hidden by an occluder: no short bin, some hidden bins, hidden + edge >= min_fraction.
+  bool hidden = false;
+};
+/// `side` as BoxEvidence::side_support (0..3 = -a, +a, -b, +b of the face); `rays` the sensor's.
+HiddenSide hidden_side(const OrganizedCloud& cloud, const FaceFrame& face,
+                       const BoxEvidence& evidence, int side, const SensorRays& rays,
+                       const HiddenSideConfig& config);
+
+/// Where the face really ends across side `side` (mm outside the side as placed; 0 = there): the
+/// edge position that the fewest ray crossings within range_mm of the side contradict (face
+/// samples beyond it, looks past the plane before it), the middle of the positions where that
+/// count is least. The crossings are exact whatever the range noise (on the plane, a point is
+/// where its ray meets it). nullopt with fewer than min_samples face samples or looks past the
+/// plane.
+std::optional<double> side_offset(const OrganizedCloud& cloud, const FaceFrame& face,
+                                  const BoxEvidence& evidence, int side, const SensorRays& rays,
+                                  const HiddenSideConfig& config, double range_mm, int min_samples);
+
 /// Per pixel of `cloud`: the length of its ray (from rays.origin_for(p) to p, mm; 0 for invalid
 /// pixels), which measure_box needs of every pixel it classifies: computed once per cloud for all
 /// its hypotheses.

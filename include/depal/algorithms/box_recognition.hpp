@@ -42,6 +42,8 @@ enum class Rejection {
                         ///< around it does not show that it is one box (one box height below)
   kAmbiguousSize,       ///< another model's face of nearly the same size fits the measured
                         ///< extent of the face as well
+  kHiddenExtent,        ///< a side is hidden by an occluder, and another model's face fits the
+                        ///< extent that the data leave open under it as well
   kCount
 };
 const char* to_string(Rejection r);
@@ -121,6 +123,25 @@ struct RecognitionConfig {
   /// A located edge farther than this inside its side contradicts the side test: the extent is
   /// not measured (the face is refused when another model's face is that near in size).
   double max_edge_inside_mm = 20.0;
+  /// A side of the grasp face that no drop backs but that an occluder hides (hidden_side: the
+  /// face seen up to where something nearer the sensor hides it) does not refuse the box when
+  /// the opposite side is backed; the box is then placed across it from the opposite side's edge
+  /// and the model size. The box is refused (kHiddenExtent) when another model face fits too:
+  /// across an axis with a hidden side an extent between the face's farthest sample and the
+  /// nearest look past the plane beyond the side (each widened by hidden_extent_slack_mm), across
+  /// the other axis the face's extent (within tiling_tolerance_mm, unless the measured extent is
+  /// size_margin_mm nearer the face's own).
+  bool hidden_sides = true;
+  HiddenSideConfig hidden;
+  double hidden_extent_slack_mm = 10.0;
+  /// ... and when the face is seen over at least this fraction of its extent across the hidden
+  /// side (the in-plane rotation comes from the other sides; seen over ~70 % beside a taller
+  /// neighbour that also hides parts of them, a neat layer's tray turned up to 1.9 deg wrong).
+  double hidden_min_seen = 0.8;
+  /// Such a box is placed across the hidden side from the opposite side's edge (side_offset of
+  /// the crossings within this of it, at least this many face samples and looks past the plane).
+  double hidden_edge_range_mm = 25.0;
+  int hidden_edge_samples = 5;
 };
 
 /// A verified box, in the frame of the cloud given to recognise_boxes (z up), mm.
@@ -146,6 +167,10 @@ struct DetectedBox {
   /// false): touching boxes of the models could make this face, and the image does not show that
   /// it is one box. Never set with the default config.
   bool may_be_touching_boxes = false;
+  /// Sides of the grasp face (bit s for side s = -a, +a, -b, +b, as BoxEvidence::side_support)
+  /// that an occluder hides (RecognitionConfig::hidden_sides): placed from the opposite side by
+  /// the model size; 0 = every side backed by a drop.
+  int hidden_sides = 0;
   /// Image window (rows, columns) of the verified evidence region, for the final refinement.
   int row_min = 0, row_max = -1, col_min = 0, col_max = -1;
 };
