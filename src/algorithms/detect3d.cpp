@@ -115,12 +115,14 @@ Detect3dResult detect_edges(const OrganizedCloud& cloud, const Detect3dConfig& c
   const bool rows_fit = cloud.width > 0 && cloud.height > 0 &&
                         n == static_cast<size_t>(cloud.width) * static_cast<size_t>(cloud.height);
   const size_t w = rows_fit ? static_cast<size_t>(cloud.width) : n;
-  split_rows(rows_fit ? cloud.height : 1, config.filter.parallel, [&](int r0, int r1, int) {
-    const Vec3* in = cloud.points_mm.data();
-    Vec3* to = rotated.points_mm.data();
-    for (size_t i = static_cast<size_t>(r0) * w; i < static_cast<size_t>(r1) * w; ++i)
-      to[i] = identity ? in[i] : Vec3(R * in[i]);
-  });
+  split_rows(rows_fit ? cloud.height : 1,
+             split_worthwhile(config.filter.parallel, static_cast<long>(n)),
+             [&](int r0, int r1, int) {
+               const Vec3* in = cloud.points_mm.data();
+               Vec3* to = rotated.points_mm.data();
+               for (size_t i = static_cast<size_t>(r0) * w; i < static_cast<size_t>(r1) * w; ++i)
+                 to[i] = identity ? in[i] : Vec3(R * in[i]);
+             });
   out.timing.rotate = ms_since(t0);
 
   auto filtered = filter_range_image(std::move(rotated), config.filter);

@@ -184,7 +184,8 @@ FaceRegionResult find_face_regions(const OrganizedCloud& cloud, const EdgeMap& e
   const auto joins = [&](int a, int b) {
     return is_open(b) && !(std::abs(pts3[b].z() - pts3[a].z()) > config.max_step_mm);
   };
-  split_rows(h, config.parallel, [&](int r0, int r1, int) {
+  const bool split = split_worthwhile(config.parallel, n);
+  split_rows(h, split, [&](int r0, int r1, int) {
     for (int r = r0; r < r1; ++r)
       for (int c = 0; c < w; ++c) {
         const int i = r * w + c;
@@ -232,7 +233,7 @@ FaceRegionResult find_face_regions(const OrganizedCloud& cloud, const EdgeMap& e
       measured[k] = measure_region(cloud, grown[k], config, pts, all);
   };
   std::future<void> helper;
-  if (config.parallel && grown.size() >= 2) helper = std::async(std::launch::async, measure_some);
+  if (split && grown.size() >= 2) helper = std::async(std::launch::async, measure_some);
   measure_some();
   if (helper.valid()) helper.get();
   for (auto& f : measured)

@@ -59,42 +59,44 @@ RangeFilterResult filter_range_image(OrganizedCloud&& cloud, const RangeFilterCo
     std::vector<int> removed;
   };
   Band bands[2];
-  split_rows(h, config.parallel, [&](int r0, int r1, int band) {
-    Band& b = bands[band];
-    for (int r = r0; r < r1; ++r) {
-      for (int c = 0; c < w; ++c) {
-        const Vec3& p = pts[static_cast<ptrdiff_t>(r) * w + c];
-        if (!OrganizedCloud::valid(p)) continue;
-        ++b.valid_in;
-        const Vec3 *left = get(r, c - 1), *right = get(r, c + 1), *up = get(r - 1, c),
-                   *down = get(r + 1, c);
-        const bool near_l = left && t.near(p, *left), near_r = right && t.near(p, *right),
-                   near_u = up && t.near(p, *up), near_d = down && t.near(p, *down);
-        const int valid = (left ? 1 : 0) + (right ? 1 : 0) + (up ? 1 : 0) + (down ? 1 : 0);
-        if (valid == 0) {
-          if (!config.remove_isolated) {
-            ++b.valid_out;
-            continue;
+  split_rows(
+      h, split_worthwhile(config.parallel, static_cast<long>(w) * h),
+      [&](int r0, int r1, int band) {
+        Band& b = bands[band];
+        for (int r = r0; r < r1; ++r) {
+          for (int c = 0; c < w; ++c) {
+            const Vec3& p = pts[static_cast<ptrdiff_t>(r) * w + c];
+            if (!OrganizedCloud::valid(p)) continue;
+            ++b.valid_in;
+            const Vec3 *left = get(r, c - 1), *right = get(r, c + 1), *up = get(r - 1, c),
+                       *down = get(r + 1, c);
+            const bool near_l = left && t.near(p, *left), near_r = right && t.near(p, *right),
+                       near_u = up && t.near(p, *up), near_d = down && t.near(p, *down);
+            const int valid = (left ? 1 : 0) + (right ? 1 : 0) + (up ? 1 : 0) + (down ? 1 : 0);
+            if (valid == 0) {
+              if (!config.remove_isolated) {
+                ++b.valid_out;
+                continue;
+              }
+              ++b.isolated;
+            } else if ((left && right && !near_l && !near_r &&
+                        t.mixed(p, *left, *right, get(r, c - 2), get(r, c + 2))) ||
+                       (up && down && !near_u && !near_d &&
+                        t.mixed(p, *up, *down, get(r - 2, c), get(r + 2, c)))) {
+              ++b.mixed;
+            } else if (config.remove_spikes && !near_l && !near_r && !near_u && !near_d &&
+                       (!left || left->z() < p.z()) && (!right || right->z() < p.z()) &&
+                       (!up || up->z() < p.z()) && (!down || down->z() < p.z())) {
+              // Far from and above every valid 4-neighbour.
+              ++b.spikes;
+            } else {
+              ++b.valid_out;
+              continue;
+            }
+            b.removed.push_back(r * w + c);
           }
-          ++b.isolated;
-        } else if ((left && right && !near_l && !near_r &&
-                    t.mixed(p, *left, *right, get(r, c - 2), get(r, c + 2))) ||
-                   (up && down && !near_u && !near_d &&
-                    t.mixed(p, *up, *down, get(r - 2, c), get(r + 2, c)))) {
-          ++b.mixed;
-        } else if (config.remove_spikes && !near_l && !near_r && !near_u && !near_d &&
-                   (!left || left->z() < p.z()) && (!right || right->z() < p.z()) &&
-                   (!up || up->z() < p.z()) && (!down || down->z() < p.z())) {
-          // Far from and above every valid 4-neighbour.
-          ++b.spikes;
-        } else {
-          ++b.valid_out;
-          continue;
         }
-        b.removed.push_back(r * w + c);
-      }
-    }
-  });
+      });
   const Vec3 nan = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
   for (const Band& b : bands) {
     out.valid_in += b.valid_in;

@@ -8,6 +8,16 @@
 
 namespace depal::algo {
 
+/// Images with fewer pixels are passed on one thread: a second thread costs more than the half
+/// it saves there (a 151 x 401 sweep's filter takes ~0.6 ms; on a loaded machine the helper
+/// thread may wait milliseconds to be scheduled).
+inline constexpr long kMinSplitPixels = 100000;
+
+/// True when an image of `pixels` pixels is worth splitting (`parallel` asked for).
+inline bool split_worthwhile(bool parallel, long pixels) {
+  return parallel && pixels >= kMinSplitPixels;
+}
+
 /// Calls pass(0, mid, 0) and pass(mid, rows, 1) (mid = rows / 2), the second on another thread
 /// when `parallel` (and rows >= 2), else both on the calling thread, in that order. Returns when
 /// both are done; an exception of either half is rethrown.
