@@ -8,25 +8,11 @@ namespace depal {
 
 namespace {
 
-/// The line of an axis (the hot path of the scan-line segmentation), direction.x >= 0.
-Line2 line_from_axis(const LineAxis& a, double wsum) {
-  Vec2 d = a.axis.normalized();
-  if (d.x() < 0.0 || (d.x() == 0.0 && d.y() < 0.0)) d = -d;  // x underflowed to 0
-  Line2 line;
-  line.point = a.centroid;
-  line.direction = d;
-  line.normal = Vec2(-line.direction.y(), line.direction.x());
-  line.offset = line.normal.dot(a.centroid);
-  // Smallest eigenvalue of the scatter matrix = sum of squared orthogonal residuals.
-  line.rms = std::sqrt(std::max(0.0, a.lmin) / wsum);
-  return line;
-}
-
 std::optional<Line2> line_from_scatter(const Vec2& c, double sxx, double sxy, double syy,
                                        double wsum) {
   const auto a = LineAxis::of_scatter(c, sxx, sxy, syy);
   if (!a) return std::nullopt;
-  return line_from_axis(*a, wsum);
+  return a->line(wsum);
 }
 
 /// Scatter matrix of the points about c: the six distinct sums of the symmetric matrix (the same
@@ -70,12 +56,6 @@ std::optional<Line2> fit_line2(std::span<const Vec2> points, std::span<const dou
     syy += w * d.y() * d.y();
   }
   return line_from_scatter(c, sxx, sxy, syy, wsum);
-}
-
-std::optional<Line2> LineMoments::line() const {
-  const auto a = axis();
-  if (!a) return std::nullopt;
-  return line_from_axis(*a, w);
 }
 
 std::optional<Vec2> intersect(const Line2& a, const Line2& b) {

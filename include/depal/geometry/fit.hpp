@@ -37,6 +37,8 @@ struct LineAxis {
   /// The principal axis of the centred 2x2 scatter (sxx, sxy, syy) about centroid c; nullopt
   /// when the scatter vanishes.
   static std::optional<LineAxis> of_scatter(const Vec2& c, double sxx, double sxy, double syy);
+  /// The normalised line of the points of total weight wsum (> 0) this axis was fitted to.
+  Line2 line(double wsum) const;
 };
 
 /// Running weighted sums for the same orthogonal least-squares line in one pass (points added
@@ -61,7 +63,7 @@ struct LineMoments {
   std::optional<LineAxis> axis() const;
 };
 
-// Inline: called per point in hot loops (corners' local side fits).
+// Inline: called per point in hot loops (corners' local side fits) and per segment fit.
 
 /// In closed form without trigonometry and with one square root: the eigenvector of the largest
 /// eigenvalue from the better conditioned of its two formulas, x >= 0.
@@ -89,6 +91,26 @@ inline std::optional<LineAxis> LineMoments::axis() const {
   // Coincident points: the centred scatter is only rounding noise of the raw sums.
   if (cxx + cyy <= 1e-12 * (sxx + syy)) return std::nullopt;
   return LineAxis::of_scatter(ref + Vec2(mx, my), cxx, cxy, cyy);
+}
+
+/// The line of an axis fitted to points of total weight wsum, direction.x >= 0.
+inline Line2 LineAxis::line(double wsum) const {
+  Vec2 d = axis.normalized();
+  if (d.x() < 0.0 || (d.x() == 0.0 && d.y() < 0.0)) d = -d;  // x underflowed to 0
+  Line2 l;
+  l.point = centroid;
+  l.direction = d;
+  l.normal = Vec2(-d.y(), d.x());
+  l.offset = l.normal.dot(centroid);
+  // Smallest eigenvalue of the scatter matrix = sum of squared orthogonal residuals.
+  l.rms = std::sqrt(std::max(0.0, lmin) / wsum);
+  return l;
+}
+
+inline std::optional<Line2> LineMoments::line() const {
+  const auto a = axis();
+  if (!a) return std::nullopt;
+  return a->line(w);
 }
 
 /// Intersection of two infinite lines; nullopt when they are parallel within 1e-9 rad.
