@@ -26,6 +26,24 @@ Scene scene(sim::SensorKind sensor, sim::SceneKind kind, std::uint64_t seed) {
   return out;
 }
 
+// The rays the detector uses for the scene: the sweep's vertical beams or the camera's rays (the
+// simulated clouds are z up).
+SensorRays rays_of(sim::SensorKind sensor, const Scene& sc) {
+  return sensor == sim::SensorKind::sweep ? SensorRays::parallel(-Vec3::UnitZ())
+                                          : sc.config.rays_cloud;
+}
+
+// The same verified boxes: poses, the evidence they were verified on.
+void expect_same_boxes(const RecognitionResult& a, const RecognitionResult& b) {
+  ASSERT_EQ(a.boxes.size(), b.boxes.size());
+  for (size_t i = 0; i < a.boxes.size(); ++i) {
+    EXPECT_EQ(a.boxes[i].box.T_world_box.matrix(), b.boxes[i].box.T_world_box.matrix());
+    EXPECT_EQ(a.boxes[i].coverage, b.boxes[i].coverage);
+    EXPECT_EQ(a.boxes[i].plane_rms_mm, b.boxes[i].plane_rms_mm);
+    EXPECT_EQ(a.boxes[i].min_side_support, b.boxes[i].min_side_support);
+  }
+}
+
 TEST(EvidencePrefetch, GivesMeasureBoxsResultWhateverWasPredicted) {
   // Hypotheses of the first scene vertices: every other one asked for, one never predicted, one
   // vertex skipped; each answer must equal measure_box's.
@@ -82,9 +100,7 @@ TEST(EvidencePrefetch, RecognitionOnTwoThreadsEqualsTheSerialOne) {
   // The benchmark scenes (bench_detect.cpp): 5 and 3 boxes among 35 and 188 image tests.
   for (auto sensor : {sim::SensorKind::sweep, sim::SensorKind::camera}) {
     const Scene sc = scene(sensor, sim::SceneKind::jumbled, 3);
-    const SensorRays rays = sensor == sim::SensorKind::sweep
-                                ? SensorRays::parallel(-Vec3::UnitZ())
-                                : sc.config.rays_cloud;  // the simulated clouds are z up
+    const SensorRays rays = rays_of(sensor, sc);
     FaceRegionResult regions;
     if (sc.config.face_regions)
       regions = find_face_regions(sc.features.cloud_detect, sc.features.edges, sc.config.regions);
@@ -106,11 +122,7 @@ TEST(EvidencePrefetch, RecognitionOnTwoThreadsEqualsTheSerialOne) {
     EXPECT_EQ(a.hypotheses, b.hypotheses);
     EXPECT_EQ(a.region_hypotheses, b.region_hypotheses);
     EXPECT_EQ(a.rejections, b.rejections);
-    ASSERT_EQ(a.boxes.size(), b.boxes.size());
-    for (size_t i = 0; i < a.boxes.size(); ++i) {
-      EXPECT_EQ(a.boxes[i].box.T_world_box.matrix(), b.boxes[i].box.T_world_box.matrix());
-      EXPECT_EQ(a.boxes[i].min_side_support, b.boxes[i].min_side_support);
-    }
+    expect_same_boxes(a, b);
     ASSERT_EQ(a.trace.size(), b.trace.size());
     for (size_t i = 0; i < a.trace.size(); ++i) {
       EXPECT_EQ(a.trace[i].box.T_world_box.matrix(), b.trace[i].box.T_world_box.matrix());
@@ -128,8 +140,7 @@ TEST(EvidencePrefetch, MeasurementsStoppedAtTheFirstRefusalDecideAsFullOnes) {
   // tests were reached.
   for (auto sensor : {sim::SensorKind::sweep, sim::SensorKind::camera}) {
     const Scene sc = scene(sensor, sim::SceneKind::jumbled, 3);
-    const SensorRays rays = sensor == sim::SensorKind::sweep ? SensorRays::parallel(-Vec3::UnitZ())
-                                                             : sc.config.rays_cloud;
+    const SensorRays rays = rays_of(sensor, sc);
     const FaceRegionResult regions =
         find_face_regions(sc.features.cloud_detect, sc.features.edges, sc.config.regions);
     RecognitionConfig config = sc.config.recognition;
@@ -142,13 +153,7 @@ TEST(EvidencePrefetch, MeasurementsStoppedAtTheFirstRefusalDecideAsFullOnes) {
     EXPECT_GT(full.boxes.size(), 0u);
     EXPECT_EQ(full.evidence_tests, fast.evidence_tests);
     EXPECT_EQ(full.rejections, fast.rejections);
-    ASSERT_EQ(full.boxes.size(), fast.boxes.size());
-    for (size_t i = 0; i < full.boxes.size(); ++i) {
-      EXPECT_EQ(full.boxes[i].box.T_world_box.matrix(), fast.boxes[i].box.T_world_box.matrix());
-      EXPECT_EQ(full.boxes[i].coverage, fast.boxes[i].coverage);
-      EXPECT_EQ(full.boxes[i].plane_rms_mm, fast.boxes[i].plane_rms_mm);
-      EXPECT_EQ(full.boxes[i].min_side_support, fast.boxes[i].min_side_support);
-    }
+    expect_same_boxes(full, fast);
     ASSERT_EQ(full.trace.size(), fast.trace.size());
     int stopped = 0;
     for (size_t i = 0; i < full.trace.size(); ++i) {
