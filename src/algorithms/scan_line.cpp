@@ -56,16 +56,17 @@ void norms(std::span<const Vec2> p, std::vector<double>& out) {
 
 /// RMS orthogonal residual of the least-squares line through three consecutive points a, b, c
 /// (closed form: the smallest eigenvalue of their scatter matrix), without the trigonometry of a
-/// full fit, for the triples starting at w0 and at w1 at once (one per lane: the square roots,
-/// the bottleneck, go two per SIMD instruction). The scatter is taken about the middle point b
-/// (u = a - b, v = c - b, centroid (u + v) / 3).
-[[gnu::always_inline]] inline Eigen::Array2d rms3_pair(const Vec2* w0, const Vec2* w1) {
+/// full fit, for the triples (q_0, q_1, q_2) and (q_1, q_2, q_3), q_i = (x[i], y[i]), at once (one
+/// per lane: the square roots go two per SIMD instruction; the lanes load straight from the
+/// coordinate arrays, no shuffles). The scatter is taken about the middle point b (u = a - b,
+/// v = c - b, centroid (u + v) / 3).
+[[gnu::always_inline]] inline Eigen::Array2d rms3_pair(const double* x, const double* y) {
   using A = Eigen::Array2d;
+  using Lanes = Eigen::Map<const A>;
   constexpr double kThird = 1.0 / 3.0;
-  const Vec2 u0 = w0[0] - w0[1], v0 = w0[2] - w0[1], s0 = u0 + v0;
-  const Vec2 u1 = w1[0] - w1[1], v1 = w1[2] - w1[1], s1 = u1 + v1;
-  const A ux(u0.x(), u1.x()), uy(u0.y(), u1.y()), vx(v0.x(), v1.x()), vy(v0.y(), v1.y());
-  const A sx(s0.x(), s1.x()), sy(s0.y(), s1.y());
+  const A bx = Lanes(x + 1), by = Lanes(y + 1);
+  const A ux = Lanes(x) - bx, uy = Lanes(y) - by, vx = Lanes(x + 2) - bx, vy = Lanes(y + 2) - by;
+  const A sx = ux + vx, sy = uy + vy;
   const A sxx = ux * ux + vx * vx - kThird * sx * sx;
   const A syy = uy * uy + vy * vy - kThird * sy * sy;
   const A sxy = ux * uy + vx * vy - kThird * sx * sy;
@@ -85,11 +86,11 @@ double distance_to_chord_sq(const Vec2& p, const Vec2& a, const Vec2& b) {
   return cross * cross / len2;
 }
 
-/// distance_to_chord_sq(w[1], w[0], w[2]) for the windows w = w0 and w = w1, one per lane.
-D2 distance_to_chord_sq_pair(const Vec2* w0, const Vec2* w1) {
-  const D2 ax = {w0[0].x(), w1[0].x()}, ay = {w0[0].y(), w1[0].y()};
-  const D2 px = {w0[1].x(), w1[1].x()}, py = {w0[1].y(), w1[1].y()};
-  const D2 bx = {w0[2].x(), w1[2].x()}, by = {w0[2].y(), w1[2].y()};
+/// distance_to_chord_sq(q_1, q_0, q_2) and distance_to_chord_sq(q_2, q_1, q_3), q_i = (x[i],
+/// y[i]), one per lane.
+D2 distance_to_chord_sq_pair(const double* x, const double* y) {
+  const D2 ax = load2(x), ay = load2(y), px = load2(x + 1), py = load2(y + 1);
+  const D2 bx = load2(x + 2), by = load2(y + 2);
   const D2 dx = bx - ax, dy = by - ay;
   const D2 len2 = dx * dx + dy * dy;
   const D2 apx = px - ax, apy = py - ay;
@@ -181,8 +182,10 @@ class Segmenter {
   void run() {
     const auto t0 = Clock::now();
     prepare();
-    quality();
-    if (robust_) reject_mixed_pixels();
+    if (robust_)
+      quality<true>();
+    else
+      quality<false>();
     const auto t1 = Clock::now();
     split();
     const auto t2 = Clock::now();
@@ -234,30 +237,42 @@ class Segmenter {
   // deviation sigma * sqrt(3/2). A median would collapse on 10 mm quantised ranges (many zero
   // differences), so sigma comes from the RMS of the smallest 90 % (outliers and corners cut
   // off), corrected for the truncation of a normal distribution at its 90 % quantile.
+  template <bool kRobust>
   void quality() {
     const double jump = jump_threshold();
     double sum = 0.0;
     int np = 0;
     size_t samples = 0;
-    // One pass, two windows (k - 1, k, k + 1) and (k, k + 1, k + 2) per round; a last single
-    // window is paired with itself.
+    // One pass, two windows (k - 1, k, k + 1) and (k, k + 1, k + 2) per round, then a last
+    // single window.
     const size_t n = p_.size();
     const double* depth = depths_.data();
-    for (size_t k = 1; k + 1 < n; k += 2) {
-      const size_t k1 = k + 2 < n ? k + 1 : k;  // the second window's middle point
-      const Eigen::Array2d rms = rms3_pair(&p_[k - 1], &p_[k1 - 1]);
-      D2 chord_sq = {0.0, 0.0};
-      if (robust_) chord_sq = distance_to_chord_sq_pair(&p_[k - 1], &p_[k1 - 1]);
-      const D2 next = {depth[k + 1], depth[k1 + 1]}, prev = {depth[k - 1], depth[k1 - 1]};
-      const D2 step = abs2(next - prev);
-      for (size_t j = 0; j < 1 + (k1 - k); ++j) {  // branch-free: adding 0 leaves sum exact
+    const double *x = ws_.x.data(), *y = ws_.y.data();
+    double* scratch = ws_.scratch.data();
+    // Lanes 0 .. lanes - 1 of a round, in scan order.
+    const auto accumulate = [&](const Eigen::Array2d& rms, D2 chord_sq, D2 step, int lanes) {
+      for (int j = 0; j < lanes; ++j) {  // branch-free: adding 0 leaves sum exact
         const bool smooth = !(step[j] > jump);
-        sum += smooth ? rms(static_cast<Eigen::Index>(j)) : 0.0;
+        sum += smooth ? rms(j) : 0.0;
         np += smooth;
-        ws_.scratch[samples] = chord_sq[j];
-        samples += robust_ && smooth;
+        scratch[samples] = chord_sq[j];
+        samples += kRobust && smooth;
       }
+    };
+    size_t k = 1;
+    for (; k + 2 < n; k += 2) {
+      const D2 chord_sq = kRobust ? distance_to_chord_sq_pair(x + k - 1, y + k - 1) : D2{};
+      accumulate(rms3_pair(x + k - 1, y + k - 1), chord_sq,
+                 abs2(load2(depth + k + 1) - load2(depth + k - 1)), 2);
     }
+    if (k + 1 < n) {  // the last window, and a copy of its last point as the second lane's
+      const double qx[4] = {x[k - 1], x[k], x[k + 1], x[k + 1]};
+      const double qy[4] = {y[k - 1], y[k], y[k + 1], y[k + 1]};
+      const D2 chord_sq = kRobust ? distance_to_chord_sq_pair(qx, qy) : D2{};
+      const D2 step = {std::abs(depth[k + 1] - depth[k - 1]), 0.0};
+      accumulate(rms3_pair(qx, qy), chord_sq, step, 1);
+    }
+    if constexpr (kRobust) reject_mixed_pixels();
     const std::span<double> noise(ws_.scratch.data(), samples);
     out_.smooth_points = np;
     out_.rho_mm = np > 0 ? sum / np : 0.0;
