@@ -100,6 +100,87 @@ D2 distance_to_chord_sq_pair(const double* x, const double* y) {
   return len2 < tiny ? apx * apx + apy * apy : cross * cross / len2;
 }
 
+/// The running sums of the quality stage (eq. 5 and the robust noise samples), in scan order.
+struct QualitySums {
+  double rms = 0.0;    ///< sum of the smooth windows' 3-point RMS
+  int smooth = 0;      ///< smooth windows
+  size_t samples = 0;  ///< noise samples written (robust)
+};
+
+/// Adds window j of a round (scan order): its RMS when smooth (adding 0 otherwise leaves the sum
+/// exact, branch-free) and, robust, its chord distance as the next noise sample.
+template <bool kRobust>
+[[gnu::always_inline]] inline void add_window(QualitySums& s, double* scratch, double rms,
+                                              double chord_sq, double step, double jump) {
+  const bool smooth = !(step > jump);
+  s.rms += smooth ? rms : 0.0;
+  s.smooth += smooth;
+  scratch[s.samples] = chord_sq;
+  s.samples += kRobust && smooth;
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+using D4 = double __attribute__((vector_size(32)));
+using M4 = std::int64_t __attribute__((vector_size(32)));
+
+[[gnu::target("avx"), gnu::always_inline]] inline D4 load4(const double* p) {
+  D4 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+
+[[gnu::target("avx"), gnu::always_inline]] inline D4 all(double v) {
+  return D4{v, v, v, v};
+}
+
+/// The quality stage's windows four per round with 256-bit AVX where the CPU has it (checked at
+/// run time; the build targets plain x86-64): lane j of a round is window k + j, with
+/// rms3_pair's and distance_to_chord_sq_pair's operations in the same order (IEEE, no FMA), so
+/// the results are bitwise those of the two-lane code; the sums then go in scan order. Half the
+/// instructions of the two-lane loop, which (not the divider) bounded it. Windows k = 1, 5, 9,
+/// ... while k + 4 < n; returns the first window left to the caller.
+template <bool kRobust>
+[[gnu::target("avx")]] size_t quality_windows_avx(const double* x, const double* y,
+                                                  const double* depth, size_t n, double jump,
+                                                  double* scratch, QualitySums& sums) {
+  constexpr double kThird = 1.0 / 3.0;
+  const M4 sign = {INT64_MIN, INT64_MIN, INT64_MIN, INT64_MIN};
+  size_t k = 1;
+  for (; k + 4 < n; k += 4) {
+    const D4 ax = load4(x + k - 1), ay = load4(y + k - 1), bx = load4(x + k), by = load4(y + k);
+    const D4 cx = load4(x + k + 1), cy = load4(y + k + 1);
+    // rms3_pair
+    const D4 ux = ax - bx, uy = ay - by, vx = cx - bx, vy = cy - by;
+    const D4 sx = ux + vx, sy = uy + vy;
+    const D4 sxx = ux * ux + vx * vx - all(kThird) * sx * sx;
+    const D4 syy = uy * uy + vy * vy - all(kThird) * sy * sy;
+    const D4 sxy = ux * uy + vx * vy - all(kThird) * sx * sy;
+    const D4 half_diff = all(0.5) * (sxx - syy);
+    const D4 lmin =
+        all(0.5) * (sxx + syy) - __builtin_ia32_sqrtpd256(half_diff * half_diff + sxy * sxy);
+    // Eigen's max(lmin, 0) is maxpd(0, lmin): lmin on ties and NaN.
+    const D4 rms = __builtin_ia32_sqrtpd256(__builtin_ia32_maxpd256(all(0.0), lmin) * all(kThird));
+    D4 chord_sq = all(0.0);
+    if constexpr (kRobust) {  // distance_to_chord_sq_pair
+      const D4 dx = cx - ax, dy = cy - ay;
+      const D4 len2 = dx * dx + dy * dy;
+      const D4 apx = bx - ax, apy = by - ay;
+      const D4 cross = dx * apy - dy * apx;
+      chord_sq = len2 < all(1e-24) ? apx * apx + apy * apy : cross * cross / len2;
+    }
+    const D4 step = (D4)((M4)(load4(depth + k + 1) - load4(depth + k - 1)) & ~sign);
+    for (int j = 0; j < 4; ++j)
+      add_window<kRobust>(sums, scratch, rms[j], chord_sq[j], step[j], jump);
+  }
+  return k;
+}
+
+bool cpu_has_avx() {
+  static const bool has = __builtin_cpu_supports("avx");
+  return has;
+}
+#endif
+
 /// The k-th smallest (0-based) of v by quickselect with branch-free partitions (reorders v):
 /// the noise samples come in no useful order, so the branches of std::nth_element mispredict.
 double kth_smallest(std::span<double> v, size_t k) {
@@ -240,42 +321,37 @@ class Segmenter {
   template <bool kRobust>
   void quality() {
     const double jump = jump_threshold();
-    double sum = 0.0;
-    int np = 0;
-    size_t samples = 0;
-    // One pass, two windows (k - 1, k, k + 1) and (k, k + 1, k + 2) per round, then a last
-    // single window.
+    QualitySums sums;
+    // One pass, two windows (k - 1, k, k + 1) and (k, k + 1, k + 2) per round (four with AVX),
+    // then a last single window.
     const size_t n = p_.size();
     const double* depth = depths_.data();
     const double *x = ws_.x.data(), *y = ws_.y.data();
     double* scratch = ws_.scratch.data();
-    // Lanes 0 .. lanes - 1 of a round, in scan order.
-    const auto accumulate = [&](const Eigen::Array2d& rms, D2 chord_sq, D2 step, int lanes) {
-      for (int j = 0; j < lanes; ++j) {  // branch-free: adding 0 leaves sum exact
-        const bool smooth = !(step[j] > jump);
-        sum += smooth ? rms(j) : 0.0;
-        np += smooth;
-        scratch[samples] = chord_sq[j];
-        samples += kRobust && smooth;
-      }
-    };
     size_t k = 1;
+#if defined(__x86_64__) && defined(__GNUC__)
+    if (cpu_has_avx()) k = quality_windows_avx<kRobust>(x, y, depth, n, jump, scratch, sums);
+#endif
+    const auto add_pair = [&](const Eigen::Array2d& rms, D2 chord_sq, D2 step, int lanes) {
+      for (int j = 0; j < lanes; ++j)
+        add_window<kRobust>(sums, scratch, rms(j), chord_sq[j], step[j], jump);
+    };
     for (; k + 2 < n; k += 2) {
       const D2 chord_sq = kRobust ? distance_to_chord_sq_pair(x + k - 1, y + k - 1) : D2{};
-      accumulate(rms3_pair(x + k - 1, y + k - 1), chord_sq,
-                 abs2(load2(depth + k + 1) - load2(depth + k - 1)), 2);
+      add_pair(rms3_pair(x + k - 1, y + k - 1), chord_sq,
+               abs2(load2(depth + k + 1) - load2(depth + k - 1)), 2);
     }
     if (k + 1 < n) {  // the last window, and a copy of its last point as the second lane's
       const double qx[4] = {x[k - 1], x[k], x[k + 1], x[k + 1]};
       const double qy[4] = {y[k - 1], y[k], y[k + 1], y[k + 1]};
       const D2 chord_sq = kRobust ? distance_to_chord_sq_pair(qx, qy) : D2{};
       const D2 step = {std::abs(depth[k + 1] - depth[k - 1]), 0.0};
-      accumulate(rms3_pair(qx, qy), chord_sq, step, 1);
+      add_pair(rms3_pair(qx, qy), chord_sq, step, 1);
     }
     if constexpr (kRobust) reject_mixed_pixels();
-    const std::span<double> noise(ws_.scratch.data(), samples);
-    out_.smooth_points = np;
-    out_.rho_mm = np > 0 ? sum / np : 0.0;
+    const std::span<double> noise(ws_.scratch.data(), sums.samples);
+    out_.smooth_points = sums.smooth;
+    out_.rho_mm = sums.smooth > 0 ? sums.rms / sums.smooth : 0.0;
     out_.t_split_mm = out_.rho_mm + cfg_.resolution_mm;
     if (!noise.empty()) {
       // The samples are squared distances: the 90 % cut and the RMS work on them directly.
@@ -346,7 +422,9 @@ class Segmenter {
     return std::max(cfg_.trim_sigmas * out_.noise_sigma_mm, cfg_.resolution_mm);
   }
 
-  int kept_index(int pos) const { return robust_ ? ws_.kept[static_cast<size_t>(pos)] : pos; }
+  int kept_index(int pos) const {
+    return robust_ ? ws_.kept[static_cast<size_t>(pos)] : pos;
+  }
 
   /// Farthest point of q[a+1 .. b-1] (q = (x, y), coordinate arrays) from the chord q[a] q[b]
   /// when farther than t, else -1; the first of equally far points. |cross| is compared against
