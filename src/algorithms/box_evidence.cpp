@@ -12,30 +12,36 @@ struct Slab {
   int face;  // entry face 0..5
 };
 
-// A pixel's ray in the box frame.
-struct BoxRay {
-  Vec3 origin_box;
-  Vec3 inv_direction_box;  // 1 / the unit direction's components (0: parallel to that axis)
-  double range;            // the point's distance along the ray
+// EvidenceWorkspace::state: the measurement id above kMarkBits mark bits.
+constexpr int kMarkBits = 3;
+constexpr uint32_t kMarkMask = (1u << kMarkBits) - 1, kMaxId = (1u << (32 - kMarkBits)) - 1;
+constexpr uint32_t kRegionMark = 1, kFaceMark = 2, kFilledMark = 4;
+
+// A box |x_i| <= h_i and the slab bounds of a ray origin o in its frame: -h_i - o_i, h_i - o_i.
+struct SlabBox {
+  Vec3 h, lo, hi;
 };
+[[gnu::always_inline]] inline SlabBox slab_box(const Vec3& h, const Vec3& o) {
+  SlabBox b{h, Vec3(), Vec3()};
+  for (int i = 0; i < 3; ++i) b.lo[i] = -h[i] - o[i], b.hi[i] = h[i] - o[i];
+  return b;
+}
 
-// EvidenceWorkspace::mark bits.
-constexpr char kRegionMark = 1, kFaceMark = 2, kFilledMark = 4;
-
-// Entry / exit of the infinite ray through the box |x_i| <= h_i.
-[[gnu::always_inline]] inline std::optional<Slab> slab(const BoxRay& ray, const Vec3& h) {
-  const Vec3& o = ray.origin_box;
-  const Vec3& inv = ray.inv_direction_box;
+// Entry / exit of the infinite ray through the box. With inv_i > 0 the entry along axis i is
+// lo_i * inv_i (the -i face), with inv_i < 0 hi_i * inv_i (the +i face).
+[[gnu::always_inline]] inline std::optional<Slab> slab(const Vec3& o, const Vec3& inv,
+                                                       const SlabBox& b) {
   double t_in = -1e300, t_out = 1e300;
   int face = 0;
   for (int i = 0; i < 3; ++i) {
     if (inv[i] == 0.0) {
-      if (std::abs(o[i]) > h[i]) return std::nullopt;
+      if (std::abs(o[i]) > b.h[i]) return std::nullopt;
       continue;
     }
-    double t0 = (-h[i] - o[i]) * inv[i], t1 = (h[i] - o[i]) * inv[i];
-    if (t0 > t1) std::swap(t0, t1);
-    if (t0 > t_in) t_in = t0, face = 2 * i + (inv[i] < 0.0 ? 1 : 0);
+    const bool neg = inv[i] < 0.0;
+    const double t0 = (neg ? b.hi[i] : b.lo[i]) * inv[i];
+    const double t1 = (neg ? b.lo[i] : b.hi[i]) * inv[i];
+    if (t0 > t_in) t_in = t0, face = 2 * i + (neg ? 1 : 0);
     t_out = std::min(t_out, t1);
   }
   if (t_in > t_out || t_out < 0.0) return std::nullopt;
@@ -146,12 +152,13 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
   BoxEvidence ev;
   const int w = cloud.width, h = cloud.height;
   const size_t n = cloud.points_mm.size();
-  if (ws.stamp.size() != n) {
-    ws.stamp.assign(n, 0);
-    ws.mark.assign(n, 0);
+  // A fresh id per measurement marks the pixels it visited; on overflow every pixel is reset.
+  if (ws.state.size() != n || ws.id >= kMaxId) {
+    ws.state.assign(n, 0);
     ws.id = 0;
   }
-  const int id = ++ws.id;
+  const uint32_t tag = ++ws.id << kMarkBits;
+  uint32_t* const state = ws.state.data();
   ev.grasp_face = grasp_face_of(box);
   const FaceFrame ff = face_frame(box, ev.grasp_face);
   const Mat3 Rt = box.T_world_box.linear().transpose();
@@ -161,58 +168,69 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
   const Vec3 shrunk = (half - Vec3::Constant(config.margin_mm)).cwiseMax(1.0);
   const double tol = config.surface_tolerance_mm;
 
-  // Central rays share one origin: its box-frame position is computed once.
+  // Central rays share one origin: its box-frame position and the slab bounds of the three
+  // boxes from it are computed once.
   const bool central = rays.kind == SensorRays::Kind::kCentral;
   const Vec3 origin_central_box = Rt * (rays.point - c);
+  const SlabBox grown_central = slab_box(grown, origin_central_box),
+                half_central = slab_box(half, origin_central_box),
+                shrunk_central = slab_box(shrunk, origin_central_box);
+  const Vec3* const points = cloud.points_mm.data();
+  const double* const length = lengths.empty() ? nullptr : lengths.data();
+  int region = 0, support = 0, on_top = 0, contradictions = 0;
   // Whether the pixel's ray meets the grown box (the region); if so, it is classified along its
   // ray: support (on the box's visible surface), through the box volume, or in front of it.
-  auto classify = [&](size_t i) -> char {
-    const Vec3& p = cloud.points_mm[i];
+  auto classify = [&](size_t i) __attribute__((always_inline))->uint32_t {
+    const Vec3& p = points[i];
     if (!OrganizedCloud::valid(p)) return 0;
-    const Vec3 o = rays.origin_for(p);
+    const Vec3 o = central ? rays.point : rays.origin_for(p);
     const Vec3 d = p - o;
-    BoxRay q;
-    q.range = lengths.empty() ? d.norm() : lengths[i];
-    if (q.range < 1e-9) return 0;
-    q.origin_box = central ? origin_central_box : Vec3(Rt * (o - c));
+    const double s = length ? length[i] : d.norm();  // the point's distance along the ray
+    if (s < 1e-9) return 0;
+    const Vec3 o_box = central ? origin_central_box : Vec3(Rt * (o - c));
     // 1 / the unit direction's components, s / d_i (0: parallel to that axis' faces).
     const Vec3 d_box = Rt * d;
-    for (int k = 0; k < 3; ++k)
-      q.inv_direction_box[k] = std::abs(d_box[k]) >= 1e-12 * q.range ? q.range / d_box[k] : 0.0;
-    if (!slab(q, grown)) return 0;
-    ++ev.region_pixels;
-    const double s = q.range;
-    if (const auto ex = slab(q, half)) {
-      if (s < ex->t_in - tol) {
-        if (ex->face == ev.grasp_face) ++ev.on_top;
-      } else if (s <= ex->t_in + tol) {
-        ++ev.support;
-        if (ex->face == ev.grasp_face) {
-          ws.face_pixels.push_back(static_cast<int>(i));
-          return kFaceMark;
-        }
-      } else if (const auto sh = slab(q, shrunk); sh && s > sh->t_in + tol) {
-        ++ev.contradictions;
+    Vec3 inv;
+    for (int k = 0; k < 3; ++k) inv[k] = std::abs(d_box[k]) >= 1e-12 * s ? s / d_box[k] : 0.0;
+    if (central ? !slab(o_box, inv, grown_central) : !slab(o_box, inv, slab_box(grown, o_box)))
+      return 0;
+    ++region;
+    const auto ex =
+        central ? slab(o_box, inv, half_central) : slab(o_box, inv, slab_box(half, o_box));
+    if (!ex) return kRegionMark;
+    if (s < ex->t_in - tol) {
+      if (ex->face == ev.grasp_face) ++on_top;
+    } else if (s <= ex->t_in + tol) {
+      ++support;
+      if (ex->face == ev.grasp_face) {
+        ws.face_pixels.push_back(static_cast<int>(i));
+        return kFaceMark;
       }
+    } else {
+      const auto sh =
+          central ? slab(o_box, inv, shrunk_central) : slab(o_box, inv, slab_box(shrunk, o_box));
+      if (sh && s > sh->t_in + tol) ++contradictions;
     }
     return kRegionMark;
   };
-  // In the region? Each pixel is classified once per measurement.
-  auto in_region = [&](int row, int col) {
-    const auto i = static_cast<size_t>(row * w + col);
-    if (ws.stamp[i] != id) {
-      ws.stamp[i] = id;
-      ws.mark[i] = classify(i);
-    }
-    return ws.mark[i] != 0;
+  // The pixel's mark bits in this measurement (0: not in the region); each pixel is classified
+  // once per measurement.
+  auto mark = [&](int i) __attribute__((always_inline)) {
+    uint32_t v = state[i];
+    if ((v & ~kMarkMask) != tag) state[i] = v = tag | classify(static_cast<size_t>(i));
+    return v & kMarkMask;
+  };
+  auto in_region = [&](int row, int col) __attribute__((always_inline)) {
+    return mark(row * w + col) != 0;
   };
   // Whether the ray to q crosses the grasp face's plane beyond p along `outward` (in-plane).
   auto passes_outward = [&](const Vec3& q, const Vec3& p, const Vec3& outward) {
     const auto at = crossing_of_face_plane(central ? rays.point : rays.origin_for(q), q, ff);
     return at && (*at - p).dot(outward) > 0.0;
   };
-  auto filled = [&](int row, int col) {
-    return (ws.mark[static_cast<size_t>(row * w + col)] & kFilledMark) != 0;
+  // Only for pixels classified in this measurement.
+  auto filled = [&](int row, int col) __attribute__((always_inline)) {
+    return (state[row * w + col] & kFilledMark) != 0;
   };
 
   // Seeds: region pixels near the seed position.
@@ -239,7 +257,7 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
     int c0 = seed % w, c1 = c0;
     while (c0 > 0 && in_region(r, c0 - 1)) --c0;
     while (c1 + 1 < w && in_region(r, c1 + 1)) ++c1;
-    for (int col = c0; col <= c1; ++col) ws.mark[static_cast<size_t>(r * w + col)] |= kFilledMark;
+    for (int col = c0; col <= c1; ++col) state[r * w + col] |= kFilledMark;
     filled_pixels += c1 - c0 + 1;
     ev.row_min = std::min(ev.row_min, r);
     ev.row_max = std::max(ev.row_max, r);
@@ -256,6 +274,10 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
     }
   }
   if (ev.row_max < ev.row_min) ev.row_min = 0, ev.col_min = 0;
+  ev.region_pixels = region;
+  ev.support = support;
+  ev.on_top = on_top;
+  ev.contradictions = contradictions;
   ev.face_points = static_cast<int>(ws.face_pixels.size());
 
   // The tests that refuse before the sides (recognition's order), each as soon as measured.
@@ -336,9 +358,7 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
             continue;
           }
           // A face pixel ends the search (checked first: it is the common case, and cheaper).
-          if (ws.stamp[static_cast<size_t>(qi)] == id &&
-              (ws.mark[static_cast<size_t>(qi)] & kFaceMark))
-            break;
+          if ((state[qi] & ~kMarkMask) == tag && (state[qi] & kFaceMark)) break;
           // Outward is where q's ray crosses the face plane, not where q lies: a lower surface
           // seen past the side lies "inward" of it along a tilted face's axis (its depth times
           // the tilt's sine), and an oblique ray (a scanner's fan) lands it anywhere beyond.

@@ -12,6 +12,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <optional>
 #include <span>
 #include <vector>
@@ -48,15 +49,15 @@ struct EvidenceConfig {
 
 /// Reusable buffers (sized to the image on first use); not shared between threads.
 struct EvidenceWorkspace {
-  std::vector<int> stamp;  ///< per pixel: id of the last measurement that visited it
-  /// per pixel, valid where stamp = id: bits 1 = in the region, 2 = grasp-face support,
-  /// 4 = reached by the flood fill
-  std::vector<char> mark;
+  /// Per pixel: the id of the last measurement that visited it (above the low 3 bits) and what
+  /// it found there (bits 1 = in the region, 2 = grasp-face support, 4 = reached by the flood
+  /// fill).
+  std::vector<uint32_t> state;
   std::vector<int> queue;  ///< flood fill seeds
   std::vector<int> face_pixels;
   std::vector<Vec3> points;
   std::vector<char> cells;
-  int id = 0;
+  uint32_t id = 0;
 };
 
 struct BoxEvidence {
