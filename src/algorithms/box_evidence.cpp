@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "depal/algorithms/split_rows.hpp"
+
 namespace depal::algo {
 
 namespace {
@@ -137,12 +139,18 @@ FaceFrame face_frame(const OrientedBox& box, int face) {
   return f;
 }
 
-std::vector<double> ray_lengths(const OrganizedCloud& cloud, const SensorRays& rays) {
+std::vector<double> ray_lengths(const OrganizedCloud& cloud, const SensorRays& rays,
+                                bool parallel) {
   std::vector<double> out(cloud.points_mm.size(), 0.0);
-  for (size_t i = 0; i < out.size(); ++i) {
-    const Vec3& p = cloud.points_mm[i];
-    if (OrganizedCloud::valid(p)) out[i] = (p - rays.origin_for(p)).norm();
-  }
+  const bool central = rays.kind == SensorRays::Kind::kCentral;
+  const auto w = static_cast<size_t>(cloud.width);
+  split_rows(cloud.height, parallel, [&](int r0, int r1, int) {
+    for (size_t i = static_cast<size_t>(r0) * w; i < static_cast<size_t>(r1) * w; ++i) {
+      const Vec3& p = cloud.points_mm[i];
+      if (OrganizedCloud::valid(p))
+        out[i] = (p - (central ? rays.point : rays.origin_for(p))).norm();
+    }
+  });
   return out;
 }
 

@@ -6,6 +6,7 @@
 #include <numeric>
 
 #include "depal/algorithms/evidence_prefetch.hpp"
+#include "depal/algorithms/split_rows.hpp"
 #include "depal/geometry/pose.hpp"
 
 namespace depal::algo {
@@ -150,7 +151,9 @@ class Recogniser {
     loose_.side_outward_mm += config_.hypothesis_slack_mm;
     loose_.side_band_mm += config_.hypothesis_slack_mm;
     loose_.riser_beyond_mm += config_.hypothesis_slack_mm;
-    lengths_ = ray_lengths(cloud_, rays_);
+    lengths_ =
+        ray_lengths(cloud_, rays_,
+                    split_worthwhile(config_.parallel, static_cast<long>(cloud_.points_mm.size())));
     for (int refined = 0; refined < 2; ++refined) {
       EvidenceLimits& l = limits_[static_cast<size_t>(refined)];
       l.max_contradiction_fraction = config_.max_contradiction_fraction;

@@ -187,6 +187,25 @@ TEST(BoxEvidence, AReusedWorkspaceGivesTheSameEvidenceAsAFreshOne) {
       a, measure_box(cloud, truth, pixel_of(10, 5), rays, config, third, ray_lengths(cloud, rays)));
 }
 
+TEST(BoxEvidence, RayLengthsOnTwoThreadsAreTheLengthsOfTheRays) {
+  // The lower half of the rows measured on a second thread: the same lengths, each the distance
+  // from the pixel's ray origin, 0 for a pixel without a return, for every kind of rays.
+  OrganizedCloud cloud = face_on_floor();
+  cloud.points_mm[3] = Vec3::Constant(std::nan(""));
+  for (const SensorRays& rays :
+       {SensorRays::parallel(-Vec3::UnitZ()), SensorRays::central(Vec3(20, -30, 1500)),
+        SensorRays::swept(Vec3(0, 0, 1500), Vec3::UnitY())}) {
+    const std::vector<double> serial = ray_lengths(cloud, rays);
+    EXPECT_EQ(serial, ray_lengths(cloud, rays, true));
+    EXPECT_EQ(serial[3], 0.0);
+    const size_t last = cloud.points_mm.size() - 1;
+    for (const size_t i : {size_t{0}, size_t{7}, last}) {
+      const Vec3& p = cloud.points_mm[i];
+      EXPECT_NEAR(serial[i], (p - rays.origin_for(p)).norm(), 1e-9);
+    }
+  }
+}
+
 TEST(BoxEvidence, LimitsStopAtTheFirstFailedTestAfterMeasuringWhatItNeeds) {
   // measure_box with limits stops at the first limit the box fails (recognition's order:
   // through the box, coverage, plane) and leaves the rest unmeasured; what it measured equals

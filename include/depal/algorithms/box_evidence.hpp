@@ -222,8 +222,9 @@ std::optional<double> side_offset(const OrganizedCloud& cloud, const FaceFrame& 
 
 /// Per pixel of `cloud`: the length of its ray (from rays.origin_for(p) to p, mm; 0 for invalid
 /// pixels), which measure_box needs of every pixel it classifies: computed once per cloud for all
-/// its hypotheses.
-std::vector<double> ray_lengths(const OrganizedCloud& cloud, const SensorRays& rays);
+/// its hypotheses. `parallel`: the lower half of the rows on a second thread (split_rows.hpp).
+std::vector<double> ray_lengths(const OrganizedCloud& cloud, const SensorRays& rays,
+                                bool parallel = false);
 
 /// `cloud` and `rays` are in the detection frame (z up).
 /// seed_pixel is (col, row). `lengths`: ray_lengths(cloud, rays), or empty (computed per pixel;
