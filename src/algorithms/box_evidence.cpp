@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "depal/algorithms/split_rows.hpp"
 
@@ -546,21 +547,66 @@ std::optional<double> side_offset(const OrganizedCloud& cloud, const FaceFrame& 
   return 0.5 * (best_lo + best_hi);
 }
 
+double joint_dip_mm(double joint_mm, double footprint_mm, double depth_per_mm, double depth_mm) {
+  if (joint_mm <= 0.0 || depth_mm <= 0.0) return 0.0;
+  // Depth reached by a ray entering at s from the wall it moves toward: min(depth_mm, s k).
+  const double s_floor = std::isfinite(depth_per_mm) ? depth_mm / depth_per_mm : 0.0;
+  if (!(footprint_mm > 1e-9)) return std::min(depth_mm, joint_mm * depth_per_mm);
+  auto integral = [&](double a, double b) {  // of the depth over s in [a, b] within the joint
+    a = std::max(a, 0.0), b = std::min(b, joint_mm);
+    if (b <= a) return 0.0;
+    double sum = 0.0;
+    if (a < s_floor) {
+      const double m = std::min(b, s_floor);
+      sum += 0.5 * depth_per_mm * (m * m - a * a);
+    }
+    if (b > s_floor) sum += depth_mm * (b - std::max(a, s_floor));
+    return sum;
+  };
+  // Footprints [phase + j F, phase + (j + 1) F); the worst phase of the deepest one.
+  constexpr int kPhases = 64;
+  const int beams = static_cast<int>(std::ceil(joint_mm / footprint_mm)) + 1;
+  double worst = depth_mm;
+  for (int i = 0; i < kPhases; ++i) {
+    const double phase = -footprint_mm * i / kPhases;
+    double deepest = 0.0;
+    for (int j = 0; j <= beams; ++j) {
+      const double a = phase + j * footprint_mm;
+      deepest = std::max(deepest, integral(a, a + footprint_mm) / footprint_mm);
+    }
+    worst = std::min(worst, deepest);
+  }
+  return worst;
+}
+
 SeamEvidence seam_evidence(const OrganizedCloud& cloud, const FaceFrame& face,
                            const BoxEvidence& evidence, int axis, double offset_mm,
+                           const SensorRays& rays, double joint_depth_mm,
                            const SeamConfig& config) {
   SeamEvidence out;
   if (evidence.row_max < evidence.row_min) return out;
-  int first_col = -1, last_col = -1;
   const Vec3& across_dir = axis == 0 ? face.u : face.v;
   const Vec3& along_dir = axis == 0 ? face.v : face.u;
   const double along_lim = (axis == 0 ? face.half.y() : face.half.x()) - config.end_margin_mm;
+  // The dip that a joint of min_joint_mm between the crossing pixels prev and p would give.
+  auto predicted_dip = [&](const Vec3& prev, const Vec3& p) {
+    const auto a0 = crossing_of_face_plane(rays.origin_for(prev), prev, face);
+    const Vec3 o = rays.origin_for(p);
+    const auto a1 = crossing_of_face_plane(o, p, face);
+    if (!a0 || !a1) return 0.0;
+    const Vec3 ray = (p - o).normalized();
+    const double across = std::abs(ray.dot(across_dir));
+    const double slope = across > 1e-12 ? std::abs(ray.dot(face.normal)) / across
+                                        : std::numeric_limits<double>::infinity();
+    return joint_dip_mm(config.min_joint_mm,
+                        config.footprint_beams * std::abs((*a1 - *a0).dot(across_dir)), slope,
+                        joint_depth_mm);
+  };
   for (int r = evidence.row_min; r <= evidence.row_max; ++r) {
     // The row's pixels in the band, in column order: (column, across, depth below the plane).
     int prev_col = -1;
     double prev_across = 0.0, prev_depth = 0.0;
-    bool crossed = false, clean = false, dip = false;
-    int cross_col = -1;
+    bool crossed = false, clean = false, dip = false, decisive = false, hidden = false;
     for (int col = evidence.col_min; col <= evidence.col_max; ++col) {
       const Vec3& p = cloud.at(r, col);
       if (!OrganizedCloud::valid(p)) continue;
@@ -571,24 +617,29 @@ SeamEvidence seam_evidence(const OrganizedCloud& cloud, const FaceFrame& face,
       if (depth > config.dip_mm) dip = true;
       if (prev_col >= 0 && !crossed && (prev_across < 0.0) != (across < 0.0)) {
         crossed = true;
-        cross_col = col;
+        hidden = std::min(depth, prev_depth) < -config.occluder_mm;
         clean = col == prev_col + 1 && std::abs(depth) <= config.tolerance_mm &&
                 std::abs(prev_depth) <= config.tolerance_mm;
+        decisive = clean &&
+                   predicted_dip(cloud.at(r, prev_col), p) >= config.dip_mm + config.dip_margin_mm;
       }
       prev_col = col;
       prev_across = across;
       prev_depth = depth;
     }
     if (!crossed) continue;
-    if (first_col < 0) first_col = cross_col;
-    last_col = cross_col;
+    if (hidden) {
+      ++out.hidden;
+      continue;
+    }
     ++out.crossings;
-    if (clean && !dip)
+    if (clean && !dip) {
       ++out.clean;
-    else
+      out.decisive += decisive;
+    } else {
       ++out.gaps;
+    }
   }
-  out.column_span = std::abs(last_col - first_col);
   return out;
 }
 

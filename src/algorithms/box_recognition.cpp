@@ -379,9 +379,9 @@ class Recogniser {
   // True when the face (A x B) equals an n x k grid (n * k >= 2) of some model face plus gaps and
   // the data do not show that it is one box. In this order: a seam where the smaller boxes would
   // meet (scan lines crossing it dip or break) supports them (refused); every seam line crossed
-  // cleanly by enough scan lines at drifting places (a joint along the columns can fall between
-  // two beams in every scan line) while no neighbour stands level with the face (a narrow joint
-  // that hides itself would hide the neighbours' joints too) refutes them (accepted); otherwise
+  // cleanly by scan lines that would have shown a narrow joint there (seam_evidence) while no
+  // neighbour stands level with the face (a narrow joint that hides itself would hide the
+  // neighbours' joints too) refutes them (accepted); otherwise
   // a surface one tiling-box height below some side supports them (refused), and the surface
   // one box height below some side (what the box stands on) refutes them (accepted).
   bool ambiguous_tiling(const OrientedBox& box, const BoxEvidence& ev) const {
@@ -438,14 +438,14 @@ class Recogniser {
           for (int k = 0; k < 2; ++k)
             for (int cut = 1; cut < parts[static_cast<size_t>(k)]; ++cut) {
               const double offset = size[k] * (cut / double(parts[static_cast<size_t>(k)]) - 0.5);
-              const SeamEvidence se = seam_evidence(cloud_, ff, ev, k, offset, config_.seam);
+              const SeamEvidence se =
+                  seam_evidence(cloud_, ff, ev, k, offset, rays_, tile_height, config_.seam);
               if (se.gaps >= config_.seam_min_gaps &&
                   se.gaps >= config_.seam_gap_fraction * se.crossings)
                 return true;
-              seams_clean = seams_clean && config_.seam_min_crossings > 0 &&
-                            se.crossings >= config_.seam_min_crossings &&
-                            se.gaps <= config_.seam_max_clean_gaps &&
-                            se.column_span >= config_.seam_min_column_span;
+              seams_clean = seams_clean && config_.seam_min_decisive > 0 &&
+                            se.decisive >= config_.seam_min_decisive &&
+                            se.gaps <= config_.seam_max_clean_gaps;
             }
           // Scan lines crossing every seam line cleanly outweigh a surface at the tiling boxes'
           // height nearby (in a pile, any height shows somewhere around a box).

@@ -53,7 +53,7 @@ Detect3dConfig Detect3dConfig::camera() {
   c.recognition.max_plane_rms_mm = 12.0;
   // A camera pixel samples its centre only: a narrow joint between touching boxes is not seen,
   // so a seam line crossed cleanly proves nothing.
-  c.recognition.seam_min_crossings = 0;
+  c.recognition.seam_min_decisive = 0;
   // Face regions (the second hypothesis source) as on the sweep: the region settings (15 mm
   // between 4-neighbours, plane rms <= 8 mm) hold at the camera's noise (2 m: 12.7 mm disparity
   // steps, so neighbours of one face differ by 0 or one step; plane rms ~5.4 mm); the image tests

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "depal/algorithms/box_evidence.hpp"
 #include "depal/algorithms/range_filter.hpp"
@@ -392,7 +393,8 @@ TEST(BoxEvidence, ASeamShowsWhereTheScanLinesDipAndNotWhereTheyRunOn) {
   OrganizedCloud c = face_on_floor();
   const FaceFrame ff = face(50, 30, Vec3(0, 0, 50));
   const SeamConfig cfg;
-  const SeamEvidence clean = seam_evidence(c, ff, region_of_face(), 0, 0.0, cfg);
+  const SensorRays rays = SensorRays::parallel(-Vec3::UnitZ());
+  const SeamEvidence clean = seam_evidence(c, ff, region_of_face(), 0, 0.0, rays, 120.0, cfg);
   EXPECT_EQ(clean.crossings, 15);  // y = -13.5 .. 14.5 in 2 mm steps
   EXPECT_EQ(clean.clean, 15);
   EXPECT_EQ(clean.gaps, 0);
@@ -404,12 +406,58 @@ TEST(BoxEvidence, ASeamShowsWhereTheScanLinesDipAndNotWhereTheyRunOn) {
     else
       p = Vec3::Constant(NAN);
   }
-  const SeamEvidence joint = seam_evidence(c, ff, region_of_face(), 0, 0.0, cfg);
+  const SeamEvidence joint = seam_evidence(c, ff, region_of_face(), 0, 0.0, rays, 120.0, cfg);
   EXPECT_EQ(joint.crossings, 15);
   EXPECT_EQ(joint.gaps, 15);
   EXPECT_EQ(joint.clean, 0);
   // A line along the rows (v = 0) is crossed by none of them.
-  EXPECT_EQ(seam_evidence(c, ff, region_of_face(), 1, 0.0, cfg).crossings, 0);
+  EXPECT_EQ(seam_evidence(c, ff, region_of_face(), 1, 0.0, rays, 120.0, cfg).crossings, 0);
+}
+
+TEST(BoxEvidence, AJointDipsOnlyAsDeepAsTheRaysGetIntoIt) {
+  const double inf = std::numeric_limits<double>::infinity();
+  // Rays along the walls reach the floor: a 1 mm joint in 4 mm footprints, at worst halved
+  // between two of them: 0.5 / 4 of 120 mm.
+  EXPECT_NEAR(joint_dip_mm(1.0, 4.0, inf, 120.0), 15.0, 0.1);
+  EXPECT_NEAR(joint_dip_mm(8.0, 4.0, inf, 120.0), 120.0, 1e-9);  // a footprint wholly inside
+  // Footprints 0.25 mm across the joint, rays getting 100 mm deep per mm across it: the worst
+  // phase balances the footprint ending at x and the one straddling the far wall,
+  // x - F / 2 = (g^2 - x^2) / (2 F): x = 0.8107, 100 (x - F / 2) = 68.6 mm.
+  EXPECT_NEAR(joint_dip_mm(1.0, 0.25, 100.0, 120.0), 68.6, 1.0);
+  // A ray 5 deg off the walls gets 11.4 mm into a 1 mm joint: never a 35 mm dip.
+  EXPECT_LT(joint_dip_mm(1.0, 0.25, 1.0 / std::tan(deg2rad(5.0)), 120.0), 11.5);
+  EXPECT_EQ(joint_dip_mm(0.0, 4.0, inf, 120.0), 0.0);
+}
+
+TEST(BoxEvidence, ACleanCrossingDecidesOnlyWhereAJointWouldHaveShown) {
+  // The seam of the test above (pixels 2 mm apart across it, every row crossing it cleanly).
+  OrganizedCloud c = face_on_floor();
+  const FaceFrame ff = face(50, 30, Vec3(0, 0, 50));
+  SeamConfig cfg;
+  cfg.min_joint_mm = 2.0;
+  // Vertical rays along the joint's walls: a 2 mm joint halves at worst into two footprints,
+  // 60 mm deep over 120 mm of floor (decisive: >= 20 + 15 mm), 30 mm over 60 mm (not).
+  const SensorRays down = SensorRays::parallel(-Vec3::UnitZ());
+  EXPECT_EQ(seam_evidence(c, ff, region_of_face(), 0, 0.0, down, 120.0, cfg).decisive, 15);
+  EXPECT_EQ(seam_evidence(c, ff, region_of_face(), 0, 0.0, down, 60.0, cfg).decisive, 0);
+  // Rays 10 deg off the vertical across the joint get 11 mm into it: no crossing decides.
+  const SensorRays oblique =
+      SensorRays::parallel(Vec3(std::sin(deg2rad(10.0)), 0.0, -std::cos(deg2rad(10.0))));
+  const SeamEvidence se = seam_evidence(c, ff, region_of_face(), 0, 0.0, oblique, 120.0, cfg);
+  EXPECT_EQ(se.clean, 15);
+  EXPECT_EQ(se.decisive, 0);
+  // Something 100 mm in front of the face over the line in 5 rows hides it there: neither
+  // clean nor a gap.
+  for (int r = 0; r < c.height; ++r)
+    for (int col = 0; col < c.width; ++col) {
+      Vec3& p = c.at(r, col);
+      if (OrganizedCloud::valid(p) && std::abs(p.x()) < 10.0 && p.y() > 4.0 && p.y() < 14.0)
+        p.z() += 100.0;
+    }
+  const SeamEvidence hidden = seam_evidence(c, ff, region_of_face(), 0, 0.0, down, 120.0, cfg);
+  EXPECT_EQ(hidden.hidden, 5);
+  EXPECT_EQ(hidden.crossings, 10);
+  EXPECT_EQ(hidden.gaps, 0);
 }
 
 }  // namespace

@@ -182,7 +182,9 @@ TEST(Detect3d, RotationAndFilterOnTwoThreadsGiveTheSameFeatures) {
 // longer hides the box tops' edges, 2043 -> 2781 jump pixels, 2064 -> 36 crease pixels of
 // noise, 2 -> 3 boxes; 4 before the seam rule of ff84499 refused one on this scene; line
 // inliers at the noise of the line's range, pieces fitted one by one, 30 mm lines: 2573 -> 2597
-// line pixels, 27 -> 26 vertex candidates, 25 -> 26 vertices).
+// line pixels, 27 -> 26 vertex candidates, 25 -> 26 vertices; 4 -> 5 boxes since rows where
+// something in front of a face hides a seam line no longer count as the seam showing: the
+// fifth matches a true box).
 struct StageCounts {
   int valid, mixed, spikes, isolated;  // range filter
   int lines_scanned, jump, crease;     // range edges
@@ -242,7 +244,7 @@ TEST(Detect3d, StageOutputsArePinnedOnTheBenchmarkSweep) {
 
 TEST(Detect3d, StageOutputsArePinnedOnTheBenchmarkCameraCloud) {
   expect_counts(stage_counts(detect_benchmark_scene(sim::SensorKind::camera)),
-                {284954, 1515, 18287, 6, 1120, 2781, 36, 68, 43, 46, 2597, 26, 26, 4, 0});
+                {284954, 1515, 18287, 6, 1120, 2781, 36, 68, 43, 46, 2597, 26, 26, 5, 0});
 }
 
 TEST(Detect3d, ALoneCartonIsOneBoxNotTwoTouchingTrays) {
@@ -329,40 +331,44 @@ TEST(Detect3d, AFaceRegionAloneFindsABoxSeenByTheCamera) {
 
 TEST(Detect3d, ACartonOnAHiddenTrayIsOneBoxWhenItsMiddleIsSeenWhole) {
   // A carton on a tray it hides: the pallet lies 300 mm below (one carton plus one tray, or one
-  // tray on a carton), so only the line where two trays would meet can tell. Oblique to the
-  // scan lines (long side 70 deg from x) every scan line crosses it, at places drifting across
-  // the beams, without a dip: one box. Along the scan lines (long side along x) no scan line
-  // crosses it, and along the sweep (long side along y) all cross it at the same place between
-  // two beams: refused, with the reason.
+  // tray on a carton), so only the line where two trays would meet can tell, and only where a
+  // 1 mm joint there would have shown. Long side 8 deg from x: the line runs 8 deg from the scan
+  // lines, 3 of them cross it, each over ~7 mm of its width, seeing down into a joint there: one
+  // box. Long side 70 deg from x: every scan line crosses it cleanly, but each ray would reach
+  // only ~5 mm into a 1 mm joint there (invisible); along the scan lines (long side along x) no
+  // scan line crosses it, and along the sweep (long side along y) the rays 1-2 deg off the
+  // vertical reach ~30 mm into it, less than a beam's footprint: refused, with the reason.
   const auto db = build_model_database(models());
-  for (double yaw : {70.0, 0.0, 90.0}) {
+  for (double yaw : {8.0, 70.0, 0.0, 90.0}) {
     sim::Scene s;
     s.pallet.size_mm = Vec2(1500, 700);
     s.boxes = {box_at(1, Vec3(37, -21, 60), yaw + 90.0), box_at(0, Vec3(37, -21, 210), yaw)};
     const auto r = detect_boxes(sweep(s), db, sweep_config());
     const DetectedBox* d = find(r, db, s.boxes[1]);
-    if (yaw == 70.0) {
+    if (yaw == 8.0) {
       ASSERT_NE(d, nullptr);
       EXPECT_LT((d->grasp_position - Vec3(37, -21, 300)).norm(), 5.0);
       EXPECT_TRUE(d->graspable);
     } else {
-      EXPECT_EQ(d, nullptr);
-      EXPECT_GT(r.recognition.rejections[static_cast<size_t>(Rejection::kAmbiguousTiling)], 0);
+      EXPECT_EQ(d, nullptr) << yaw;
+      EXPECT_GT(r.recognition.rejections[static_cast<size_t>(Rejection::kAmbiguousTiling)], 0)
+          << yaw;
     }
   }
 }
 
 TEST(Detect3d, ACleanSeamOutweighsASurfaceOneTrayHeightBelowNearby) {
-  // The carton on a hidden tray of the test above (seam oblique to the scan lines, crossed
-  // cleanly), beside a second carton standing on the pallet 40 mm away: its top lies one tray
-  // height (120) below the first carton's, where two trays tiling the top could stand. In a pile
-  // some surface lies at any height near a box; the scan lines across the seam decide.
+  // The carton on a hidden tray of the test above (seam 8 deg from the scan lines, crossed
+  // cleanly where a joint would have shown), beside a second carton standing on the pallet 40 mm
+  // away: its top lies one tray height (120) below the first carton's, where two trays tiling the
+  // top could stand. In a pile some surface lies at any height near a box; the scan lines across
+  // the seam decide.
   const auto db = build_model_database(models());
   sim::Scene s;
   s.pallet.size_mm = Vec2(1500, 700);
-  const Vec3 across(-std::sin(deg2rad(70.0)), std::cos(deg2rad(70.0)), 0.0);
-  s.boxes = {box_at(1, Vec3(37, -21, 60), 160.0), box_at(0, Vec3(37, -21, 210), 70.0),
-             box_at(0, Vec3(37, -21, 90) + 340.0 * across, 70.0)};
+  const Vec3 across(-std::sin(deg2rad(8.0)), std::cos(deg2rad(8.0)), 0.0);
+  s.boxes = {box_at(1, Vec3(37, -21, 60), 98.0), box_at(0, Vec3(37, -21, 210), 8.0),
+             box_at(0, Vec3(37, -21, 90) + 340.0 * across, 8.0)};
   const auto r = detect_boxes(sweep(s), db, sweep_config());
   const DetectedBox* d = find(r, db, s.boxes[1]);
   ASSERT_NE(d, nullptr);
@@ -376,20 +382,25 @@ TEST(Detect3d, TwoTouchingTraysOnACartonAreNeverOneCarton) {
   // The worst case for the carton-on-a-tray rule above: two trays 1 mm apart exactly on a
   // carton, the pallet 300 mm below, their joint along the sweep (every scan line crosses it at
   // the same place between two beams: it may stay unseen) or oblique to it (dips in the scan
-  // lines where it passes under a beam), at several offsets of the joint between two beams.
+  // lines where it passes under a beam), at several offsets of the joint between two beams;
+  // below the sweep path and 150 mm beside it, where the rays, 5-10 deg off the vertical, reach
+  // only a few mm into the joint (before the joint's visibility was predicted, 71 of 108 such
+  // poses at 5 deg steps of yaw gave a carton there).
   const auto db = build_model_database(models());
-  for (double yaw : {90.0, 70.0})
-    for (double off : {0.0, 0.4, 0.8, 1.2, 1.6, 2.0, 2.4}) {
-      sim::Scene s;
-      s.pallet.size_mm = Vec2(1500, 700);
-      const Vec3 c(37, off, 90);
-      const Vec3 step = 100.5 * Vec3(std::cos(deg2rad(yaw)), std::sin(deg2rad(yaw)), 0.0);
-      s.boxes = {box_at(0, c, yaw), box_at(1, c - step + Vec3(0, 0, 150), yaw + 90.0),
-                 box_at(1, c + step + Vec3(0, 0, 150), yaw + 90.0)};
-      const auto r = detect_boxes(sweep(s), db, sweep_config());
-      for (const DetectedBox& d : r.boxes)
-        EXPECT_EQ(db.models[static_cast<size_t>(d.model)].model.name, "tray") << yaw << " " << off;
-    }
+  for (double y : {0.0, 150.0})
+    for (double yaw : {90.0, 70.0, 50.0, 125.0})
+      for (double off : {0.0, 0.8, 1.6, 2.4}) {
+        sim::Scene s;
+        s.pallet.size_mm = Vec2(1500, 700);
+        const Vec3 c(37, y + off, 90);
+        const Vec3 step = 100.5 * Vec3(std::cos(deg2rad(yaw)), std::sin(deg2rad(yaw)), 0.0);
+        s.boxes = {box_at(0, c, yaw), box_at(1, c - step + Vec3(0, 0, 150), yaw + 90.0),
+                   box_at(1, c + step + Vec3(0, 0, 150), yaw + 90.0)};
+        const auto r = detect_boxes(sweep(s), db, sweep_config());
+        for (const DetectedBox& d : r.boxes)
+          EXPECT_EQ(db.models[static_cast<size_t>(d.model)].model.name, "tray")
+              << y << " " << yaw << " " << off;
+      }
 }
 
 // A tray lying on the pallet with its near side (toward the sweep path, 250 mm off the pallet's

@@ -143,26 +143,49 @@ std::array<std::optional<double>, 4> face_edges(std::span<const std::vector<Vec2
 /// consecutive valid pixels within band_mm of the line on either side of it. A crossing is
 /// clean when those two pixels are neighbouring columns on the face plane (within
 /// tolerance_mm) and no pixel of the row within the band lies more than dip_mm below the plane;
-/// otherwise it shows a gap (a dip, a missing or removed pixel, a step). Searched within the
-/// image window of `evidence`'s region.
+/// otherwise it shows a gap (a dip, a missing or removed pixel, a step). A row whose pixel on
+/// either side of the line lies more than occluder_mm in front of the plane does not see the
+/// face there (something nearer the sensor hides it; no joint puts a pixel in front of the
+/// face): hidden, not a crossing. Searched within the image window of `evidence`'s region.
+///
+/// A clean crossing refutes a joint only where a joint would have shown: a beam sees into a
+/// joint of width g only as far as its ray gets before meeting a wall (g times the ray's slope
+/// across the joint: a few mm for a 1 mm joint seen 5 deg off the vertical across it), and only
+/// with the part of its footprint over the joint. A clean crossing is decisive when a joint of
+/// min_joint_mm along the line, wherever it lies among the beams (joint_dip_mm), would dip the
+/// deepest beam at least dip_mm + dip_margin_mm below the plane, with what lies under the joint
+/// no deeper than `joint_depth_mm` (the touching boxes' height: what they stand on).
 struct SeamEvidence {
   int crossings = 0;  ///< rows crossing the line inside the face
   int clean = 0;      ///< ... continuous on the face plane across it
   int gaps = 0;       ///< ... with a dip, a hole or a step at it
-  /// Columns over which the crossing moves (last - first crossing column): a line along the
-  /// columns meets every scan line at the same place between two beams, where a joint can stay
-  /// unseen in all of them.
-  int column_span = 0;
+  int decisive = 0;   ///< clean crossings where a joint of min_joint_mm would have dipped
+  int hidden = 0;     ///< rows crossing it where something in front of the face hides it
 };
 struct SeamConfig {
   double band_mm = 15.0;
   double end_margin_mm = 15.0;
   double tolerance_mm = 12.0;
   double dip_mm = 20.0;
+  double occluder_mm = 30.0;  ///< a pixel this far in front of the plane hides the face
+  /// The narrowest joint between touching boxes that a decisive crossing must show, mm.
+  double min_joint_mm = 1.0;
+  /// A decisive crossing's predicted dip exceeds dip_mm by this (3 sigma of the range noise).
+  double dip_margin_mm = 15.0;
+  /// Width of a beam's footprint in beam spacings (an LMS2xx: 0.25 deg divergence at 0.25 deg
+  /// steps; neighbouring footprints touch).
+  double footprint_beams = 1.0;
 };
 SeamEvidence seam_evidence(const OrganizedCloud& cloud, const FaceFrame& face,
                            const BoxEvidence& evidence, int axis, double offset_mm,
-                           const SeamConfig& config);
+                           const SensorRays& rays, double joint_depth_mm, const SeamConfig& config);
+
+/// The dip (mm, mean over its footprint) of the deepest beam over a joint of width joint_mm, in
+/// the worst case of where the joint lies among the beams: footprints footprint_mm wide across
+/// the joint, side by side every footprint_mm; a ray entering the joint at distance s from the
+/// wall it moves toward reaches s * depth_per_mm below the face (the ray's slope across the
+/// joint; infinity for rays along its walls), at most depth_mm (the floor of the joint).
+double joint_dip_mm(double joint_mm, double footprint_mm, double depth_per_mm, double depth_mm);
 
 /// What the image shows across a side of a face that no drop backs: whether the face is seen up
 /// to where something nearer the sensor hides it (the occlusion shadow of a taller neighbour, an

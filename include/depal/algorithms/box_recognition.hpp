@@ -85,12 +85,12 @@ struct RecognitionConfig {
   double tiling_tolerance_mm = 35.0;     ///< n faces + gaps match a side within this
   // A face that several touching model faces could tile (a carton top = two tray tops) is
   // refused when a seam shows where they would meet (scan lines crossing it dip or break). It is
-  // accepted when every seam line is crossed cleanly by enough scan lines, at places drifting
-  // over several columns (a joint along the columns can fall between two beams in every scan
-  // line), and no neighbour stands level with the face (a joint too narrow to show would hide
-  // the neighbours' joints too). Otherwise a surface one tiling-box height below some side
-  // refuses it, and the surface one box height below some side (what it stands on) accepts it.
-  // Otherwise the data cannot tell: refused.
+  // accepted when every seam line is crossed cleanly by scan lines that would have shown a
+  // narrow joint (seam_evidence: a beam sees only a few mm into a 1 mm joint unless its ray runs
+  // along the joint's walls), and no neighbour stands level with the face (a joint too narrow to
+  // show would hide the neighbours' joints too). Otherwise a surface one tiling-box height below
+  // some side refuses it, and the surface one box height below some side (what it stands on)
+  // accepts it. Otherwise the data cannot tell: refused.
   double support_tolerance_mm = 15.0;  ///< |depth outside - box height| for "stands on it"
   double support_band_inner_mm = 8.0;  ///< band outside the sides searched for the support, mm
   double support_band_outer_mm = 80.0;
@@ -110,12 +110,12 @@ struct RecognitionConfig {
   SeamConfig seam;                 ///< what counts as a clean crossing of a seam line
   int seam_min_gaps = 3;           ///< a seam shows when this many scan lines ...
   double seam_gap_fraction = 0.2;  ///< ... and this fraction of its crossings dip or break
-  /// A seam line is clean (no joint there) when at least this many scan lines cross it and at
-  /// most seam_max_clean_gaps of them dip or break (noise); 0 = a clean seam never decides
-  /// (sensors whose neighbouring pixels' footprints do not touch, e.g. cameras).
-  int seam_min_crossings = 12;
+  /// A seam line is clean (no joint there) when at least this many scan lines cross it where a
+  /// joint of seam.min_joint_mm would have shown (SeamEvidence::decisive) and at most
+  /// seam_max_clean_gaps of all its crossings dip or break (noise); 0 = a clean seam never
+  /// decides (sensors whose neighbouring pixels' footprints do not touch, e.g. cameras).
+  int seam_min_decisive = 2;
   int seam_max_clean_gaps = 2;
-  int seam_min_column_span = 4;  ///< ... and their crossings move over at least this many columns
   /// A face whose size is near another model face's (within tiling_tolerance_mm) is accepted
   /// only when its measured extent is this much nearer its own size.
   double size_margin_mm = 4.0;
