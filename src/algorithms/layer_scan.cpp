@@ -57,9 +57,8 @@ void analyse_layer_scan(const PolarScan& scan, const LayerScanConfig& config,
   out.points_sensor.resize(count);
   out.beam_index.resize(count);
   out.range_mm.resize(count);
-  segment_scan_line(out.points_sensor, out.range_mm, config.segmentation, workspace,
-                    out.segmentation);
-  const auto t1 = Clock::now();
+  const auto t1 = segment_scan_line(out.points_sensor, out.range_mm, config.segmentation, workspace,
+                                    out.segmentation);
   detect_corners(out.points_sensor, out.segmentation, config.corners, out.corners,
                  &out.refused_corners);
   const auto t2 = Clock::now();

@@ -260,7 +260,7 @@ class Segmenter {
         out_(out),
         robust_(config.method == SegmentationMethod::kRobust) {}
 
-  void run() {
+  Clock::time_point run() {
     const auto t0 = Clock::now();
     prepare();
     if (robust_)
@@ -278,6 +278,7 @@ class Segmenter {
     const auto t5 = Clock::now();
     out_.timing = {micros(t0, t1), micros(t1, t2), micros(t2, t3),
                    micros(t3, t4), micros(t4, t5), micros(t0, t5)};
+    return t5;
   }
 
  private:
@@ -763,12 +764,14 @@ void segment_scan_line(std::span<const Vec2> points, const ScanLineConfig& confi
   Segmenter(points, {}, config, workspace, out).run();
 }
 
-void segment_scan_line(std::span<const Vec2> points, std::span<const double> ranges_mm,
-                       const ScanLineConfig& config, ScanLineWorkspace& workspace,
-                       ScanLineResult& out) {
+std::chrono::steady_clock::time_point segment_scan_line(std::span<const Vec2> points,
+                                                        std::span<const double> ranges_mm,
+                                                        const ScanLineConfig& config,
+                                                        ScanLineWorkspace& workspace,
+                                                        ScanLineResult& out) {
   if (!ranges_mm.empty() && ranges_mm.size() != points.size())
     throw std::invalid_argument("segment_scan_line: one range per point, or none");
-  Segmenter(points, ranges_mm, config, workspace, out).run();
+  return Segmenter(points, ranges_mm, config, workspace, out).run();
 }
 
 ScanLineResult segment_scan_line(std::span<const Vec2> points, const ScanLineConfig& config) {

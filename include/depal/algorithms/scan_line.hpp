@@ -23,6 +23,7 @@
 // residuals instead of a fixed AON (short fragments have uncertain directions; parallel faces at
 // different depths must not merge).
 
+#include <chrono>
 #include <span>
 #include <vector>
 
@@ -133,9 +134,13 @@ void segment_scan_line(std::span<const Vec2> points, const ScanLineConfig& confi
 /// (kY ignores them). The test then decides on the measured data: a step of 10 mm quantised
 /// ranges of exactly 2 (R + E) = 30 mm is smooth, while |p| of the same points lands on either
 /// side of 30 mm by rounding. Throws std::invalid_argument unless one range per point or none.
-void segment_scan_line(std::span<const Vec2> points, std::span<const double> ranges_mm,
-                       const ScanLineConfig& config, ScanLineWorkspace& workspace,
-                       ScanLineResult& out);
+/// Returns the time at which the last stage (edges) ended, so that a caller timing its next
+/// stage from there needs no clock read of its own (one costs ~50 ns here, ~0.6 % of a scan).
+std::chrono::steady_clock::time_point segment_scan_line(std::span<const Vec2> points,
+                                                        std::span<const double> ranges_mm,
+                                                        const ScanLineConfig& config,
+                                                        ScanLineWorkspace& workspace,
+                                                        ScanLineResult& out);
 
 ScanLineResult segment_scan_line(std::span<const Vec2> points, const ScanLineConfig& config);
 
