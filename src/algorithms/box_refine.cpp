@@ -229,12 +229,15 @@ void BoxRefineConfig::validate() const {
     fail("plane trimming: sigmas > 0, floor >= 0, passes >= 1");
   if (!(boundary_band_mm > 0.0) || window_grow_px < 0) fail("boundary_band_mm > 0, grow >= 0");
   if (!(across_line_margin_mm >= 0.0)) fail("across_line_margin_mm must be >= 0");
+  if (!(flood_free_mm >= 0.0) || !(flood_outward_step_mm >= 0.0))
+    fail("flood_free_mm and flood_outward_step_mm must be >= 0");
   if (!(drop_mm > face_tolerance_mm)) fail("drop_mm must exceed face_tolerance_mm");
   if (max_walk_px < 1) fail("max_walk_px must be >= 1");
   if (!(mixed_mm > 0.0)) fail("mixed_mm must be > 0");
   if (!(edge_point_min_drop_mm > 0.0)) fail("edge_point_min_drop_mm must be > 0");
   if (!(edge_point_spread >= 0.0 && edge_point_spread <= 1.0)) fail("edge_point_spread in [0, 1]");
   if (!(edge_point_max_tilt_deg >= 0.0)) fail("edge_point_max_tilt_deg must be >= 0");
+  if (!(edge_point_side_face_mm >= 0.0)) fail("edge_point_side_face_mm must be >= 0");
   if (!(footprint_half_deg >= 0.0 && footprint_half_deg < 5.0)) fail("footprint_half_deg");
   if (!(corner_margin_mm >= 0.0) || min_side_samples < 1) fail("corner margin / side samples");
   if (!(trim_fraction >= 0.0 && trim_fraction < 0.5)) fail("trim_fraction in [0, 0.5)");
@@ -345,16 +348,32 @@ BoxRefinement refine_verified_box(const OrganizedCloud& cloud, const SensorRays&
       }
     }
   // The face: level pixels 4-connected to the inner polygon's (a neighbour's top across a gap
-  // is level with the face and within the band, but not connected).
+  // is level with the face and within the band, but not connected). Farther than flood_free_mm
+  // beyond a verified side, a pixel joins only from a neighbour nearer that side (by
+  // flood_outward_step_mm): a noisy pixel in a narrow gap, level with the face, would otherwise
+  // let the flood run along the level neighbour's edge beyond the gap.
+  auto beyond_sides = [&](int r, int col) {
+    const Vec2 q = uv(cloud.at(r + r0, col + c0));
+    std::array<double, 4> o{};
+    for (int sd = 0; sd < 4; ++sd) o[static_cast<size_t>(sd)] = outward(q, sd, f1.half);
+    return o;
+  };
   while (!queue.empty()) {
     const size_t i = queue.back();
     queue.pop_back();
     const int r = static_cast<int>(i) / ww, col = static_cast<int>(i) % ww;
+    const auto out_i = beyond_sides(r, col);
     for (const auto& dd : {std::array<int, 2>{0, -1}, {0, 1}, {-1, 0}, {1, 0}}) {
       const int rr = r + dd[0], cc = col + dd[1];
       if (rr < 0 || cc < 0 || rr >= wh || cc >= ww) continue;
       char& k = cls[static_cast<size_t>(rr * ww + cc)];
       if (k != kLevel) continue;
+      const auto out_j = beyond_sides(rr, cc);
+      bool lateral = false;
+      for (size_t sd = 0; sd < 4; ++sd)
+        lateral |= out_j[sd] > config.flood_free_mm &&
+                   out_j[sd] < out_i[sd] + config.flood_outward_step_mm;
+      if (lateral) continue;
       k = kFace;
       queue.push_back(static_cast<size_t>(rr * ww + cc));
     }
@@ -447,25 +466,35 @@ BoxRefinement refine_verified_box(const OrganizedCloud& cloud, const SensorRays&
   // The footprint fraction assumes the surface beyond parallel to the face (a level face over
   // a level floor or box top).
   const bool level = n.z() >= std::cos(deg2rad(config.edge_point_max_tilt_deg));
-  auto add_mixed = [&](const Vec3& m, const std::optional<Vec3>& lower) {
+  // `settled`: the surface beyond continues level over the next pixel too; else the part of the
+  // footprint off the face may have met something between (a few mm of pallet top past a
+  // tray's side over the ground 1 m below: edge points 3-5 mm beyond the side).
+  auto add_mixed = [&](const Vec3& m, const std::optional<Vec3>& lower, bool settled) {
     Vec2 fp;
     const auto x = crossing_and_footprint(m, fp);
     if (!x) return;
     const Vec2 xm = uv(*x);
     const int sd = side_of(xm);
     const double depth = lower ? -(*lower - f1.centre).dot(n) : 0.0;
-    if (sd < 0 || fp.isZero() || depth < config.edge_point_min_drop_mm || !level) {
+    const Vec3 o = rays.origin_for(m);
+    const Vec3 d = (m - o).normalized();
+    const Vec2 side_normal =
+        sd < 2 ? Vec2(sd == 1 ? 1.0 : -1.0, 0.0) : Vec2(0.0, sd == 3 ? 1.0 : -1.0);
+    // A ray running toward the face past this side sees the box's own side face below the edge:
+    // the part of the footprint off the face within (ray's travel toward the face per depth) x
+    // (depth of the surface beyond) of the edge lands on that side face, not on the surface
+    // beyond, and the range then overstates the fraction on the face.
+    const double inward = -Vec2(d.dot(f1.u), d.dot(f1.v)).dot(side_normal) / std::abs(n.dot(d));
+    const bool side_face_seen = inward * depth > config.edge_point_side_face_mm;
+    if (sd < 0 || fp.isZero() || depth < config.edge_point_min_drop_mm || !level ||
+        side_face_seen || !settled) {
       add_outside(xm, fp, true);
       return;
     }
-    const Vec3 o = rays.origin_for(m);
-    const Vec3 d = (m - o).normalized();
     const double dn = n.dot(d);
     const double s_face = n.dot(f1.centre - o) / dn;
     const double s_off = n.dot(f1.centre - depth * n - o) / dn;
     const double f = std::clamp((s_off - (m - o).norm()) / (s_off - s_face), 0.0, 1.0);
-    const Vec2 side_normal =
-        sd < 2 ? Vec2(sd == 1 ? 1.0 : -1.0, 0.0) : Vec2(0.0, sd == 3 ? 1.0 : -1.0);
     const Vec2 fp_out = fp.dot(side_normal) >= 0.0 ? fp : Vec2(-fp);
     const Vec2 e = xm + (2.0 * f - 1.0) * fp_out;
     const Vec2 spread = config.edge_point_spread * fp_out;
@@ -485,6 +514,15 @@ BoxRefinement refine_verified_box(const OrganizedCloud& cloud, const SensorRays&
     const int sd = side_of(uv(*x));
     if (sd < 0) return false;
     return std::abs(sd < 2 ? fp.x() : fp.y()) >= config.tolerance_mm;
+  };
+  // A pixel's point, the unfiltered one where the filter removed it (a mixed pixel: a pixel
+  // below the face next to it is mixed too, not wholly off the face); nullopt outside the image
+  // or without a return.
+  auto point_at = [&](int rr, int cc) -> std::optional<Vec3> {
+    if (rr < 0 || cc < 0 || rr >= cloud.height || cc >= w) return std::nullopt;
+    const Vec3& p = cloud.at(rr, cc);
+    if (OrganizedCloud::valid(p)) return p;
+    return unfiltered_at(rr, cc);
   };
   std::vector<char> used(cls.size(), 0);  // pixels already taken as samples off the face
   auto in_window = [&](int rr, int cc) { return rr >= r0 && cc >= c0 && rr <= r1 && cc <= c1; };
@@ -514,10 +552,11 @@ BoxRefinement refine_verified_box(const OrganizedCloud& cloud, const SensorRays&
           if (used[qi]) break;
           used[qi] = 1;
           const Vec3& qp = cloud.at(rr, cc);
-          std::optional<Vec3> beyond;
-          if (in_window(rr + dd[0], cc + dd[1]) &&
-              OrganizedCloud::valid(cloud.at(rr + dd[0], cc + dd[1])))
-            beyond = cloud.at(rr + dd[0], cc + dd[1]);
+          const auto beyond = point_at(rr + dd[0], cc + dd[1]);
+          const auto beyond2 = point_at(rr + 2 * dd[0], cc + 2 * dd[1]);
+          auto level_pair = [&](const std::optional<Vec3>& a, const std::optional<Vec3>& b) {
+            return a && b && std::abs((*a - *b).dot(n)) <= config.mixed_mm;
+          };
           auto add_wholly_off = [&](const Vec3& x) {
             // Its ray crossed the plane outside the face (the footprint's inner end too, but the
             // central crossing is the bound that holds for any beam profile).
@@ -530,10 +569,10 @@ BoxRefinement refine_verified_box(const OrganizedCloud& cloud, const SensorRays&
             if (removed && (*removed - f1.centre).dot(n) <= -config.drop_mm)
               add_wholly_off(*removed);
           } else if (q == kAmbiguous || (beyond && (qp - *beyond).dot(n) > config.mixed_mm)) {
-            add_mixed(qp, beyond);
+            add_mixed(qp, beyond, level_pair(beyond, beyond2));
           } else {
             add_wholly_off(qp);
-            if (removed) add_mixed(*removed, qp);
+            if (removed) add_mixed(*removed, qp, level_pair(qp, beyond));
           }
           break;
         }

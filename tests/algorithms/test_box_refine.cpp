@@ -198,6 +198,35 @@ TEST(BoxRefine, ATiltedTrayOffAlongTheSweepReturns) {
   }
 }
 
+// A tray standing on its long side (grasp face 300 x 120, 200 mm high) nearly along the sweep,
+// 270 mm beside it (eval3d jumbled seed 23): the rays reach its side nearer the sensor from
+// outside, so its own side face is in view below that edge. A beam straddling the edge returns
+// a range between the face and that side face, not the surface beyond: the range overstates
+// its fraction on the face and put "edge points" 2-6 mm beyond the side, which no rectangle of
+// the model's size could fit (the verified pose, 1.3 deg off, was kept).
+TEST(BoxRefine, ASideFaceInViewGivesNoEdgePointsBeyondTheSide) {
+  for (const double y : {269.0, -269.0}) {
+    sim::SceneBox tray = box(kTray, Vec3(21, y, 100), 2.6);
+    tray.box.T_world_box.linear() =
+        tray.box.T_world_box.linear() * Eigen::AngleAxisd(kPi / 2, Vec3::UnitX());
+    const Sweep s = sweep_of({tray}, false);
+    const OrientedBox truth = s.scene.boxes[0].box;
+    ASSERT_NEAR(face_frame(truth, grasp_face_of(truth)).centre.z(), 200.0, 1e-6);
+    OrientedBox b = truth;
+    b.T_world_box.translation() += Vec3(2.0, -2.5, 0.0);
+    // As verified there: 1.3 deg of yaw, the face plane tilted 0.7 deg toward the sensor.
+    b.T_world_box.linear() = Eigen::AngleAxisd(deg2rad(0.7), Vec3::UnitX()) *
+                             Eigen::AngleAxisd(deg2rad(1.3), Vec3::UnitZ()) *
+                             b.T_world_box.linear();
+    const BoxRefinement r = refine(s, Detect3dConfig::sweep().refinement, b);
+    ASSERT_TRUE(r.applied && r.in_plane) << r.reason;
+    EXPECT_TRUE(r.yaw_measured);
+    EXPECT_GT(r.edge_points, 10) << "the side away from the sensor still gives edge points";
+    EXPECT_LT(grasp_error_mm(b, truth), 5.0) << y;
+    EXPECT_LT(yaw_error_deg(b, truth), 0.6) << y;
+  }
+}
+
 TEST(BoxRefine, TooFewPointsGiveNoRefinementAndSayWhy) {
   const Sweep s = sweep_of({box(kTray, Vec3(0, 0, 60), 10.0)}, false);
   const OrientedBox truth = perturbed(s.scene.boxes[0].box, 3.0, 0.0, 1.0);

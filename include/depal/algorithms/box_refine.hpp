@@ -53,6 +53,13 @@ struct BoxRefineConfig {
   /// mm, and within the image window of the verified evidence grown by window_grow_px.
   double boundary_band_mm = 12.0;
   int window_grow_px = 4;
+  /// Farther than flood_free_mm beyond a verified side (its pose uncertainty), a level pixel
+  /// joins the face only from a 4-neighbour at least flood_outward_step_mm nearer that side, mm:
+  /// a noisy pixel in a narrow gap, level with the face, would otherwise connect the level
+  /// neighbour's whole edge beyond the gap (eval3d neat seed 1026: inside samples 10 mm beyond
+  /// the side, no rectangle of the model's size fitted).
+  double flood_free_mm = 4.0;
+  double flood_outward_step_mm = 2.0;
   /// Swept rays: a face pixel beyond the verified face shrunk by this, next to a pixel on the
   /// adjacent scan line that is level with the face but not part of it (a neighbour across a
   /// gap between two scan lines, 4-connected to the face), is not taken as the face, mm.
@@ -79,6 +86,12 @@ struct BoxRefineConfig {
   /// ... and only on a face within this of level (detection frame z up): the fraction assumes the
   /// surface beyond parallel to the face. A tilted tray (6.6 deg) got its yaw 2.8 deg wrong.
   double edge_point_max_tilt_deg = 2.0;
+  /// ... and only where the box's own side face below the edge takes at most this much of the
+  /// footprint, mm: a ray running toward the face past a side meets that side face within
+  /// (its horizontal travel per depth) x (depth of the surface beyond) of the edge, nearer
+  /// than the surface beyond, so the range overstates the fraction on the face (a jumbled
+  /// tray's edge points 2-6 mm beyond its side toward the sensor turned its yaw 1.3 deg).
+  double edge_point_side_face_mm = 1.0;
   /// Outside samples within this of a face corner (along the side) are not assigned to a side.
   double corner_margin_mm = 10.0;
   int min_side_samples = 5;  ///< a side with fewer outside samples is not seen
