@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <future>
+#include <limits>
 #include <stdexcept>
 #include <utility>
 
@@ -83,6 +84,8 @@ Detect3dConfig Detect3dConfig::camera() {
   // The 3D vertex may lie up to max_end_gap_mm (70 mm) beyond the last pixel of a dotted camera
   // edge: ~40 px at 0.9 m with a Kinect's ~525 px focal length.
   c.vertex_pixel_window_px = 40;
+  // Its pixel must not see past it by more than 3 noise steps (as for jumps): ~10 mm at 0.8 m.
+  c.vertex_pixel_behind_errors = 3.0;
   return c;
 }
 
@@ -167,10 +170,16 @@ void detect_lines_and_vertices(Detect3dResult& out, const Detect3dConfig& config
   out.vertex_candidates = vertices.candidates;
   out.vertices = std::move(vertices.vertices);
   if (config.vertex_pixel_window_px > 0) {
-    for (SceneVertex& v : out.vertices)
+    for (SceneVertex& v : out.vertices) {
+      double max_behind = std::numeric_limits<double>::infinity();
+      if (config.vertex_pixel_behind_errors > 0.0) {
+        const double r2 = (v.position - ec.rays.origin_for(v.position)).squaredNorm() * 1e-6;
+        max_behind = config.vertex_pixel_behind_errors * (vc.noise_mm + vc.noise_per_m2 * r2);
+      }
       if (const auto px = pixel_nearest_ray(out.cloud_detect, ec.rays, v.position, v.pixel,
-                                            config.vertex_pixel_window_px))
+                                            config.vertex_pixel_window_px, max_behind))
         v.pixel = *px;
+    }
   }
   out.timing.vertices = vertices.time_us / 1000.0;
 }

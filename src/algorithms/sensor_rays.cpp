@@ -2,11 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace depal::algo {
 
 namespace {
+
+constexpr double kNoLimit = std::numeric_limits<double>::infinity();
 
 Vec3 unit(const Vec3& v, const char* what) {
   if (!v.allFinite() || v.norm() < 1e-12)
@@ -54,11 +57,13 @@ SensorRays SensorRays::transformed(const Iso3& T) const {
 namespace {
 
 // The valid pixel of the rectangle [x0, x1] x [y0, y1] (clipped to the image) whose ray passes
-// nearest to p, and its squared distance.
+// nearest to p, and its squared distance; pixels whose point lies more than max_behind_mm
+// beyond p along the ray are skipped.
 struct NearestRay {
   const OrganizedCloud& cloud;
   const SensorRays& rays;
   const Vec3& p;
+  double max_behind_mm;
   std::optional<Vec2> best;
   double best_d2 = 0.0;
 
@@ -70,6 +75,7 @@ struct NearestRay {
         const Vec3 ray = q - rays.origin_for(q);
         const double n2 = ray.squaredNorm();
         if (n2 < 1e-12) continue;
+        if (max_behind_mm < kNoLimit && (q - p).dot(ray) > max_behind_mm * std::sqrt(n2)) continue;
         const double d2 = (p - q).cross(ray).squaredNorm() / n2;  // p to the pixel's ray line
         if (!best || d2 < best_d2) best = Vec2(x, y), best_d2 = d2;
       }
@@ -80,7 +86,8 @@ struct NearestRay {
 }  // namespace
 
 std::optional<Vec2> pixel_nearest_ray(const OrganizedCloud& cloud, const SensorRays& rays,
-                                      const Vec3& p, const Vec2& guess, int window_px) {
+                                      const Vec3& p, const Vec2& guess, int window_px,
+                                      double max_behind_mm) {
   if (!guess.allFinite()) return std::nullopt;
   const int gx = static_cast<int>(std::lround(guess.x())),
             gy = static_cast<int>(std::lround(guess.y()));
@@ -90,7 +97,7 @@ std::optional<Vec2> pixel_nearest_ray(const OrganizedCloud& cloud, const SensorR
   // a fraction of the work of searching a large window whole (which stays the fallback when
   // the first block holds no valid pixel).
   constexpr int kBlock = 8;
-  NearestRay n{cloud, rays, p, std::nullopt, 0.0};
+  NearestRay n{cloud, rays, p, max_behind_mm, std::nullopt, 0.0};
   int cx = gx, cy = gy;
   for (;;) {
     const int x0 = std::max(wx0, cx - kBlock), x1 = std::min(wx1, cx + kBlock);
@@ -98,6 +105,8 @@ std::optional<Vec2> pixel_nearest_ray(const OrganizedCloud& cloud, const SensorR
     n.search(x0, y0, x1, y1);
     if (!n.best) {
       n.search(wx0, wy0, wx1, wy1);
+      if (!n.best && max_behind_mm < kNoLimit)  // every pixel sees past p: the nearest of them
+        return pixel_nearest_ray(cloud, rays, p, guess, window_px, kNoLimit);
       return n.best;
     }
     const int bx = static_cast<int>(n.best->x()), by = static_cast<int>(n.best->y());

@@ -74,6 +74,7 @@ nlohmann::json detect_one(const std::string& path, const algo::ModelDatabase& db
                            {"fraction", s.fraction()},
                            {"near_shadowed", s.near_shadowed},
                            {"fraction_shadowed", s.fraction_shadowed()},
+                           {"inside_object", s.inside_object},
                            {"radius_px", 3},
                            {"max_shadow_px", sim::kDefaultMaxShadowPx}};
     std::cerr << path << ": " << s.near << " of " << s.vertices

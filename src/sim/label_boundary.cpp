@@ -87,6 +87,11 @@ LabelBoundaryScore score_vertices_on_labels(const OrganizedCloud& cloud,
       ++s.near_shadowed;
     } else if (near_shadowed_label_boundary(cloud, v.pixel, radius_px, max_shadow_px)) {
       ++s.near_shadowed;
+    } else {
+      // No boundary in the disc: its labelled pixels are of one class; an object's, or not.
+      int k = -1;
+      any_in_disc(cloud, v.pixel, radius_px, [&](int, int, int c) { return k = c, true; });
+      if (k >= 1) ++s.inside_object;
     }
   }
   return s;

@@ -42,6 +42,24 @@ TEST(SensorRays, PixelNearestRayIsTheProjectionOfThePoint) {
   EXPECT_LE(std::abs(px->y() - 23.5), 0.5);
 }
 
+// A surface 600 mm away in columns 0..29 in front of the plane 1000 mm away: a corner of the near
+// surface extrapolated one pixel past its edge lies on the ray of a far pixel (31, 20).
+TEST(SensorRays, PixelNearestRaySkipsPixelsThatSeePastThePoint) {
+  OrganizedCloud c = plane_image();
+  for (int y = 0; y < c.height; ++y)
+    for (int x = 0; x < 30; ++x) c.at(y, x) *= 0.6;
+  const SensorRays rays = SensorRays::central(Vec3::Zero());
+  const Vec3 p = 0.6 * c.at(20, 31);
+  EXPECT_EQ(pixel_nearest_ray(c, rays, p, Vec2(31, 20), 10), Vec2(31, 20));
+  // Pixels seeing more than 50 mm past p are skipped: the near surface's edge pixel.
+  EXPECT_EQ(pixel_nearest_ray(c, rays, p, Vec2(31, 20), 10, 50.0), Vec2(29, 20));
+  EXPECT_EQ(pixel_nearest_ray(c, rays, p, Vec2(36, 20), 10, 50.0), Vec2(29, 20));
+  // A point on the far plane is seen there.
+  EXPECT_EQ(pixel_nearest_ray(c, rays, c.at(20, 31), Vec2(31, 20), 10, 50.0), Vec2(31, 20));
+  // Every pixel of the window sees past p: the nearest of them.
+  EXPECT_EQ(pixel_nearest_ray(c, rays, p, Vec2(40, 20), 5, 50.0), Vec2(35, 20));
+}
+
 TEST(SensorRays, PixelNearestRayWithoutValidPixels) {
   OrganizedCloud c = plane_image();
   for (Vec3& p : c.points_mm) p = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());

@@ -117,6 +117,8 @@ TEST_F(CliDetect, MosdLabelsScoreTheVertices) {
   EXPECT_EQ(lb["vertices"].get<size_t>(), j["stages"]["vertices"]["vertices"].get<size_t>());
   EXPECT_GE(lb["vertices"].get<int>(), lb["near_shadowed"].get<int>());
   EXPECT_GE(lb["near_shadowed"].get<int>(), lb["near"].get<int>());
+  EXPECT_GE(lb["vertices"].get<int>() - lb["near_shadowed"].get<int>(),
+            lb["inside_object"].get<int>());
   EXPECT_EQ(lb["radius_px"].get<int>(), 3);
   EXPECT_NE(err_text().find("vertices within 3 px of a label boundary"), std::string::npos);
   const std::string unlabelled = (kinect / "frame_20121214T142255.814212.pcd").string();

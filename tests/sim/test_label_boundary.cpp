@@ -102,15 +102,17 @@ TEST(LabelBoundary, HoleInsideOneObjectIsNoBoundary) {
 
 TEST(LabelBoundary, ScoresVertices) {
   const OrganizedCloud c = labelled();
-  std::vector<algo::SceneVertex> v(3);
+  std::vector<algo::SceneVertex> v(4);
   v[0].pixel = Vec2(10, 5);   // the object's corner
   v[1].pixel = Vec2(25, 25);  // on the table
   v[2].pixel = Vec2(19, 14);  // the other corner
+  v[3].pixel = Vec2(14, 9);   // inside the object (labels 20 and 21: one object)
   const LabelBoundaryScore s = score_vertices_on_labels(c, v);
-  EXPECT_EQ(s.vertices, 3);
+  EXPECT_EQ(s.vertices, 4);
   EXPECT_EQ(s.near, 2);
   EXPECT_EQ(s.near_shadowed, 2);  // no shadows in this image
-  EXPECT_DOUBLE_EQ(s.fraction(), 2.0 / 3.0);
+  EXPECT_EQ(s.inside_object, 1);  // not the table vertex
+  EXPECT_DOUBLE_EQ(s.fraction(), 0.5);
   EXPECT_DOUBLE_EQ(LabelBoundaryScore{}.fraction(), 0.0);
   const OrganizedCloud sc = shadowed(1000.0);
   std::vector<algo::SceneVertex> w(2);
@@ -120,6 +122,7 @@ TEST(LabelBoundary, ScoresVertices) {
   EXPECT_EQ(t.vertices, 2);
   EXPECT_EQ(t.near, 0);
   EXPECT_EQ(t.near_shadowed, 1);
+  EXPECT_EQ(t.inside_object, 1);
   EXPECT_DOUBLE_EQ(t.fraction_shadowed(), 0.5);
 }
 
@@ -161,7 +164,10 @@ algo::Detect3dResult features_of(const OrganizedCloud& cloud) {
 // shadow-aware, strict 53 = 53 %; the strict 80 % is out of reach of vertex placement (corners
 // against a shadow strip, trihedral corners inside one object's label: docs/detect3d.md). The
 // vertex count is held too (>= 3.5 per cloud, measured 4.0): a detector keeping only a few sure
-// vertices is no answer. All 25 clouds
+// vertices is no answer. Since a vertex's pixel never sees more than 3 noise steps past it
+// (Detect3dConfig::vertex_pixel_behind_errors: corners extrapolated into a shadow were placed on
+// the table behind it): 86 shadow-aware, strict 54; of the 46 strict misses 32 are object edges
+// against a shadow, 10 lie inside one object's label (mostly trihedral box corners), 4 elsewhere. All 25 clouds
 // also under the sanitizers (~12 s there): the bar is a figure over the whole set, and a subset of
 // 7 clouds held too few vertices to measure it.
 TEST(LabelBoundaryRealData, MosdVerticesNearObjectBoundaries) {
@@ -179,12 +185,14 @@ TEST(LabelBoundaryRealData, MosdVerticesNearObjectBoundaries) {
     const LabelBoundaryScore s = score_vertices_on_labels(cloud, r.vertices, 3.0);
     std::cout << files[i].filename().string() << ": " << r.lines.size() << " lines, " << s.near
               << " (" << s.near_shadowed << " counting camera shadows) of " << s.vertices
-              << " vertices within 3 px of a label boundary\n";
+              << " vertices within 3 px of a label boundary, " << s.inside_object
+              << " inside one object's label\n";
     total += s;
   }
   std::cout << "mOSD overall: " << total.near << " of " << total.vertices << " = "
             << total.fraction() << "; counting camera shadows " << total.near_shadowed << " = "
-            << total.fraction_shadowed() << "\n";
+            << total.fraction_shadowed() << "; inside one object's label " << total.inside_object
+            << ", elsewhere " << total.vertices - total.near_shadowed - total.inside_object << "\n";
   EXPECT_GE(2 * total.vertices, 7 * static_cast<int>(files.size()))
       << "fewer than 3.5 vertices per cloud";
   EXPECT_GE(total.fraction_shadowed(), 0.8);

@@ -33,6 +33,12 @@ struct Detect3dConfig {
   /// lines' intersection) whose ray passes nearest to the 3D vertex. The image lines of a
   /// camera's dotted edges often stop short of the corner; the 3D lines meet at it.
   int vertex_pixel_window_px = 0;
+  /// > 0 (with vertex_pixel_window_px): pixels whose point lies more than this many noise steps
+  /// (resolution + random error of the edge config at the vertex's range) beyond the 3D vertex
+  /// along their ray see a surface behind it and are not its image position. A corner's 3D
+  /// vertex, extrapolated from two lines, may project a few pixels outside its own surface: into
+  /// a structured-light shadow or onto the floor behind, whose pixel then lay nearest the ray.
+  double vertex_pixel_behind_errors = 0.0;
   /// A second hypothesis source beside the vertices: planar face regions of the image.
   bool face_regions = true;
   FaceRegionConfig regions;

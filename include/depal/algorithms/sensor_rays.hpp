@@ -4,6 +4,7 @@
 // at a point) or a linear sweep (a line scanner moving along a path, its scan plane perpendicular
 // to the motion: the ray to p starts at the point of the path nearest to p).
 
+#include <limits>
 #include <optional>
 
 #include "depal/geometry/scan.hpp"
@@ -29,9 +30,14 @@ struct SensorRays {
 /// `guess` whose ray passes nearest to p: where p is seen, or would be seen were it not occluded
 /// or missing. nullopt when the window holds no valid pixel. Searched in 17 x 17 blocks moved
 /// toward the best pixel (the ray distance falls steadily toward p's projection), so a wide
-/// window costs little more than a small one.
-std::optional<Vec2> pixel_nearest_ray(const OrganizedCloud& cloud, const SensorRays& rays,
-                                      const Vec3& p, const Vec2& guess, int window_px);
+/// window costs little more than a small one. Pixels whose point lies more than max_behind_mm
+/// beyond p along their ray are skipped (they see a surface behind p: a corner whose projection
+/// falls just outside its own surface, e.g. into a camera shadow, is then placed on that surface's
+/// edge, not on the floor or table behind); when the window holds only such pixels, the nearest
+/// of them.
+std::optional<Vec2> pixel_nearest_ray(
+    const OrganizedCloud& cloud, const SensorRays& rays, const Vec3& p, const Vec2& guess,
+    int window_px, double max_behind_mm = std::numeric_limits<double>::infinity());
 
 /// The mean direction from each row to the next (mm steps between vertically adjacent valid
 /// pixels, each under max_step_mm, normalised and averaged): a sweep's motion. nullopt when no

@@ -47,17 +47,24 @@ struct LabelBoundaryScore {
   int vertices = 0;       ///< vertices scored
   int near = 0;           ///< of them within radius_px of a label boundary
   int near_shadowed = 0;  ///< within radius_px of a label boundary or a shadowed object edge
+  /// Neither, and every labelled pixel within radius_px belongs to one object: a vertex inside
+  /// that object's label (a box's trihedral corner between three of its own faces, which no
+  /// label boundary marks, or a spurious vertex). The rest (vertices - near_shadowed -
+  /// inside_object) lie on the table or where no pixel within radius_px is labelled.
+  int inside_object = 0;
   double fraction() const { return vertices > 0 ? double(near) / vertices : 0.0; }
   double fraction_shadowed() const { return vertices > 0 ? double(near_shadowed) / vertices : 0.0; }
   LabelBoundaryScore& operator+=(const LabelBoundaryScore& o) {
     vertices += o.vertices;
     near += o.near;
     near_shadowed += o.near_shadowed;
+    inside_object += o.inside_object;
     return *this;
   }
 };
 
-/// Scores every vertex's image position (SceneVertex::pixel) both ways. Throws like
+/// Scores every vertex's image position (SceneVertex::pixel) both ways and counts the vertices
+/// inside one object's label. Throws like
 /// near_shadowed_label_boundary.
 LabelBoundaryScore score_vertices_on_labels(const OrganizedCloud& cloud,
                                             std::span<const algo::SceneVertex> vertices,
