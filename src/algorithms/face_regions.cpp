@@ -6,7 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <future>
-#include <iterator>
+#include <span>
 #include <stdexcept>
 #include <utility>
 
@@ -16,27 +16,33 @@ namespace depal::algo {
 
 namespace {
 
-constexpr std::uint8_t kJoinsRight = 1, kJoinsDown = 2;  // link bits of a pixel
+constexpr std::uint8_t kJoinsRight = 1, kJoinsDown = 2, kOpen = 4;  // link bits of a pixel
 
 double cross2(const Vec2& o, const Vec2& a, const Vec2& b) {
   return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
 }
 
-// Drops the points that lie well inside the octagon of the extreme points in 8 directions
-// (Akl-Toussaint): they are no hull vertices, and a large region's hull then sorts its boundary
-// points only. "Well inside" (1 um from every side) keeps every point that rounding could put
-// on the hull, so the hull is the one of all points.
-void drop_interior(std::vector<Vec2>& pts) {
+// The region's points on its plane (2D, about the plane's centroid) that may be hull vertices:
+// those not well inside the octagon of the extreme points in 8 directions (Akl-Toussaint; a
+// large region's hull then sorts its boundary points only). "Well inside" (1 um from every side)
+// keeps every point that rounding could put on the hull, so the hull is the one of all points.
+// `at(k)` is the k-th of the n points; the kept points keep their order.
+template <class At>
+void hull_candidates(size_t n, const At& at, std::vector<Vec2>& out) {
   constexpr double kMarginMm = 1e-3;
   // Support directions counter-clockwise from -y: their extreme points go round the hull.
   const Vec2 dirs[8] = {{0, -1}, {1, -1}, {1, 0}, {1, 1}, {0, 1}, {-1, 1}, {-1, 0}, {-1, -1}};
-  if (pts.empty()) return;
+  out.clear();
+  if (n == 0) return;
   Vec2 ext[8];
   double best[8];
-  for (int d = 0; d < 8; ++d) ext[d] = pts.front(), best[d] = dirs[d].dot(pts.front());
-  for (const Vec2& p : pts)
+  const Vec2 first = at(0);
+  for (int d = 0; d < 8; ++d) ext[d] = first, best[d] = dirs[d].dot(first);
+  for (size_t k = 0; k < n; ++k) {
+    const Vec2 p = at(k);
     for (int d = 0; d < 8; ++d)
       if (const double s = dirs[d].dot(p); s > best[d]) best[d] = s, ext[d] = p;
+  }
   Vec2 from[8], edge[8];
   double min_cross[8];
   int sides = 0;
@@ -46,14 +52,15 @@ void drop_interior(std::vector<Vec2>& pts) {
     from[sides] = ext[d], edge[sides] = e, min_cross[sides] = kMarginMm * e.norm();
     ++sides;
   }
-  if (sides < 3) return;
-  std::erase_if(pts, [&](const Vec2& p) {
-    for (int i = 0; i < sides; ++i) {
+  for (size_t k = 0; k < n; ++k) {
+    const Vec2 p = at(k);
+    bool inside = sides >= 3;
+    for (int i = 0; i < sides && inside; ++i) {
       const Vec2 q = p - from[i];
-      if (edge[i].x() * q.y() - edge[i].y() * q.x() <= min_cross[i]) return false;
+      inside = edge[i].x() * q.y() - edge[i].y() * q.x() > min_cross[i];
     }
-    return true;
-  });
+    if (!inside) out.push_back(p);
+  }
 }
 
 // Convex hull (counter-clockwise, Andrew's monotone chain); `pts` is sorted in place.
@@ -104,44 +111,47 @@ Rect min_area_rect(const std::vector<Vec2>& hull) {
   return best;
 }
 
-// Plane, outliers dropped, rectangle: nullopt when the region is not an upward planar face.
-std::optional<FaceRegion> measure_region(const OrganizedCloud& cloud, const std::vector<int>& pix,
-                                         const FaceRegionConfig& config, std::vector<Vec3>& pts,
-                                         std::vector<Vec3>& all) {
-  // The region's pixels come in growing order, scattered over the image (a cache miss each):
-  // their points are prefetched a few pixels ahead.
-  constexpr size_t kAhead = 16;
-  all.resize(pix.size());
-  const Vec3* const points = cloud.points_mm.data();
-  for (size_t k = 0; k < pix.size(); ++k) {
-    if (k + kAhead < pix.size()) {
-      const Vec3* ahead = points + pix[k + kAhead];
-      __builtin_prefetch(ahead);
-      __builtin_prefetch(reinterpret_cast<const char*>(ahead + 1) -
-                         1);  // a point may span two lines
-    }
-    all[k] = points[pix[k]];
-  }
-  auto plane = fit_plane(all);
+// Per-thread buffers of the measurements (reused from region to region).
+struct MeasureScratch {
+  std::vector<int> kept;  // the region's pixels within the outlier limit of the first plane
+  std::vector<Vec2> flat;
+};
+
+// Plane, outliers dropped, rectangle: nullopt when the region is not an upward planar face. The
+// points are read where they lie in the cloud (`pix` in growing order), not gathered: a copy of
+// the floor's ~160k points is 4 MB of fresh memory to fault in on every call.
+std::optional<FaceRegion> measure_region(const OrganizedCloud& cloud, std::span<const int> pix,
+                                         const FaceRegionConfig& config, MeasureScratch& s) {
+  const std::span<const Vec3> points(cloud.points_mm);
+  // The k-th point of the pixels `idx`, prefetching a few ahead (they scatter over the image).
+  const auto point = [&](std::span<const int> idx, size_t k) -> const Vec3& {
+    constexpr size_t kAhead = 16;
+    if (k + kAhead < idx.size()) prefetch_point(points.data() + idx[k + kAhead]);
+    return points[static_cast<size_t>(idx[k])];
+  };
+  auto plane = fit_plane(points, pix);
   if (!plane) return std::nullopt;
   const double lim = std::max(config.outlier_floor_mm, config.outlier_rms * plane->rms);
-  pts.clear();
-  std::copy_if(all.begin(), all.end(), std::back_inserter(pts),
-               [&](const Vec3& p) { return !(std::abs(plane->signed_distance(p)) > lim); });
-  plane = fit_plane(pts);
-  if (!plane || static_cast<int>(pts.size()) < config.min_pixels) return std::nullopt;
+  s.kept.clear();
+  for (size_t k = 0; k < pix.size(); ++k)
+    if (!(std::abs(plane->signed_distance(point(pix, k))) > lim)) s.kept.push_back(pix[k]);
+  plane = fit_plane(points, s.kept);
+  if (!plane || static_cast<int>(s.kept.size()) < config.min_pixels) return std::nullopt;
   if (plane->normal.z() < 0.0) plane->normal = -plane->normal, plane->offset = -plane->offset;
   if (plane->normal.z() < std::cos(deg2rad(config.max_tilt_deg)) ||
       plane->rms > config.max_plane_rms_mm)
     return std::nullopt;
   const Vec3 n = plane->normal;
   const Vec3 e1 = (Vec3::UnitX() - n.x() * n).normalized(), e2 = n.cross(e1);
-  std::vector<Vec2> flat;
-  flat.reserve(pts.size());
-  for (const Vec3& p : pts)
-    flat.emplace_back(e1.dot(p - plane->centroid), e2.dot(p - plane->centroid));
-  drop_interior(flat);
-  const Rect r = min_area_rect(convex_hull(flat));
+  const Vec3 c = plane->centroid;
+  hull_candidates(
+      s.kept.size(),
+      [&](size_t k) {
+        const Vec3 d = point(s.kept, k) - c;
+        return Vec2(e1.dot(d), e2.dot(d));
+      },
+      s.flat);
+  const Rect r = min_area_rect(convex_hull(s.flat));
   FaceRegion f;
   f.pixels = static_cast<int>(pix.size());
   f.plane = *plane;
@@ -153,13 +163,12 @@ std::optional<FaceRegion> measure_region(const OrganizedCloud& cloud, const std:
   f.v = n.cross(f.u);
   f.size_mm = size;
   double best = 1e300;
-  size_t nearest = 0;
-  for (size_t k = 0; k < all.size(); ++k) {
-    const double d = (all[k] - f.centre).squaredNorm();
-    if (d < best) best = d, nearest = k;
+  int nearest = pix.front();
+  for (size_t k = 0; k < pix.size(); ++k) {
+    const double d = (point(pix, k) - f.centre).squaredNorm();
+    if (d < best) best = d, nearest = pix[k];
   }
-  const int p = pix[nearest];
-  f.seed_pixel = Vec2(p % cloud.width, p / cloud.width);
+  f.seed_pixel = Vec2(nearest % cloud.width, nearest / cloud.width);
   return f;
 }
 
@@ -173,54 +182,68 @@ FaceRegionResult find_face_regions(const OrganizedCloud& cloud, const EdgeMap& e
   FaceRegionResult out;
   const int w = cloud.width, h = cloud.height, n = w * h;
   const Vec3* const pts3 = cloud.points_mm.data();
-  // Which open (valid, non-edge) 4-neighbours join (heights within max_step_mm), computed once
-  // per pair in one pass over the image (its two halves of the rows on two threads): the grower
-  // then reads bytes, not points scattered over the image.
-  std::vector<char> open(cloud.points_mm.size());
-  std::vector<std::uint8_t> link(open.size(), 0);
+  // Per pixel: open (valid, not an edge pixel, not yet grown) and which open 4-neighbours join
+  // (heights within max_step_mm), computed once per pair in one pass over the image (its two
+  // halves of the rows on two threads): the grower then reads bytes, not points scattered over
+  // the image.
+  std::vector<std::uint8_t> link(cloud.points_mm.size(), 0);
   const auto is_open = [&](int i) {
     return !edges.flags[static_cast<size_t>(i)] && OrganizedCloud::valid(pts3[i]);
   };
-  const auto joins = [&](int a, int b) {
-    return is_open(b) && !(std::abs(pts3[b].z() - pts3[a].z()) > config.max_step_mm);
-  };
   const bool split = split_worthwhile(config.parallel, n);
   split_rows(h, split, [&](int r0, int r1, int) {
-    for (int r = r0; r < r1; ++r)
+    // Open pixels of the row and of the next one.
+    std::vector<char> open(static_cast<size_t>(w)), open_below(static_cast<size_t>(w));
+    for (int c = 0; c < w && r0 < r1; ++c) open[static_cast<size_t>(c)] = is_open(r0 * w + c);
+    for (int r = r0; r < r1; ++r) {
+      const bool below = r + 1 < h;
+      for (int c = 0; c < w && below; ++c)
+        open_below[static_cast<size_t>(c)] = is_open((r + 1) * w + c);
       for (int c = 0; c < w; ++c) {
+        if (!open[static_cast<size_t>(c)]) continue;
         const int i = r * w + c;
-        open[static_cast<size_t>(i)] = is_open(i) ? 1 : 0;
-        if (!open[static_cast<size_t>(i)]) continue;
+        const double z = pts3[i].z();
+        const bool right = c + 1 < w && open[static_cast<size_t>(c + 1)] &&
+                           !(std::abs(pts3[i + 1].z() - z) > config.max_step_mm);
+        const bool down = below && open_below[static_cast<size_t>(c)] &&
+                          !(std::abs(pts3[i + w].z() - z) > config.max_step_mm);
         link[static_cast<size_t>(i)] =
-            static_cast<std::uint8_t>((c + 1 < w && joins(i, i + 1) ? kJoinsRight : 0) |
-                                      (r + 1 < h && joins(i, i + w) ? kJoinsDown : 0));
+            static_cast<std::uint8_t>(kOpen | (right ? kJoinsRight : 0) | (down ? kJoinsDown : 0));
       }
+      std::swap(open, open_below);
+    }
   });
-  // The regions of at least min_pixels, in the order they are found.
-  std::vector<std::vector<int>> grown;
-  std::vector<int> region, stack;
+  // The regions of at least min_pixels, in the order they are found: each one's pixels (in
+  // growing order) are a span of `pixels`.
+  std::vector<int> pixels(cloud.points_mm.size()), stack;
+  std::vector<std::span<const int>> grown;
+  size_t used = 0;
   for (int start = 0; start < n; ++start) {
-    if (!open[static_cast<size_t>(start)]) continue;
-    open[static_cast<size_t>(start)] = 0;
-    region.clear();
+    if (!(link[static_cast<size_t>(start)] & kOpen)) continue;
+    link[static_cast<size_t>(start)] &= static_cast<std::uint8_t>(~kOpen);
+    const size_t first = used;
     stack.assign(1, start);
     while (!stack.empty()) {
       const int p = stack.back();
       stack.pop_back();
-      region.push_back(p);
+      pixels[used++] = p;
       // Left, right, up, down (the link bits of the pixel at the end of the row never join).
-      const bool join[4] = {p > 0 && (link[static_cast<size_t>(p - 1)] & kJoinsRight),
-                            (link[static_cast<size_t>(p)] & kJoinsRight) != 0,
-                            p >= w && (link[static_cast<size_t>(p - w)] & kJoinsDown),
-                            (link[static_cast<size_t>(p)] & kJoinsDown) != 0};
+      const std::uint8_t here = link[static_cast<size_t>(p)];
+      const bool join[4] = {
+          p > 0 && (link[static_cast<size_t>(p - 1)] & kJoinsRight), (here & kJoinsRight) != 0,
+          p >= w && (link[static_cast<size_t>(p - w)] & kJoinsDown), (here & kJoinsDown) != 0};
       const int nbr[4] = {p - 1, p + 1, p - w, p + w};
       for (int k = 0; k < 4; ++k) {
-        if (!join[k] || !open[static_cast<size_t>(nbr[k])]) continue;
-        open[static_cast<size_t>(nbr[k])] = 0;
+        std::uint8_t& l = link[static_cast<size_t>(nbr[k])];
+        if (!join[k] || !(l & kOpen)) continue;
+        l &= static_cast<std::uint8_t>(~kOpen);
         stack.push_back(nbr[k]);
       }
     }
-    if (static_cast<int>(region.size()) >= config.min_pixels) grown.push_back(std::move(region));
+    if (static_cast<int>(used - first) >= config.min_pixels)
+      grown.emplace_back(pixels.data() + first, used - first);
+    else
+      used = first;
   }
   out.components = static_cast<int>(grown.size());
   // Each region is measured on its own (from the read-only cloud): two threads take the regions
@@ -228,9 +251,9 @@ FaceRegionResult find_face_regions(const OrganizedCloud& cloud, const EdgeMap& e
   std::vector<std::optional<FaceRegion>> measured(grown.size());
   std::atomic<size_t> next{0};
   const auto measure_some = [&] {
-    std::vector<Vec3> pts, all;
+    MeasureScratch scratch;
     for (size_t k; (k = next.fetch_add(1)) < grown.size();)
-      measured[k] = measure_region(cloud, grown[k], config, pts, all);
+      measured[k] = measure_region(cloud, grown[k], config, scratch);
   };
   std::future<void> helper;
   if (split && grown.size() >= 2) helper = std::async(std::launch::async, measure_some);

@@ -16,10 +16,13 @@ std::optional<Line2> line_from_scatter(const Vec2& c, double sxx, double sxy, do
 }
 
 /// Scatter matrix of the points about c: the six distinct sums of the symmetric matrix (the same
-/// sums, in the same order, as accumulating the full outer products).
-Mat3 scatter_about(std::span<const Vec3> points, const Vec3& c) {
+/// sums, in the same order, as accumulating the full outer products). `at(k)` is the k-th of the
+/// n points.
+template <class At>
+Mat3 scatter_about(size_t n, const At& at, const Vec3& c) {
   double xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;
-  for (const auto& p : points) {
+  for (size_t k = 0; k < n; ++k) {
+    const Vec3& p = at(k);
     const double x = p.x() - c.x(), y = p.y() - c.y(), z = p.z() - c.z();
     xx += x * x;
     xy += x * y;
@@ -31,6 +34,29 @@ Mat3 scatter_about(std::span<const Vec3> points, const Vec3& c) {
   Mat3 S;
   S << xx, xy, xz, xy, yy, yz, xz, yz, zz;
   return S;
+}
+
+template <class At>
+Vec3 mean_of(size_t n, const At& at) {
+  Vec3 c = Vec3::Zero();
+  for (size_t k = 0; k < n; ++k) c += at(k);
+  c /= static_cast<double>(n);
+  return c;
+}
+
+template <class At>
+std::optional<Plane> plane_of(size_t n, const At& at) {
+  if (n < 3) return std::nullopt;
+  const Vec3 c = mean_of(n, at);
+  Eigen::SelfAdjointEigenSolver<Mat3> es(scatter_about(n, at, c));
+  // Collinear (or coincident) points: the second eigenvalue vanishes too.
+  if (es.eigenvalues()(1) <= 1e-12 * std::max(1.0, es.eigenvalues()(2))) return std::nullopt;
+  Plane plane;
+  plane.normal = es.eigenvectors().col(0).normalized();
+  plane.centroid = c;
+  plane.offset = plane.normal.dot(c);
+  plane.rms = std::sqrt(std::max(0.0, es.eigenvalues()(0)) / static_cast<double>(n));
+  return plane;
 }
 
 }  // namespace
@@ -68,10 +94,9 @@ std::optional<Vec2> intersect(const Line2& a, const Line2& b) {
 
 std::optional<Line3> fit_line3(std::span<const Vec3> points) {
   if (points.size() < 2) return std::nullopt;
-  Vec3 c = Vec3::Zero();
-  for (const auto& p : points) c += p;
-  c /= static_cast<double>(points.size());
-  const Mat3 S = scatter_about(points, c);
+  const auto at = [&](size_t k) -> const Vec3& { return points[k]; };
+  const Vec3 c = mean_of(points.size(), at);
+  const Mat3 S = scatter_about(points.size(), at, c);
   if (S.trace() <= 1e-18) return std::nullopt;
   Eigen::SelfAdjointEigenSolver<Mat3> es(S);
   Line3 line;
@@ -99,19 +124,17 @@ std::optional<ClosestPoints> closest_points(const Line3& a, const Line3& b) {
 }
 
 std::optional<Plane> fit_plane(std::span<const Vec3> points) {
-  if (points.size() < 3) return std::nullopt;
-  Vec3 c = Vec3::Zero();
-  for (const auto& p : points) c += p;
-  c /= static_cast<double>(points.size());
-  Eigen::SelfAdjointEigenSolver<Mat3> es(scatter_about(points, c));
-  // Collinear (or coincident) points: the second eigenvalue vanishes too.
-  if (es.eigenvalues()(1) <= 1e-12 * std::max(1.0, es.eigenvalues()(2))) return std::nullopt;
-  Plane plane;
-  plane.normal = es.eigenvectors().col(0).normalized();
-  plane.centroid = c;
-  plane.offset = plane.normal.dot(c);
-  plane.rms = std::sqrt(std::max(0.0, es.eigenvalues()(0)) / static_cast<double>(points.size()));
-  return plane;
+  return plane_of(points.size(), [&](size_t k) -> const Vec3& { return points[k]; });
+}
+
+std::optional<Plane> fit_plane(std::span<const Vec3> points, std::span<const int> indices) {
+  // The indices may scatter over a large image (a cache miss each): the points a few indices
+  // ahead are prefetched.
+  constexpr size_t kAhead = 16;
+  return plane_of(indices.size(), [&](size_t k) -> const Vec3& {
+    if (k + kAhead < indices.size()) prefetch_point(points.data() + indices[k + kAhead]);
+    return points[static_cast<size_t>(indices[k])];
+  });
 }
 
 std::optional<Iso3> fit_rigid_transform(std::span<const Vec3> from, std::span<const Vec3> to) {

@@ -145,6 +145,16 @@ struct Plane {
 
 /// Orthogonal least-squares plane; nullopt for fewer than 3 points or collinear points.
 std::optional<Plane> fit_plane(std::span<const Vec3> points);
+/// The same as fit_plane of the points points[indices[0]], points[indices[1]], ... (the same
+/// arithmetic in the same order) without gathering them.
+std::optional<Plane> fit_plane(std::span<const Vec3> points, std::span<const int> indices);
+
+/// Asks for the point at p to be brought into the cache (a hint, for reads scattered over a large
+/// image; a point may straddle two cache lines).
+inline void prefetch_point(const Vec3* p) {
+  __builtin_prefetch(p);
+  __builtin_prefetch(reinterpret_cast<const char*>(p + 1) - 1);
+}
 
 /// Closed-form absolute orientation (SVD with the reflection fix): the rigid T minimising
 /// sum |T * from_i - to_i|^2. Requires >= 3 non-collinear pairs (nullopt otherwise).
