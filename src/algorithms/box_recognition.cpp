@@ -162,6 +162,7 @@ class Recogniser {
       l.min_plane_cos = std::cos(
           deg2rad(refined ? config_.max_plane_angle_deg : config_.max_hypothesis_angle_deg));
     }
+    line_step_ = line_step();
     EvidencePrefetch prefetch(cloud_, rays_, loose_, lengths_, predicted_tests(),
                               static_cast<int>(vertices_.size()), config_.parallel, limits(false));
     prefetch_ = &prefetch;
@@ -303,22 +304,137 @@ class Recogniser {
                    std::abs(q.dot(ff.u)) <= ff.half.x() && std::abs(q.dot(ff.v)) <= ff.half.y();
           });
       if (explained) continue;
+      bool verified = false;
       for (const RegionHypothesis& h : hypotheses_from_region(region, db_, config_.regions)) {
         ++out_.region_hypotheses;
-        if (verify(-1, -1, h.model, BoxKind::kSurface, h.box, region.seed_pixel)) break;
+        verified = verify(-1, -1, h.model, BoxKind::kSurface, h.box, region.seed_pixel);
+        if (verified) break;
         if (out_.budget_exhausted) return;
       }
+      if (!verified && try_split_pairs(region) && out_.budget_exhausted) return;
     }
+  }
+
+  // The row-to-row step of a sweep along its motion (median over vertically adjacent valid
+  // pixels of every 8th column), mm; 0 for other rays.
+  double line_step() const {
+    if (rays_.kind != SensorRays::Kind::kSwept) return 0.0;
+    std::vector<double> steps;
+    for (int r = 0; r + 1 < cloud_.height; ++r)
+      for (int c = 0; c < cloud_.width; c += 8) {
+        const Vec3& p = cloud_.at(r, c);
+        const Vec3& q = cloud_.at(r + 1, c);
+        if (!OrganizedCloud::valid(p) || !OrganizedCloud::valid(q)) continue;
+        const double d = std::abs((q - p).dot(rays_.direction));
+        if (d > 1e-6 && (q - p).norm() < 60.0) steps.push_back(d);
+      }
+    return steps.empty() ? 0.0 : median(steps);
+  }
+
+  // The grasp-face side (0..3 as BoxEvidence::side_support) whose outward direction is nearest
+  // `dir` (in the face plane).
+  static int side_toward(const OrientedBox& box, const Vec3& dir) {
+    const FaceFrame ff = face_frame(box, grasp_face_of(box));
+    const double du = ff.u.dot(dir), dv = ff.v.dot(dir);
+    return std::abs(du) >= std::abs(dv) ? (du > 0.0 ? 1 : 0) : (dv > 0.0 ? 3 : 2);
+  }
+
+  // Split pairs of a face region (RecognitionConfig::split_pairs): both faces verified with the
+  // side toward the other unbacked, at one height, and no other sequence of model faces fitting
+  // the distance of their outer sides; then both are accepted. True when some pair was tried.
+  bool try_split_pairs(const FaceRegion& region) {
+    if (!config_.split_pairs || line_step_ <= 0.0) return false;
+    const auto pairs = split_pair_hypotheses(region, db_, config_.regions, rays_.direction,
+                                             line_step_, config_.split_axis_deg);
+    for (const SplitPairHypothesis& h : pairs) {
+      std::array<std::optional<Examined>, 2> e;
+      for (int i = 0; i < 2; ++i) {
+        const OrientedBox& b = h.box[static_cast<size_t>(i)];
+        const Vec3 inward = i == 0 ? h.along : Vec3(-h.along);
+        const FaceFrame ff = face_frame(b, grasp_face_of(b));
+        const Vec2 seed =
+            pixel_nearest_ray(cloud_, rays_, ff.centre, region.seed_pixel, kSplitSeedWindowPx)
+                .value_or(region.seed_pixel);
+        ++out_.region_hypotheses;
+        e[static_cast<size_t>(i)] = examine(-1, -1, h.model, b, seed, side_toward(b, inward));
+        if (!e[static_cast<size_t>(i)]) break;
+      }
+      if (!e[0] || !e[1]) {
+        // One end alone is not fixed: the row's other end is its evidence.
+        for (const auto& x : e)
+          if (x) refuse(out_.trace[x->record], Rejection::kAmbiguousSplit);
+        if (out_.budget_exhausted) return true;
+        continue;
+      }
+      const FaceFrame f0 = face_frame(e[0]->box, e[0]->ev.grasp_face);
+      const FaceFrame f1 = face_frame(e[1]->box, e[1]->ev.grasp_face);
+      // Outer sides: the faces' centres -+ half their length along the region axis; each was
+      // placed side_bias_mm beyond its last face row. The pair's gap hidden between two rows
+      // says how far beyond them both lie (split_outer_offset): the faces move apart by that.
+      const double row_span =
+          (f1.centre - f0.centre).dot(h.along) + h.length_mm - 2.0 * config_.side_bias_mm;
+      const auto beyond = split_outer_offset(row_span, h.length_mm, h.faces, line_step_);
+      const double total = row_span + 2.0 * beyond.value_or(0.0);
+      const double width =
+          region
+              .size_mm[std::abs(region.u.dot(h.along)) >= std::abs(region.v.dot(h.along)) ? 1 : 0];
+      const bool level =
+          std::abs((f1.centre - f0.centre).dot(f0.normal)) <= config_.split_max_height_mm;
+      if (beyond) {
+        const double shift = *beyond - config_.side_bias_mm;
+        e[0]->box.T_world_box.translation() -= shift * h.along;
+        e[1]->box.T_world_box.translation() += shift * h.along;
+      }
+      // A hidden side leaves the row's extent open: the outer sides would not be measured.
+      if (!beyond || !level || e[0]->hidden || e[1]->hidden ||
+          overlaps(e[0]->box, e[1]->box, config_.overlap_margin_mm) ||
+          !split_decided(
+              h, e[0]->box, e[0]->ev, e[1]->box, e[1]->ev,
+              split_explanations(total, width, h.length_mm, h.faces, db_, config_.regions,
+                                 line_step_, config_.split_tolerance_mm))) {
+        for (const auto& x : e) refuse(out_.trace[x->record], Rejection::kAmbiguousSplit);
+        continue;
+      }
+      for (const auto& x : e) take(-1, -1, h.model, BoxKind::kSurface, *x);
+      return true;
+    }
+    return !pairs.empty();
   }
 
   // The image tests, the refinement and the final tests of one hypothesis (vi, l = -1: from a
   // face region); a verified box is added to the result.
   bool verify(int vi, int l, int model, BoxKind kind, OrientedBox box, const Vec2& seed_pixel) {
+    const auto e = examine(vi, l, model, box, seed_pixel);
+    if (!e) return false;
+    take(vi, l, model, kind, *e);
+    return true;
+  }
+
+  struct Examined {
+    OrientedBox box;  // refined
+    BoxEvidence ev;   // of the refined pose
+    bool tiled = false;
+    int hidden = 0;     // bits: sides hidden by an occluder (check)
+    size_t record = 0;  // index into out_.trace
+  };
+
+  void take(int vi, int l, int model, BoxKind kind, const Examined& e) {
+    accept(vi, l, model, kind, e.box, e.ev);
+    out_.boxes.back().may_be_touching_boxes = e.tiled;
+    out_.boxes.back().hidden_sides = e.hidden;
+  }
+
+  // verify() up to the acceptance: nullopt when refused. open_side (0..3 as
+  // BoxEvidence::side_support, -1: none) needs no backing and gives the refinement no points
+  // (a split pair's side toward the other face).
+  std::optional<Examined> examine(int vi, int l, int model, OrientedBox box, const Vec2& seed_pixel,
+                                  int open_side = -1) {
     if (out_.evidence_tests >= config_.max_evidence_tests) {
       out_.budget_exhausted = true;
-      return false;
+      return std::nullopt;
     }
     ++out_.evidence_tests;
+    const size_t record = out_.trace.size();
     HypothesisRecord& rec = out_.trace.emplace_back();
     rec.vertex = vi;
     rec.lfs = l;
@@ -326,12 +442,23 @@ class Recogniser {
     rec.hypothesis = box;
     // The unrefined pose is only as good as one vertex: its sides are searched more widely
     // (loose_); measured ahead on the second thread when predicted.
+    auto refused = [&](Rejection why) -> std::optional<Examined> {
+      refuse(out_.trace[record], why);
+      return std::nullopt;
+    };
+    // A split pair's open side: unbacked by design, so it neither decides nor moves the pose.
+    auto open = [open_side](BoxEvidence& ev) {
+      if (open_side < 0) return;
+      ev.side_support[static_cast<size_t>(open_side)] = 1.0;
+      ev.side_points[static_cast<size_t>(open_side)].clear();
+    };
     BoxEvidence ev = prefetch_->measure(box, seed_pixel, ws_);
     note(rec, box, ev);
+    open(ev);
     // A face region has no vertex behind it: its sides must be backed more fully.
     const double min_side = vi >= 0 ? config_.min_side_support : config_.region_min_side_support;
     int hidden = 0;  // bit s: side s is hidden by an occluder
-    if (const auto why = check(ev, box, false, min_side, hidden)) return refuse(rec, *why);
+    if (const auto why = check(ev, box, false, min_side, hidden)) return refused(*why);
     const OrientedBox first = box;
     for (int it = 0; it < config_.refine_iterations; ++it) {
       box = refine_box_pose(box, ev, config_.side_bias_mm);
@@ -340,25 +467,24 @@ class Recogniser {
         if (hidden & (1 << sd)) box = placed_from_side(box, ev, sd ^ 1);
       ev = measure_box(cloud_, box, seed_pixel, rays_, config_.evidence, ws_, lengths_,
                        limits(true));
-      rec.stage = it + 1;
-      note(rec, box, ev);
-      if (const auto why = check(ev, box, true, min_side, hidden)) return refuse(rec, *why);
+      auto& r = out_.trace[record];
+      r.stage = it + 1;
+      note(r, box, ev);
+      open(ev);
+      if (const auto why = check(ev, box, true, min_side, hidden)) return refused(*why);
     }
     if ((box.centre() - first.centre()).norm() > config_.max_refine_shift_mm ||
         rotation_angle_between(box.T_world_box.linear(), first.T_world_box.linear()) >
             deg2rad(config_.max_refine_rotation_deg))
-      return refuse(rec, Rejection::kRefinement);
+      return refused(Rejection::kRefinement);
     const bool tiled = ambiguous_tiling(box, ev);
-    if (tiled && config_.refuse_ambiguous_tiling) return refuse(rec, Rejection::kAmbiguousTiling);
+    if (tiled && config_.refuse_ambiguous_tiling) return refused(Rejection::kAmbiguousTiling);
     // With a hidden side, the extent across it is what the data leave open, not measured.
     if (hidden ? hidden_extent_ambiguous(box, ev, hidden) : ambiguous_size(box, ev))
-      return refuse(rec, hidden ? Rejection::kHiddenExtent : Rejection::kAmbiguousSize);
+      return refused(hidden ? Rejection::kHiddenExtent : Rejection::kAmbiguousSize);
     for (const DetectedBox& d : out_.boxes)
-      if (overlaps(d.box, box, config_.overlap_margin_mm)) return refuse(rec, Rejection::kOverlap);
-    accept(vi, l, model, kind, box, ev);
-    out_.boxes.back().may_be_touching_boxes = tiled;
-    out_.boxes.back().hidden_sides = hidden;
-    return true;
+      if (overlaps(d.box, box, config_.overlap_margin_mm)) return refused(Rejection::kOverlap);
+    return Examined{box, ev, tiled, hidden, record};
   }
 
   static void note(HypothesisRecord& rec, const OrientedBox& box, const BoxEvidence& ev) {
@@ -367,6 +493,57 @@ class Recogniser {
     rec.contradiction_fraction = ev.contradiction_fraction();
     rec.plane_rms_mm = ev.face_plane ? ev.face_plane->rms : 0.0;
     rec.side_support = ev.side_support;
+  }
+
+  // Whether the split pair is the only explanation of its region: it fits, and every other
+  // sequence of model faces has an end face of another length whose box height the surroundings
+  // refute there (as for tiling: a surface one own box height below some side of that end's face,
+  // none at the other box's height, and the heights 2 support tolerances apart).
+  bool split_decided(const SplitPairHypothesis& h, const OrientedBox& b0, const BoxEvidence& e0,
+                     const OrientedBox& b1, const BoxEvidence& e1,
+                     const SplitExplanations& ex) const {
+    if (!ex.row_fits || !ex.searched) return false;
+    const std::array<const OrientedBox*, 2> boxes{&b0, &b1};
+    const std::array<const BoxEvidence*, 2> evs{&e0, &e1};
+    std::array<std::optional<std::array<std::vector<Vec2>, 4>>, 2> profiles;
+    auto refuted_at = [&](size_t i, double other_height) {
+      const FaceFrame ff = face_frame(*boxes[i], evs[i]->grasp_face);
+      const double own = boxes[i]->size_mm[ff.axis];
+      if (std::abs(other_height - own) <= 2.0 * config_.support_tolerance_mm) return false;
+      if (!profiles[i])
+        profiles[i] = side_profiles(cloud_, ff, *evs[i], 0.0, config_.support_band_outer_mm,
+                                    config_.support_window_px);
+      return !surface_below(*profiles[i], other_height, config_.alternative_support_pixels,
+                            config_.alternative_support_fraction) &&
+             surface_below(*profiles[i], own, config_.min_support_pixels,
+                           config_.min_support_fraction);
+    };
+    for (const SplitAlternative& alt : ex.others) {
+      bool refuted = false;
+      for (size_t i = 0; i < 2 && !refuted; ++i)
+        refuted = std::abs(alt.length_mm[i] - h.length_mm) > config_.split_tolerance_mm &&
+                  refuted_at(i, alt.height_mm[i]);
+      if (!refuted) return false;
+    }
+    return true;
+  }
+
+  // True when some side's profile (side_profiles) shows a surface `height` below the face: at
+  // least min_pixels of its pixels support_band_inner_mm or more outside, and min_fraction of
+  // those there lower than lower_pixel_depth_mm, within support_tolerance_mm of that depth.
+  bool surface_below(const std::array<std::vector<Vec2>, 4>& profiles, double height,
+                     int min_pixels, double min_fraction) const {
+    for (const auto& side : profiles) {
+      int lower = 0, at = 0;
+      for (const Vec2& q : side) {
+        const double d = q.y();
+        if (q.x() < config_.support_band_inner_mm || d < config_.lower_pixel_depth_mm) continue;
+        ++lower;
+        if (std::abs(d - height) <= config_.support_tolerance_mm) ++at;
+      }
+      if (at >= min_pixels && at >= min_fraction * lower) return true;
+    }
+    return false;
   }
 
   bool refuse(HypothesisRecord& rec, Rejection why) {
@@ -401,17 +578,7 @@ class Recogniser {
     };
     // True when some side shows a surface `height` below the face.
     auto stands_on = [&](double height, int min_pixels, double min_fraction) {
-      for (const auto& side : side_pixels()) {
-        int lower = 0, at = 0;
-        for (const Vec2& q : side) {
-          const double d = q.y();
-          if (q.x() < config_.support_band_inner_mm || d < config_.lower_pixel_depth_mm) continue;
-          ++lower;
-          if (std::abs(d - height) <= config_.support_tolerance_mm) ++at;
-        }
-        if (at >= min_pixels && at >= min_fraction * lower) return true;
-      }
-      return false;
+      return surface_below(side_pixels(), height, min_pixels, min_fraction);
     };
     auto level_neighbour = [&]() {
       for (const auto& side : side_pixels()) {
@@ -653,6 +820,8 @@ class Recogniser {
   }
   EvidencePrefetch* prefetch_ = nullptr;
   std::vector<double> lengths_;  // ray_lengths(cloud_, rays_)
+  double line_step_ = 0.0;       // line_step(): a sweep's row step, 0 for other rays
+  static constexpr int kSplitSeedWindowPx = 60;
   std::vector<int> adjacent_;
   std::vector<Compatible> compatible_;
   EvidenceWorkspace ws_;
@@ -721,6 +890,8 @@ const char* to_string(Rejection r) {
       return "may_be_another_model";
     case Rejection::kHiddenExtent:
       return "hidden_side_ambiguous";
+    case Rejection::kAmbiguousSplit:
+      return "may_be_another_split";
     case Rejection::kCount:
       break;
   }

@@ -134,5 +134,67 @@ TEST(BoxHypothesis, AFaceRegionMatchingNoModelGivesNoHypothesis) {
   EXPECT_TRUE(hypotheses_from_region(region(Vec2(520, 300), 0.0), two_models(), {}).empty());
 }
 
+TEST(BoxHypothesis, ARegionTwoFacesLongAlongTheSweepGivesTheirEndFaces) {
+  // 596 x 190 along x (the sweep): two tray tops (300 x 200) 0-10 mm apart, measured inside
+  // their sides; the end faces flush with the region's ends, the gap at half a line step. The
+  // same region turned 45 deg to the sweep gives no split.
+  const FaceRegion f = region(Vec2(596, 190), 0.0);
+  const auto pairs = split_pair_hypotheses(f, two_models(), {}, Vec3::UnitX(), 10.0);
+  const auto tray = std::find_if(pairs.begin(), pairs.end(), [](const SplitPairHypothesis& h) {
+    return two_models().models[static_cast<size_t>(h.model)].model.name == "tray" &&
+           h.length_mm == 300.0 && std::abs(h.box[0].T_world_box.linear().col(2).z()) > 0.99;
+  });
+  ASSERT_NE(tray, pairs.end());
+  EXPECT_EQ(tray->faces, 2);
+  EXPECT_NEAR(tray->along.dot(Vec3::UnitX()), 1.0, 1e-9);
+  EXPECT_NEAR((tray->box[0].centre() - f.centre).dot(f.u), -152.5, 1e-6);
+  EXPECT_NEAR((tray->box[1].centre() - f.centre).dot(f.u), 152.5, 1e-6);
+  for (const OrientedBox& b : tray->box) EXPECT_NEAR(b.centre().z(), 240.0, 1e-6);
+  EXPECT_TRUE(
+      split_pair_hypotheses(region(Vec2(596, 190), kPi / 4), two_models(), {}, Vec3::UnitX(), 10.0)
+          .empty());
+  // 520 long: not two tray tops (four trays on their 200 x 120 ends would fit).
+  for (const SplitPairHypothesis& h :
+       split_pair_hypotheses(region(Vec2(520, 190), 0.0), two_models(), {}, Vec3::UnitX(), 10.0))
+    EXPECT_NE(h.length_mm, 300.0);
+}
+
+TEST(BoxHypothesis, TheOuterSidesOfASplitPairLieWhereTheHiddenGapLeavesThem) {
+  // Lines 10 mm apart: each outer side 0-10 mm beyond its last row (a, b), each gap 0-10 mm.
+  // Rows spanning 585 mm for two 300 mm faces: a + b in [15, 25), so a in [5, 10): 7.5. Rows
+  // spanning 606: a + b in [0, 4): 2. Spans in between leave a anywhere in [0, 10): 5.
+  EXPECT_NEAR(split_outer_offset(585.0, 300.0, 2, 10.0).value(), 7.5, 1e-9);
+  EXPECT_NEAR(split_outer_offset(606.0, 300.0, 2, 10.0).value(), 2.0, 1e-9);
+  EXPECT_NEAR(split_outer_offset(595.0, 300.0, 2, 10.0).value(), 5.0, 1e-9);
+  // Three faces: two hidden gaps (0-20 mm together).
+  EXPECT_NEAR(split_outer_offset(912.0, 300.0, 3, 10.0).value(), 4.0, 1e-9);
+  // Spans the faces cannot make.
+  EXPECT_FALSE(split_outer_offset(575.0, 300.0, 2, 10.0));
+  EXPECT_FALSE(split_outer_offset(611.0, 300.0, 2, 10.0));
+}
+
+TEST(BoxHypothesis, ASplitRowListsEveryOtherSequenceOfFacesThatFits) {
+  // Two tray tops along the sweep, 606 mm, 190 wide: a carton's 300 x 180 end agrees (same
+  // length); five trays standing on their 200 x 120 ends (120 long, 300 high) are another way.
+  const auto trays = split_explanations(606.0, 190.0, 300.0, 2, two_models(), {}, 10.0, 15.0);
+  EXPECT_TRUE(trays.row_fits);
+  EXPECT_TRUE(trays.searched);
+  ASSERT_FALSE(trays.others.empty());
+  for (const SplitAlternative& a : trays.others)
+    EXPECT_TRUE(a.length_mm[0] != 300.0 || a.length_mm[1] != 300.0);
+  EXPECT_TRUE(std::any_of(trays.others.begin(), trays.others.end(), [](const SplitAlternative& a) {
+    return a.faces == 5 && a.length_mm[0] == 120.0 && a.height_mm[0] == 300.0;
+  }));
+  // Two carton tops 400 long, 290 wide (806 mm): two tray tops turned (200 x 300, 120 high) and
+  // a carton, in either order, or one carton between two trays.
+  const auto cartons = split_explanations(806.0, 290.0, 400.0, 2, two_models(), {}, 10.0, 15.0);
+  EXPECT_TRUE(cartons.row_fits);
+  EXPECT_TRUE(std::any_of(cartons.others.begin(), cartons.others.end(), [](const auto& a) {
+    return a.length_mm[0] == 200.0 && a.height_mm[0] == 120.0 && a.length_mm[1] == 400.0;
+  }));
+  // Rows that do not fit two faces.
+  EXPECT_FALSE(split_explanations(640.0, 190.0, 300.0, 2, two_models(), {}, 10.0, 15.0).row_fits);
+}
+
 }  // namespace
 }  // namespace depal::algo

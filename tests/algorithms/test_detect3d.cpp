@@ -466,6 +466,40 @@ TEST(Detect3d, AHiddenSideThatAnotherModelsFaceCouldEndUnderIsRefused) {
   for (const DetectedBox& b : r.boxes) EXPECT_EQ(find(r, db, s.scene.boxes[1]), &b);
 }
 
+TEST(Detect3d, TwoTraysWhoseGapFallsBetweenScanLinesAreSplitRight) {
+  // Two trays along the sweep 6 mm apart, the gap (x 1.5 .. 7.5) between two scan lines (x 0
+  // and 10): no scan line shows it, their tops make one flat region 606 x 200. Twice a tray top
+  // long plus a hidden gap; the pallet one tray height below and nothing 300 below (five trays
+  // on their 200 x 120 ends would stand there): both trays, flush with the region's ends.
+  const auto db = build_model_database(models());
+  sim::Scene s;
+  s.pallet.size_mm = Vec2(1500, 700);
+  s.boxes = {box_at(1, Vec3(-148.5, 20, 60), 0.0), box_at(1, Vec3(157.5, 20, 60), 0.0)};
+  const auto r = detect_boxes(sweep(s), db, sweep_config());
+  ASSERT_EQ(r.boxes.size(), 2u);
+  for (const sim::SceneBox& t : s.boxes) {
+    const DetectedBox* d = find(r, db, t);
+    ASSERT_NE(d, nullptr);
+    EXPECT_EQ(d->vertex, -1);  // from the face region: no vertex hypothesis is backed there
+    EXPECT_LT((d->grasp_position - (t.box.centre() + Vec3(0, 0, 60))).norm(), 5.0);
+    EXPECT_LT(yaw_error_deg(d->box, t.box), 1.0);
+  }
+}
+
+TEST(Detect3d, ASplitPairWhoseRowFitsOtherFacesIsRefused) {
+  // The two trays of the test above, each on a tray it hides: the pallet lies 240 mm below,
+  // neither one tray height (what the pair would stand on) nor 300 (five trays on their ends).
+  // Their 606 mm region fits both: refused, with the reason.
+  const auto db = build_model_database(models());
+  sim::Scene s;
+  s.pallet.size_mm = Vec2(1500, 700);
+  s.boxes = {box_at(1, Vec3(-148.5, 20, 60), 0.0), box_at(1, Vec3(-148.5, 20, 180), 0.0),
+             box_at(1, Vec3(157.5, 20, 60), 0.0), box_at(1, Vec3(157.5, 20, 180), 0.0)};
+  const auto r = detect_boxes(sweep(s), db, sweep_config());
+  EXPECT_TRUE(r.boxes.empty());
+  EXPECT_GT(r.recognition.rejections[static_cast<size_t>(Rejection::kAmbiguousSplit)], 0);
+}
+
 TEST(Detect3d, AnEmptyPalletGivesNoBox) {
   sim::Scene s;
   s.pallet.size_mm = Vec2(1500, 700);

@@ -44,6 +44,8 @@ enum class Rejection {
                         ///< extent of the face as well
   kHiddenExtent,        ///< a side is hidden by an occluder, and another model's face fits the
                         ///< extent that the data leave open under it as well
+  kAmbiguousSplit,      ///< a flat region split into two faces side by side along the sweep
+                        ///< (their gap hidden between scan lines) fits other faces as well
   kCount
 };
 const char* to_string(Rejection r);
@@ -142,6 +144,18 @@ struct RecognitionConfig {
   /// the crossings within this of it, at least this many face samples and looks past the plane).
   double hidden_edge_range_mm = 25.0;
   int hidden_edge_samples = 5;
+  // Split pairs (swept rays only): a face region that no face hypothesis explains, twice a model
+  // face long along the motion plus a gap of up to one scan-line step (split_pair_hypotheses),
+  // gives the two faces, each verified with its side toward the other unbacked (the gap fell
+  // between two scan lines: the faces continue level into each other). Both must verify and lie
+  // at one height, and every other sequence of model faces fitting their outer sides' distance
+  // (split_explanations) must be refuted at an end where its face differs: the surroundings show
+  // a surface one own box height below that end's face and none at the other box's height (as
+  // for tiling); else both are refused (kAmbiguousSplit).
+  bool split_pairs = true;
+  double split_tolerance_mm = 15.0;   ///< outer sides' distance vs the faces (+ gap), mm
+  double split_axis_deg = 10.0;       ///< region axis vs the motion
+  double split_max_height_mm = 10.0;  ///< the two grasp faces' heights differ by at most this
 };
 
 /// A verified box, in the frame of the cloud given to recognise_boxes (z up), mm.
