@@ -395,10 +395,35 @@ class Recogniser {
         for (const auto& x : e) refuse(out_.trace[x->record], Rejection::kAmbiguousSplit);
         continue;
       }
-      for (const auto& x : e) take(-1, -1, h.model, BoxKind::kSurface, *x);
+      // Each end is placed from its own outer side: one beside a narrow gap is refused alone.
+      for (int i = 0; i < 2; ++i) {
+        const Examined& x = *e[static_cast<size_t>(i)];
+        if (narrow_end(x.box, x.ev, i == 0 ? Vec3(-h.along) : h.along, *beyond))
+          refuse(out_.trace[x.record], Rejection::kSplitEndNotFixed);
+        else
+          take(-1, -1, h.model, BoxKind::kSurface, x);
+      }
       return true;
     }
     return !pairs.empty();
+  }
+
+  // Whether a face level with a split row's end face lies beyond its outer side within two scan
+  // lines (RecognitionConfig::split_narrow_fraction): the gap there holds one line at most, so
+  // the side lies next to that line rather than anywhere within the line step.
+  bool narrow_end(const OrientedBox& box, const BoxEvidence& ev, const Vec3& outward,
+                  double beyond) const {
+    const FaceFrame ff = face_frame(box, ev.grasp_face);
+    const auto profiles =
+        side_profiles(cloud_, ff, ev, 0.0, 2.5 * line_step_ - beyond, config_.support_window_px);
+    int band = 0, level = 0;
+    for (const Vec2& q : profiles[static_cast<size_t>(side_toward(box, outward))]) {
+      if (q.x() <= 0.0) continue;
+      ++band;
+      if (std::abs(q.y()) <= config_.support_tolerance_mm) ++level;
+    }
+    return level >= config_.split_narrow_min_pixels &&
+           level >= config_.split_narrow_fraction * band;
   }
 
   // The image tests, the refinement and the final tests of one hypothesis (vi, l = -1: from a
@@ -892,6 +917,8 @@ const char* to_string(Rejection r) {
       return "hidden_side_ambiguous";
     case Rejection::kAmbiguousSplit:
       return "may_be_another_split";
+    case Rejection::kSplitEndNotFixed:
+      return "split_end_not_fixed";
     case Rejection::kCount:
       break;
   }

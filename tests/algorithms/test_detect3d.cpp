@@ -500,6 +500,31 @@ TEST(Detect3d, ASplitPairWhoseRowFitsOtherFacesIsRefused) {
   EXPECT_GT(r.recognition.rejections[static_cast<size_t>(Rejection::kAmbiguousSplit)], 0);
 }
 
+TEST(Detect3d, ASplitRowEndBesideANarrowGapIsRefused) {
+  // The two trays of the split test, and a third 3.5 mm beyond the second: the gap (307.5 ..
+  // 311) holds the scan line at 310, the next line lies on the third tray, level. Such a gap
+  // puts the second tray's end next to a line, where the row's placement (mid-way in the line
+  // step) is up to 5 mm off: that end is refused, with the reason; the first, placed from its
+  // own outer side, is reported within the bars.
+  const auto db = build_model_database(models());
+  sim::Scene s;
+  s.pallet.size_mm = Vec2(1500, 700);
+  s.boxes = {box_at(1, Vec3(-148.5, 20, 60), 0.0), box_at(1, Vec3(157.5, 20, 60), 0.0),
+             box_at(1, Vec3(461.0, 20, 60), 0.0)};
+  const auto r = detect_boxes(sweep(s), db, sweep_config());
+  const DetectedBox* first = find(r, db, s.boxes[0]);
+  ASSERT_NE(first, nullptr);
+  EXPECT_LT((first->grasp_position - (s.boxes[0].box.centre() + Vec3(0, 0, 60))).norm(), 5.0);
+  EXPECT_EQ(find(r, db, s.boxes[1]), nullptr);
+  EXPECT_GT(r.recognition.rejections[static_cast<size_t>(Rejection::kSplitEndNotFixed)], 0);
+  for (const DetectedBox& d : r.boxes) EXPECT_TRUE(&d == first || find(r, db, s.boxes[2]) == &d);
+  // Without the rule the second tray is reported too (placed with its end at 305 mm).
+  Detect3dConfig without = sweep_config();
+  without.recognition.split_narrow_min_pixels = 1 << 20;
+  const auto r0 = detect_boxes(sweep(s), db, without);
+  EXPECT_NE(find(r0, db, s.boxes[1]), nullptr);
+}
+
 TEST(Detect3d, AnEmptyPalletGivesNoBox) {
   sim::Scene s;
   s.pallet.size_mm = Vec2(1500, 700);

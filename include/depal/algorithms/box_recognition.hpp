@@ -46,6 +46,9 @@ enum class Rejection {
                         ///< extent that the data leave open under it as well
   kAmbiguousSplit,      ///< a flat region split into two faces side by side along the sweep
                         ///< (their gap hidden between scan lines) fits other faces as well
+  kSplitEndNotFixed,    ///< a split row's end faces a level face across a gap holding one scan
+                        ///< line at most: the end lies next to that line, up to half a line step
+                        ///< from where the row places it
   kCount
 };
 const char* to_string(Rejection r);
@@ -156,6 +159,14 @@ struct RecognitionConfig {
   double split_tolerance_mm = 15.0;   ///< outer sides' distance vs the faces (+ gap), mm
   double split_axis_deg = 10.0;       ///< region axis vs the motion
   double split_max_height_mm = 10.0;  ///< the two grasp faces' heights differ by at most this
+  /// Both ends of a split row are placed mid-way in the line step their outer sides can lie in:
+  /// up to half a step (5 mm) off when the side lies next to a scan line. Beyond a narrow gap
+  /// (one scan line at most, then a level face: >= split_narrow_fraction of the profile pixels
+  /// within two line steps of the side, and >= split_narrow_min_pixels, within
+  /// support_tolerance_mm of the face's height) it does (tightly packed layers: the gap of a few
+  /// mm holds the line), so the pair is refused (kSplitEndNotFixed).
+  double split_narrow_fraction = 0.3;
+  int split_narrow_min_pixels = 5;
 };
 
 /// A verified box, in the frame of the cloud given to recognise_boxes (z up), mm.
