@@ -331,7 +331,7 @@ class Segmenter {
     double* scratch = ws_.scratch.data();
     size_t k = 1;
 #if defined(__x86_64__) && defined(__GNUC__)
-    if (cpu_has_avx()) k = quality_windows_avx<kRobust>(x, y, depth, n, jump, scratch, sums);
+    if (cfg_.use_avx && cpu_has_avx()) k = quality_windows_avx<kRobust>(x, y, depth, n, jump, scratch, sums);
 #endif
     const auto add_pair = [&](const Eigen::Array2d& rms, D2 chord_sq, D2 step, int lanes) {
       for (int j = 0; j < lanes; ++j)

@@ -194,6 +194,32 @@ TEST(ScanLine, MeasuredRangesDecideTheSmoothnessTest) {
   EXPECT_THROW(segment_scan_line(pts, ranges, ScanLineConfig{}, ws, with), std::invalid_argument);
 }
 
+// Bit-for-bit equality of everything a segmentation reports (timings aside).
+void expect_identical(const ScanLineResult& a, const ScanLineResult& b) {
+  EXPECT_EQ(a.rho_mm, b.rho_mm);
+  EXPECT_EQ(a.t_split_mm, b.t_split_mm);
+  EXPECT_EQ(a.noise_sigma_mm, b.noise_sigma_mm);
+  EXPECT_EQ(a.smooth_points, b.smooth_points);
+  EXPECT_EQ(a.rejected_points, b.rejected_points);
+  ASSERT_EQ(a.segments.size(), b.segments.size());
+  for (size_t i = 0; i < a.segments.size(); ++i) {
+    const ScanLineSegment &s = a.segments[i], &t = b.segments[i];
+    EXPECT_EQ(s.first, t.first);
+    EXPECT_EQ(s.last, t.last);
+    EXPECT_EQ(s.support, t.support);
+    EXPECT_EQ(s.line.offset, t.line.offset);
+    EXPECT_EQ(s.line.normal, t.line.normal);
+    EXPECT_EQ(s.start, t.start);
+    EXPECT_EQ(s.end, t.end);
+  }
+  ASSERT_EQ(a.edges.size(), b.edges.size());
+  for (size_t i = 0; i < a.edges.size(); ++i) {
+    EXPECT_EQ(a.edges[i].position, b.edges[i].position);
+    EXPECT_EQ(a.edges[i].jump_mm, b.edges[i].jump_mm);
+    EXPECT_EQ(a.edges[i].crease_deg, b.edges[i].crease_deg);
+  }
+}
+
 TEST(ScanLine, WorkspaceReuseGivesIdenticalResults) {
   const Scene2 sc = corner_scene();
   const auto pts = scan(sc, 5.0, 10.0, 7);
@@ -201,12 +227,29 @@ TEST(ScanLine, WorkspaceReuseGivesIdenticalResults) {
   ScanLineResult a, b;
   segment_scan_line(pts, ScanLineConfig{}, ws, a);
   segment_scan_line(pts, ScanLineConfig{}, ws, b);
-  ASSERT_EQ(a.segments.size(), b.segments.size());
-  for (size_t i = 0; i < a.segments.size(); ++i) {
-    EXPECT_EQ(a.segments[i].first, b.segments[i].first);
-    EXPECT_EQ(a.segments[i].line.offset, b.segments[i].line.offset);
-  }
-  EXPECT_EQ(a.rho_mm, b.rho_mm);
+  expect_identical(a, b);
+}
+
+// The AVX quality loop (taken where the CPU has AVX) and the SSE2 loop must agree bit for bit,
+// for both methods, noise-free and noisy, over scans whose lengths leave every remainder of the
+// four-window rounds.
+TEST(ScanLine, AvxAndSse2QualityLoopsGiveIdenticalResults) {
+  const Scene2 sc = corner_scene();
+  for (const SegmentationMethod method : {SegmentationMethod::kPaper, SegmentationMethod::kRobust})
+    for (unsigned seed = 1; seed <= 8; ++seed) {
+      auto pts = scan(sc, seed == 1 ? 0.0 : 5.0, seed == 1 ? 0.0 : 10.0, seed);
+      pts.resize(pts.size() - seed % 4);
+      ScanLineConfig avx;
+      avx.method = method;
+      ScanLineConfig sse2 = avx;
+      sse2.use_avx = false;
+      ScanLineWorkspace ws;
+      ScanLineResult a, b;
+      segment_scan_line(pts, avx, ws, a);
+      segment_scan_line(pts, sse2, ws, b);
+      ASSERT_FALSE(a.segments.empty());
+      expect_identical(a, b);
+    }
 }
 
 }  // namespace

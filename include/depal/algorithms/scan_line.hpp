@@ -68,6 +68,10 @@ struct ScanLineConfig {
   double merge_rms_ratio = 1.1;
   /// kRobust only: no merge across a gap wider than this many mean point spacings.
   double merge_gap_spacings = 4.0;
+  /// Run the quality stage's windows four at a time with 256-bit AVX where the CPU has it
+  /// (checked at run time). false forces the two-lane SSE2 path. Both give the same results bit
+  /// for bit; the switch exists so that both paths can be tested on one machine.
+  bool use_avx = true;
 };
 
 struct ScanLineSegment {
