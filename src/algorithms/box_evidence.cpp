@@ -326,6 +326,14 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
     return ev;
   }
 
+  // Heights across a side are taken from the fitted face plane, not from the side pixel: two
+  // pixels of one flat face differ by more than side_step_mm often enough in range noise
+  // (sigma ~5 mm each) to back a side that lies inside a face (a hypothesis shifted along it).
+  auto height_of = [&](const Vec3& q, const Vec3& p) {
+    if (!ev.face_plane) return (q - p).dot(ff.normal);
+    const double d = ev.face_plane->signed_distance(q);
+    return ev.face_plane->normal.dot(ff.normal) >= 0.0 ? d : -d;
+  };
   const double bin = config.side_bin_mm;
   const int bins_u = std::max(1, static_cast<int>(std::ceil(2.0 * ff.half.x() / bin)));
   const int bins_v = std::max(1, static_cast<int>(std::ceil(2.0 * ff.half.y() / bin)));
@@ -372,8 +380,7 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
           // seen past the side lies "inward" of it along a tilted face's axis (its depth times
           // the tilt's sine), and an oblique ray (a scanner's fan) lands it anywhere beyond.
           if (!passes_outward(q, p, outward)) break;
-          const Vec3 dq = q - p;
-          const double dz = dq.dot(ff.normal);
+          const double dz = height_of(q, p);
           const Vec3 dqc = q - ff.centre;
           const double q_out = sign * (sd < 2 ? dqc.dot(ff.u) : dqc.dot(ff.v)) - lim;
           if (std::abs(dz) <= config.side_step_mm) {

@@ -1,7 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <random>
 
 #include "depal/algorithms/box_evidence.hpp"
 #include "depal/algorithms/range_filter.hpp"
@@ -161,6 +163,41 @@ TEST(BoxEvidence, MeasureBoxOnTheTrueBox) {
                   SensorRays::parallel(-Vec3::UnitZ()), EvidenceConfig{}, ws);
   EXPECT_EQ(high.support, 0);
   EXPECT_EQ(high.contradictions, 35 * 15);  // within the box shrunk by the 15 mm margin
+}
+
+TEST(BoxEvidence, RangeNoiseOnAFlatFaceBacksNoSideInsideIt) {
+  // The face with the LMS's range noise (Gaussian, 5 mm sigma, clipped at 3 sigma), 20 noise
+  // draws: two of its pixels often differ by more than the 20 mm step that marks a side, though
+  // none lies 15 mm off the face's plane. A box 60 mm long at the face's -x end has its +x side
+  // 40 mm inside the face, where the face runs on level: no step may back it (at main d2e08b1,
+  // which measured the step from the side pixel instead of the plane, noise backed it here, and
+  // half such a side on a pallet, where a tray placed 48 mm off verified). Its other sides and
+  // every side of the true box stay backed.
+  std::mt19937 rng(7);
+  auto gauss = [&rng] {  // Box-Muller from the portable engine
+    const double u1 = (static_cast<double>(rng()) + 1.0) / (std::mt19937::max() + 2.0);
+    const double u2 = static_cast<double>(rng()) / std::mt19937::max();
+    return std::clamp(5.0 * std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * kPi * u2), -15.0, 15.0);
+  };
+  const SensorRays rays = SensorRays::parallel(-Vec3::UnitZ());
+  EvidenceWorkspace ws;
+  int inner_points = 0;
+  for (int draw = 0; draw < 20; ++draw) {
+    OrganizedCloud c = face_on_floor();
+    for (Vec3& p : c.points_mm)
+      if (p.z() > 0.0) p.z() += gauss();
+    const BoxEvidence shifted = measure_box(c, box_at(Vec3(60, 60, 180), Vec3(-20, 0, -40)),
+                                            pixel_of(-20, 5), rays, EvidenceConfig{}, ws);
+    ASSERT_TRUE(shifted.face_plane.has_value());
+    inner_points += static_cast<int>(shifted.side_points[1].size());
+    EXPECT_EQ(shifted.side_support[0], 1.0) << draw;
+    EXPECT_EQ(shifted.side_support[2], 1.0) << draw;
+    EXPECT_EQ(shifted.side_support[3], 1.0) << draw;
+    const BoxEvidence truth = measure_box(c, box_at(Vec3(100, 60, 180), Vec3(0, 0, -40)),
+                                          pixel_of(10, 5), rays, EvidenceConfig{}, ws);
+    for (double support : truth.side_support) EXPECT_EQ(support, 1.0) << draw;
+  }
+  EXPECT_EQ(inner_points, 0);
 }
 
 using test::expect_same_evidence;

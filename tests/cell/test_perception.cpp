@@ -1,8 +1,11 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "depal/cell/perception.hpp"
 #include "depal/geometry/pose.hpp"
 #include "depal/sim/oracle_perception.hpp"
+#include "depal/sim/pallets.hpp"
 #include "depal/sim/scenes3d.hpp"
 #include "depal/sim/sim_cell.hpp"
 #include "depal/sim/unload.hpp"
@@ -78,6 +81,30 @@ TEST(SweepDetector, TouchingBoxesAreNeverGraspedAsOneAndOneBoxIsProbedFree) {
   EXPECT_EQ(r.failed, 0);
   EXPECT_EQ(r.interventions, 0);
   for (const auto& p : r.picks) EXPECT_LT(p.grasp_offset_mm, 15.0);
+}
+
+// Pallet 3 of `eval-cell --mode sweep3d` after its first three picks, in the sweep that gave
+// its fourth: a tray standing on its side (top 300 x 120, 200 mm tall) was grasped 48.3 mm off
+// its top-face centre at main d2e08b1. Its true pose was refused (rays through the unrefined
+// hypothesis' volume); a tray on its end (top 200 x 120) at one end of that face then verified,
+// its side 100 mm inside the face backed by range noise (two face pixels 20 mm apart). Every
+// grasp must lie on a box's top-face centre.
+TEST(SweepDetector, NoGraspOnAHypothesisShiftedAlongAFlatFace) {
+  sim::Scene scene = sim::random_pallet(sim::PalletMode::sweep3d, 3);
+  ASSERT_EQ(scene.boxes.size(), 9u);
+  for (int lifted : {8, 7, 4}) scene.boxes.erase(scene.boxes.begin() + lifted);
+  const CellConfig c =
+      sim::fit_cell_to_scene(CellConfig::paper_setup(), scene, sim::PalletMode::sweep3d);
+  sim::SimCell cell(c, scene, sim::CellTruth::from(c), 6);  // the noise of that sweep
+  Sweep3dFlow flow(c, {}, cell.robot, cell.gripper, cell.sweep_scanner,
+                   make_sweep_detector(sim::SceneGenConfig::default_models()));
+  const NextPick n = flow.next_pick();
+  ASSERT_TRUE(std::holds_alternative<Grasp>(n));
+  const Vec3 at = (c.T_base_pallet.inverse() * std::get<Grasp>(n).T_base_tool).translation();
+  double nearest = 1e9;
+  for (const sim::SceneBox& b : scene.boxes)
+    nearest = std::min(nearest, (at - sim::top_face_centre(b.box)).norm());
+  EXPECT_LT(nearest, 5.0);
 }
 
 TEST(SweepDetector, RefusesNoModels) {
