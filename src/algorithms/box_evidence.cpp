@@ -56,7 +56,9 @@ std::optional<Vec3> crossing_of_face_plane(const Vec3& origin, const Vec3& p,
                                            const FaceFrame& face) {
   const Vec3 d = p - origin;
   const double dn = d.dot(face.normal);
-  if (std::abs(dn) < 1e-9 * d.norm()) return std::nullopt;
+  // |d| <= the sum of |d_i|: beyond twice that bound the ray is not parallel, without the root.
+  if (std::abs(dn) < 2e-9 * d.cwiseAbs().sum() && std::abs(dn) < 1e-9 * d.norm())
+    return std::nullopt;
   return Vec3(origin + d * ((face.centre - origin).dot(face.normal) / dn));
 }
 
@@ -242,6 +244,12 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
     return (state[row * w + col] & kFilledMark) != 0;
   };
 
+  // The fill's seeds, each with the row and the column span it was found from (that span is filled
+  // when the seed is taken, so the scan back into it is skipped: it would find nothing and
+  // classify nothing): four ints per seed in ws.queue.
+  auto push = [&](int seed, int from_row, int from_c0, int from_c1) {
+    ws.queue.insert(ws.queue.end(), {seed, from_row, from_c0, from_c1});
+  };
   // Seeds: region pixels near the seed position.
   ws.queue.clear();
   ws.face_pixels.clear();
@@ -251,7 +259,7 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
        r <= std::min(h - 1, sr + config.seed_window_px); ++r)
     for (int col = std::max(0, sc - config.seed_window_px);
          col <= std::min(w - 1, sc + config.seed_window_px); ++col)
-      if (in_region(r, col)) ws.queue.push_back(r * w + col);
+      if (in_region(r, col)) push(r * w + col, -1, 0, -1);
   ev.seeded = !ws.queue.empty();
   ev.row_min = h;
   ev.col_min = w;
@@ -259,8 +267,10 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
   // along its row is filled, the rows above and below it give the next seeds.
   int filled_pixels = 0;
   while (!ws.queue.empty() && filled_pixels < config.max_region_pixels) {
-    const int seed = ws.queue.back();
-    ws.queue.pop_back();
+    const size_t top = ws.queue.size() - 4;
+    const int seed = ws.queue[top], from_row = ws.queue[top + 1], from_c0 = ws.queue[top + 2],
+              from_c1 = ws.queue[top + 3];
+    ws.queue.resize(top);
     const int r = seed / w;
     if (filled(r, seed % w)) continue;
     int c0 = seed % w, c1 = c0;
@@ -276,8 +286,13 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
       if (rr < 0 || rr >= h) continue;
       bool run = false;  // inside a run of region pixels that has a seed
       for (int col = c0; col <= c1; ++col) {
+        if (rr == from_row && col >= from_c0 && col <= from_c1) {
+          col = from_c1;  // filled: no seed there
+          run = false;
+          continue;
+        }
         const bool in = in_region(rr, col) && !filled(rr, col);
-        if (in && !run) ws.queue.push_back(rr * w + col);
+        if (in && !run) push(rr * w + col, r, c0, c1);
         run = in;
       }
     }
