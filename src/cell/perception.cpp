@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "depal/algorithms/box_evidence.hpp"
+#include "depal/algorithms/box_refine.hpp"
 #include "depal/cell/joint_probe.hpp"
 #include "depal/geometry/box_overlap.hpp"
 
@@ -82,8 +83,14 @@ SweepDetector make_sweep_detector(const std::vector<algo::BoxModel>& models,
     // unverified, with the joints the cell's vacuum probe must rule out.
     algo::RecognitionConfig deferred = config.recognition;
     deferred.refuse_ambiguous_tiling = false;
-    algo::RecognitionResult again = algo::recognise_boxes(
-        r.cloud_detect, r.vertices, *db, config.rays_cloud.transformed(r.T_detect_cloud), deferred);
+    const algo::SensorRays rays_detect = config.rays_cloud.transformed(r.T_detect_cloud);
+    algo::RecognitionResult again =
+        algo::recognise_boxes(r.cloud_detect, r.vertices, *db, rays_detect, deferred);
+    // The grasp pose refinement of detect_boxes, for these too (without it a tilted carton's
+    // grasp lay 7.2 mm off: eval-cell sweep3d pallet 190).
+    if (config.refine)
+      algo::refine_detected_boxes(r.cloud_detect, rays_detect, config.refinement, again.boxes,
+                                  &cloud, r.T_detect_cloud.linear());
     algo::choose_grasp(again.boxes, config.grasp);  // what lies on which (DetectedBox::free)
     const Iso3 T_cloud_detect = r.T_detect_cloud.inverse();
     for (algo::DetectedBox b : again.boxes) {

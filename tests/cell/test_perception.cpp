@@ -107,6 +107,31 @@ TEST(SweepDetector, NoGraspOnAHypothesisShiftedAlongAFlatFace) {
   EXPECT_LT(nearest, 5.0);
 }
 
+// Pallet 190 of `eval-cell --mode sweep3d --seed 101` after its first four picks: a carton tilted
+// 7 deg high in the pile, refused only because two touching trays could make its top, is returned
+// unverified for the joint probe. Those boxes skipped the grasp pose refinement of the verified
+// ones: at main 2cc876b its grasp lay 7.1-8.6 mm off on 8 of 12 sweep noise seeds (7.19 mm for
+// this one). Every pick of the rest of the pallet within 5 mm.
+TEST(SweepDetector, BoxesLeftToTheJointProbeGetTheGraspRefinementToo) {
+  sim::Scene scene = sim::random_pallet(sim::PalletMode::sweep3d, 190);
+  ASSERT_EQ(scene.boxes.size(), 8u);
+  for (int lifted : {7, 6, 5, 4}) scene.boxes.erase(scene.boxes.begin() + lifted);
+  const CellConfig c =
+      sim::fit_cell_to_scene(CellConfig::paper_setup(), scene, sim::PalletMode::sweep3d);
+  sim::SimCell cell(c, scene, sim::CellTruth::from(c), 193);
+  Sweep3dFlow flow(c, {}, cell.robot, cell.gripper, cell.sweep_scanner,
+                   make_sweep_detector(sim::SceneGenConfig::default_models()));
+  const auto r = sim::unload(flow, flow.log(), c, cell.robot, cell.gripper, cell.scene);
+  EXPECT_TRUE(r.pallet_empty);
+  EXPECT_EQ(r.failed, 0);
+  int probed = 0;
+  for (const auto& st : flow.log().steps())
+    probed += st.kind == StepKind::kChoice &&
+              st.detail.find("the joint probe ruled out") != std::string::npos;
+  EXPECT_GE(probed, 1);
+  for (const auto& p : r.picks) EXPECT_LT(p.grasp_offset_mm, 5.0) << p.box.value_or(-1);
+}
+
 TEST(SweepDetector, RefusesNoModels) {
   EXPECT_THROW(make_sweep_detector({}), std::invalid_argument);
 }
