@@ -502,18 +502,26 @@ HiddenSide hidden_side(const OrganizedCloud& cloud, const FaceFrame& face,
     for (const auto& [o, cls] : bin)
       if (cls == Crossing::kFace && o <= config.outward_mm) face_end = o, seen = true;
     // What follows it up to the side and gap_mm beyond.
-    bool occluded = true, continues = false;
+    bool occluded = true, continues = false, looks_past = false;
     double last = face_end;
     std::optional<Crossing> first;
     for (const auto& [o, cls] : bin) {
       if (o <= face_end || o > limit) continue;
       if (!first) first = cls;
       if (cls == Crossing::kFace) continues = true;
-      if (cls == Crossing::kBehind && o <= config.outward_mm) occluded = false;
+      if (cls == Crossing::kBehind && o <= config.outward_mm) occluded = false, looks_past = true;
       if (cls == Crossing::kOccluder) {
         if ((seen || last > face_end) && o - last > config.gap_mm) occluded = false;
         last = o;
       }
+    }
+    // A look past the plane after an occluder's crossings but within the side's pose
+    // uncertainty (the edge of the occluder's shadow at the side), the face seen up to the band:
+    // the face ends between its last sample and that look.
+    if (first == Crossing::kOccluder && looks_past && !continues && seen &&
+        face_end >= -config.band_mm) {
+      ++out.edge_bins, out.face_end_mm = std::max(out.face_end_mm, face_end);
+      continue;
     }
     if (first == Crossing::kBehind) {
       // A look past the plane right after the face: the face ends there.

@@ -424,6 +424,37 @@ TEST(BoxEvidence, ASideHiddenByAnOccluderIsSeenUpToItAndOpenUnderIt) {
   EXPECT_NEAR(*back, 6.0, 1.0);
 }
 
+TEST(BoxEvidence, AnOccludersShadowEndingAtTheSideIsAnEdgeThere) {
+  // Over the +x side, something 100 mm above the face (z = 150): beside y > 0 it covers
+  // x = 30..90 (the side hidden), beside y < 0 only x = 44..50, the face's last 6 mm, with the
+  // floor seen right after it (the edge of its shadow at the side). There the face ends between
+  // its last pixel and that look past the plane: an edge bin, so the side is hidden and backed
+  // (at main 0760ee3 neither: 1 of 2 bins, and a tray partly under an overhang was refused,
+  // eval3d jumbled sweep seed 37). Rays along -z.
+  OrganizedCloud c = face_on_floor();
+  for (Vec3& p : c.points_mm) {
+    if (std::abs(p.y()) > 40.0) continue;
+    if ((p.y() > 0.0 && p.x() > 30.0 && p.x() <= 90.0) ||
+        (p.y() <= 0.0 && p.x() > 44.0 && p.x() <= 50.0))
+      p.z() = 150.0;
+  }
+  const FaceFrame f = face(50, 30, Vec3(0, 0, 50));
+  const HiddenSide plus_x =
+      hidden_side(c, f, region_of_face(), 1, SensorRays::parallel(-Vec3::UnitZ()), {});
+  ASSERT_EQ(plus_x.bins, 2);
+  EXPECT_EQ(plus_x.edge_bins, 1);
+  EXPECT_EQ(plus_x.hidden_bins, 1);
+  EXPECT_EQ(plus_x.short_bins, 0);
+  EXPECT_TRUE(plus_x.hidden);
+  // The floor seen only beyond the side's pose uncertainty (x = 60 on): hidden there too.
+  for (Vec3& p : c.points_mm)
+    if (p.y() <= 0.0 && p.y() >= -40.0 && p.x() > 50.0 && p.x() <= 60.0) p.z() = 150.0;
+  const HiddenSide wider =
+      hidden_side(c, f, region_of_face(), 1, SensorRays::parallel(-Vec3::UnitZ()), {});
+  EXPECT_EQ(wider.edge_bins, 0);
+  EXPECT_EQ(wider.hidden_bins, 2);
+}
+
 TEST(BoxEvidence, ASeamShowsWhereTheScanLinesDipAndNotWhereTheyRunOn) {
   // The face of face_on_floor (rows along x, 2 mm apart) and the line x = 0 across it: every row
   // within the face (|y| <= 30, 15 mm end margins) crosses it cleanly.
