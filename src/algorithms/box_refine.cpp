@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <future>
 #include <limits>
 #include <optional>
@@ -16,6 +17,8 @@ namespace depal::algo {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// Yaws of the coarse search evaluated per RectangleFit::prune().
+constexpr int kCoarsePerWindow = 10;
 
 // Pixel classes relative to the fitted plane.
 // kLevelOther: level with the face but not part of it (a neighbour at the same height).
@@ -55,11 +58,11 @@ double outward(const Vec2& x, int sd, const Vec2& half) {
   return ((sd & 1) ? coord : -coord) - half[sd / 2];
 }
 
-// Trimmed extreme of a bound group: the (m + 1)-th largest (lower bounds) or smallest (upper).
-double trimmed_extreme(std::vector<double>& vals, double trim, bool lower) {
+// Trimmed extreme of a bound group: its (m + 1)-th largest (lower bounds) or smallest (upper)
+// value; +-inf when empty.
+double trimmed_extreme(std::vector<double>& vals, size_t m, bool lower) {
   if (vals.empty()) return lower ? -kInf : kInf;
-  const auto m = static_cast<size_t>(trim * static_cast<double>(vals.size()));
-  auto nth = vals.begin() + static_cast<long>(m);
+  auto nth = vals.begin() + static_cast<long>(std::min(m, vals.size() - 1));
   if (lower)
     std::nth_element(vals.begin(), nth, vals.end(), std::greater<>());
   else
@@ -81,50 +84,63 @@ double outside_reach(const OutsideSample& s, const Vec2& d) {
   return s.crossing.dot(d) + (s.mixed ? 1.0 : -1.0) * out_sign * std::abs(s.footprint.dot(d));
 }
 
+// The rectangle of the model's face size against the samples, at a yaw theta (radians, about
+// the face normal from the verified yaw).
 class RectangleFit {
  public:
   RectangleFit(const std::vector<InsideSample>& inside, const std::vector<OutsideSample>& outside,
                const Vec2& half, const std::array<bool, 2>& seen, const BoxRefineConfig& config)
-      : inside_(inside), outside_(outside), half_(half), seen_(seen), config_(config) {}
+      : inside_(inside), outside_(outside), half_(half), seen_(seen), config_(config) {
+    // Groups per axis k (which samples bound it does not depend on the yaw): inside samples of
+    // side +k (lower bounds of the offset), of side -k (upper), outside samples of side -k
+    // (lower), of side +k (upper). Each member's bound moves by at most `lipschitz` x the yaw
+    // change (|d(theta) - d(theta')| <= |theta - theta'|).
+    for (size_t i = 0; i < inside.size(); ++i) {
+      const InsideSample& s = inside[i];
+      const double lip = std::max(s.crossing.norm() + s.spread.norm(), s.projection.norm());
+      for (size_t k = 0; k < 2; ++k) {
+        if (s.near_sides >> (2 * k + 1) & 1) groups_[k][0].members.push_back({i, lip});
+        if (s.near_sides >> (2 * k) & 1) groups_[k][1].members.push_back({i, lip});
+      }
+    }
+    for (size_t i = 0; i < outside.size(); ++i) {
+      const OutsideSample& s = outside[i];
+      groups_[static_cast<size_t>(s.side / 2)][static_cast<size_t>(2 + (s.side & 1))]
+          .members.push_back({i, s.crossing.norm() + s.footprint.norm()});
+    }
+    for (auto& axis : groups_)
+      for (Group& g : axis) {
+        g.trimmed =
+            static_cast<size_t>(config.trim_fraction * static_cast<double>(g.members.size()));
+        for (const Member& m : g.members) g.lipschitz = std::max(g.lipschitz, m.lipschitz);
+      }
+  }
 
   Interval at(double theta) {
     Interval out;
     out.weight = 1.0;
     std::array<double, 2> mid{};
-    for (int k = 0; k < 2; ++k) {
-      if (!seen_[static_cast<size_t>(k)]) continue;
-      const Vec2 d = axis_dir(k, theta);
-      const double h = half_[k];
-      // Offset c of the rectangle along d: side -k needs inside x.d >= c - h (c <= x.d + h),
-      // outside x.d <= c - h (c >= x.d + h); side +k inside c >= x.d - h, outside c <= x.d - h.
-      for (auto& g : groups_) g.clear();
-      for (const InsideSample& s : inside_) {
-        // The sample's reach nearer the centre for this side.
-        const double cc = s.crossing.dot(d), fp = std::abs(s.spread.dot(d));
-        const double cp = s.projection.dot(d);
-        if (s.near_sides >> (2 * k + 1) & 1) groups_[0].push_back(std::min(cc - fp, cp) - h);
-        if (s.near_sides >> (2 * k) & 1) groups_[1].push_back(std::max(cc + fp, cp) + h);
-      }
-      for (const OutsideSample& s : outside_) {
-        if (s.side / 2 != k) continue;
-        const double c = outside_reach(s, d);
-        if (s.side & 1)
-          groups_[3].push_back(c - h);  // upper
+    for (size_t k = 0; k < 2; ++k) {
+      if (!seen_[k]) continue;
+      const Vec2 d = axis_dir(static_cast<int>(k), theta);
+      std::array<double, 4> extreme{};
+      for (size_t g = 0; g < 4; ++g) {
+        const Group& gr = groups_[k][g];
+        vals_.clear();
+        if (pruned_)
+          for (const size_t j : gr.candidates)
+            vals_.push_back(bound(k, g, gr.members[j].sample, d));
         else
-          groups_[2].push_back(c + h);  // lower
+          for (const Member& m : gr.members) vals_.push_back(bound(k, g, m.sample, d));
+        extreme[g] = trimmed_extreme(vals_, gr.trimmed, g % 2 == 0);
       }
-      const double tr = config_.trim_fraction;
-      const double lo =
-          std::max(trimmed_extreme(groups_[0], tr, true), trimmed_extreme(groups_[2], tr, true)) -
-          config_.tolerance_mm;
-      const double hi =
-          std::min(trimmed_extreme(groups_[1], tr, false), trimmed_extreme(groups_[3], tr, false)) +
-          config_.tolerance_mm;
-      out.lo[static_cast<size_t>(k)] = lo;
-      out.hi[static_cast<size_t>(k)] = hi;
+      const double lo = std::max(extreme[0], extreme[2]) - config_.tolerance_mm;
+      const double hi = std::min(extreme[1], extreme[3]) + config_.tolerance_mm;
+      out.lo[k] = lo;
+      out.hi[k] = hi;
       // An axis bounded on one side only does not fix the rectangle.
       out.weight *= std::isfinite(hi - lo) ? std::max(0.0, hi - lo) : 0.0;
-      mid[static_cast<size_t>(k)] = 0.5 * (lo + hi);
+      mid[k] = 0.5 * (lo + hi);
     }
     // An axis with no side seen keeps the centre's face coordinate (the rectangle turns about
     // the centre only).
@@ -134,6 +150,34 @@ class RectangleFit {
     out.centre = mid[0] * axis_dir(0, theta) + mid[1] * axis_dir(1, theta);
     return out;
   }
+
+  // Until unprune(), at() evaluates only the members of each group that can be its trimmed
+  // extreme at some yaw within `reach` of theta (the same result, from fewer samples): those
+  // whose bound at theta, moved by their own and the group's largest Lipschitz bound times
+  // reach, still reaches the group's trimmed extreme at theta.
+  void prune(double theta, double reach) {
+    pruned_ = false;
+    if (!config_.prune_samples) return;
+    for (size_t k = 0; k < 2; ++k) {
+      if (!seen_[k]) continue;
+      const Vec2 d = axis_dir(static_cast<int>(k), theta);
+      for (size_t g = 0; g < 4; ++g) {
+        Group& gr = groups_[k][g];
+        gr.candidates.clear();
+        vals_.clear();
+        for (const Member& m : gr.members) vals_.push_back(bound(k, g, m.sample, d));
+        std::vector<double> at_theta = vals_;
+        const double ext = trimmed_extreme(vals_, gr.trimmed, g % 2 == 0);
+        const double sign = g % 2 == 0 ? 1.0 : -1.0;  // more restrictive = larger x sign
+        for (size_t j = 0; j < gr.members.size(); ++j)
+          if (sign * at_theta[j] + gr.members[j].lipschitz * reach >=
+              sign * ext - gr.lipschitz * reach - kPruneSlackMm)
+            gr.candidates.push_back(j);
+      }
+    }
+    pruned_ = true;
+  }
+  void unprune() { pruned_ = false; }
 
   // Samples violating the rectangle (centre, theta) by more than the tolerance.
   int violations(const Vec2& centre, double theta) const {
@@ -167,7 +211,36 @@ class RectangleFit {
   Vec2 half_;
   std::array<bool, 2> seen_;
   const BoxRefineConfig& config_;
-  std::array<std::vector<double>, 4> groups_;
+  struct Member {
+    size_t sample;     // index into inside_ (groups 0, 1) or outside_ (2, 3)
+    double lipschitz;  // mm per radian of yaw
+  };
+  struct Group {
+    std::vector<Member> members;
+    size_t trimmed = 0;              // most restrictive members left out (trim_fraction)
+    double lipschitz = 0.0;          // the members' largest
+    std::vector<size_t> candidates;  // prune(): members that can be the trimmed extreme
+  };
+  // Rounding of the bounds (mm ~1e3, relative 1e-16) is far below this.
+  static constexpr double kPruneSlackMm = 1e-6;
+
+  // Member `i`'s bound of group g of axis k on the rectangle's offset along d.
+  double bound(size_t k, size_t g, size_t i, const Vec2& d) const {
+    const double h = half_[static_cast<int>(k)];
+    if (g < 2) {
+      // The sample's reach nearer the centre for this side.
+      const InsideSample& s = inside_[i];
+      const double cc = s.crossing.dot(d), fp = std::abs(s.spread.dot(d));
+      const double cp = s.projection.dot(d);
+      return g == 0 ? std::min(cc - fp, cp) - h : std::max(cc + fp, cp) + h;
+    }
+    const double c = outside_reach(outside_[i], d);
+    return g == 2 ? c + h : c - h;
+  }
+
+  std::array<std::array<Group, 4>, 2> groups_;
+  bool pruned_ = false;
+  std::vector<double> vals_;
 };
 
 // Trimmed plane fit: fit, drop points beyond the robust limit, refit.
@@ -602,9 +675,15 @@ BoxRefinement refine_verified_box(const OrganizedCloud& cloud, const SensorRays&
     const double max_t = deg2rad(config.max_yaw_deg), coarse = deg2rad(config.coarse_step_deg);
     const int nc = static_cast<int>(std::floor(max_t / coarse));
     int first = nc + 1, last = -nc - 1;
+    // Windows of kCoarsePerWindow coarse yaws, each evaluated from the samples that can decide
+    // it (RectangleFit::prune: the same result).
     for (int i = -nc; i <= nc; ++i) {
+      if ((i + nc) % kCoarsePerWindow == 0)
+        fit.prune((i + 0.5 * (kCoarsePerWindow - 1)) * coarse,
+                  (0.5 * (kCoarsePerWindow - 1) + 1) * coarse);
       if (fit.at(i * coarse).weight > 0.0) first = std::min(first, i), last = std::max(last, i);
     }
+    fit.unprune();
     if (first > last) {
       kept_in_plane = "no rectangle of the model's size fits the boundary samples";
     } else if (first == -nc || last == nc) {
@@ -621,7 +700,13 @@ BoxRefinement refine_verified_box(const OrganizedCloud& cloud, const SensorRays&
       double sw = 0.0, st = 0.0;
       Vec2 sc = Vec2::Zero();
       double tmin = kInf, tmax = -kInf;
+      // The fine yaws in windows of one coarse step (as above).
+      double window_end = -kInf;
       for (double t = t0; t <= t1 + 1e-12; t += fine) {
+        if (t > window_end) {
+          fit.prune(t + 0.5 * coarse, 0.5 * coarse + fine);
+          window_end = t + coarse;
+        }
         const Interval it = fit.at(t);
         if (it.weight <= 0.0) continue;
         sw += it.weight;
@@ -630,6 +715,7 @@ BoxRefinement refine_verified_box(const OrganizedCloud& cloud, const SensorRays&
         tmin = std::min(tmin, t);
         tmax = std::max(tmax, t);
       }
+      fit.unprune();
       theta = st / sw;
       centre = sc / sw;
       out.yaw_min_rad = tmin;

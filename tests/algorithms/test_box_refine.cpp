@@ -227,6 +227,32 @@ TEST(BoxRefine, ASideFaceInViewGivesNoEdgePointsBeyondTheSide) {
   }
 }
 
+// Pruning the samples per yaw window is exact: the same pose and diagnostics, to the bit, as
+// every sample at every yaw (noisy sweeps, yaws from axis-aligned to diagonal, two models).
+TEST(BoxRefine, PruningTheSamplesPerYawWindowChangesNothing) {
+  BoxRefineConfig all;
+  all.footprint_half_deg = Detect3dConfig::sweep().refinement.footprint_half_deg;
+  all.prune_samples = false;
+  BoxRefineConfig pruned = all;
+  pruned.prune_samples = true;
+  int measured = 0;
+  for (const auto& [centre, yaw] : kPoses)
+    for (const Vec3& size : {kTray, kCarton}) {
+      const Vec3 c(centre.x(), centre.y(), size.z() / 2);
+      const Sweep s = sweep_of({box(size, c, yaw)}, false);
+      const OrientedBox start = perturbed(s.scene.boxes[0].box, 3.0, -2.0, 1.5);
+      OrientedBox a = start, b = start;
+      const BoxRefinement ra = refine(s, all, a), rb = refine(s, pruned, b);
+      EXPECT_EQ(a.T_world_box.matrix(), b.T_world_box.matrix()) << yaw;
+      EXPECT_EQ(ra.yaw_min_rad, rb.yaw_min_rad);
+      EXPECT_EQ(ra.yaw_max_rad, rb.yaw_max_rad);
+      EXPECT_EQ(ra.violations_after, rb.violations_after);
+      EXPECT_EQ(ra.reason, rb.reason);
+      measured += ra.yaw_measured;
+    }
+  EXPECT_GE(measured, 4);  // the fine search ran, not only the coarse one
+}
+
 TEST(BoxRefine, TooFewPointsGiveNoRefinementAndSayWhy) {
   const Sweep s = sweep_of({box(kTray, Vec3(0, 0, 60), 10.0)}, false);
   const OrientedBox truth = perturbed(s.scene.boxes[0].box, 3.0, 0.0, 1.0);

@@ -108,6 +108,11 @@ struct BoxRefineConfig {
   double max_yaw_deg = 5.0;      ///< yaw search range about the verified yaw (and bound)
   double coarse_step_deg = 0.1;  ///< yaw grid of the feasibility search ...
   double fine_step_deg = 0.005;  ///< ... and of the centroid over the feasible yaws
+  /// Each window of yaws (10 coarse steps, one coarse step of fine ones) is evaluated from the
+  /// samples that can be a trimmed bound somewhere in it (each bound moves by at most its
+  /// sample's distance from the face centre times the yaw change): the same result as every
+  /// sample at every yaw (false), from a fraction of the work.
+  bool prune_samples = true;
   /// A rectangle shifted farther than this (in the plane) keeps the verified position (the yaw is
   /// still refined), mm: the verified pose is within ~5 mm, and along the sweep the data fixes a
   /// side only to the 10 mm between two scan lines. 0: only the yaw is refined.
