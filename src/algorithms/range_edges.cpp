@@ -6,6 +6,7 @@
 #include <atomic>
 #include <chrono>
 #include <future>
+#include <span>
 #include <stdexcept>
 #include <utility>
 
@@ -21,8 +22,10 @@ double micros_since(Clock::time_point t0) {
 
 // Scratch buffers reused across lines so the scan does not allocate per line.
 struct LineScratch {
-  std::vector<int> pixel;    // profile point -> pixel index
-  std::vector<Vec3> points;  // 3D points of the line's valid pixels
+  std::vector<int> pixel_buf;    // gathered lines: profile point -> pixel index
+  std::vector<Vec3> points_buf;  // gathered lines: 3D points of the valid pixels
+  std::span<const int> pixel;    // the current line's pixel indices (in pixel_buf)
+  std::span<const Vec3> points;  // the current line's points (in points_buf)
   std::vector<Vec2> profile;
   std::vector<double>
       ranges;                // per point: distance (m) from its ray origin (range-dependent noise)
@@ -34,6 +37,10 @@ struct LineScratch {
 };
 
 constexpr int kColumnBlock = 16;  // columns gathered together
+// Rows ahead whose part of a column block is prefetched while gathering: a block's 16 points of
+// a row (6 cache lines) lie a row stride (15 KB for 640 columns) after the previous row's, a
+// pattern the hardware prefetcher does not follow, so every line would miss the cache.
+constexpr int kPrefetchRows = 6;
 
 // One scan direction (rows or columns): its own flags and counters, so that the two directions
 // can run on different threads and be merged afterwards without depending on the scheduling.
@@ -50,46 +57,59 @@ struct LineScanner {
 
   void rows() {
     const int w = cloud.width;
+    s.pixel_buf.resize(static_cast<size_t>(w));
+    s.points_buf.resize(static_cast<size_t>(w));
     for (int r = 0; r < cloud.height; ++r) {
-      s.pixel.clear();
-      s.points.clear();
       const Vec3* row = cloud.points_mm.data() + static_cast<ptrdiff_t>(r) * w;
+      size_t n = 0;
       for (int c = 0; c < w; ++c) {
         if (!OrganizedCloud::valid(row[c])) continue;
-        s.pixel.push_back(r * w + c);
-        s.points.push_back(row[c]);
+        s.pixel_buf[n] = r * w + c;
+        s.points_buf[n++] = row[c];
       }
+      s.pixel = {s.pixel_buf.data(), n};
+      s.points = {s.points_buf.data(), n};
       scan();
     }
   }
 
   // Columns are gathered a block at a time, row by row: reading a column alone strides through
-  // the image and misses the cache on every pixel. The blocks are taken from `next_block` (shared
-  // by the threads scanning columns; each column is scanned once, by one of them).
+  // the image and misses the cache on every pixel. Column j of a block is gathered at j * height
+  // in the buffers. The blocks are taken from `next_block` (shared by the threads scanning
+  // columns; each column is scanned once, by one of them).
   void columns(std::atomic<int>& next_block) {
-    const int w = cloud.width;
-    std::array<std::vector<int>, kColumnBlock> pixel;
-    std::array<std::vector<Vec3>, kColumnBlock> points;
+    const int w = cloud.width, h = cloud.height;
+    const size_t hs = static_cast<size_t>(h);
+    s.pixel_buf.resize(kColumnBlock * hs);
+    s.points_buf.resize(kColumnBlock * hs);
+    std::array<size_t, kColumnBlock> count{};
     for (int c0; (c0 = kColumnBlock * next_block.fetch_add(1)) < w;) {
       const int nb = std::min(kColumnBlock, w - c0);
-      for (int j = 0; j < nb; ++j) {
-        pixel[static_cast<size_t>(j)].clear();
-        points[static_cast<size_t>(j)].clear();
-      }
-      for (int r = 0; r < cloud.height; ++r) {
-        const Vec3* row = cloud.points_mm.data() + static_cast<ptrdiff_t>(r) * w + c0;
+      count.fill(0);
+      const Vec3* block = cloud.points_mm.data() + c0;
+      const auto prefetch_row = [&](int r) {
+        const char* first = reinterpret_cast<const char*>(block + static_cast<ptrdiff_t>(r) * w);
+        const char* last =
+            reinterpret_cast<const char*>(block + static_cast<ptrdiff_t>(r) * w + nb);
+        for (const char* q = first; q < last; q += 64) __builtin_prefetch(q);
+        __builtin_prefetch(last - 1);
+      };
+      for (int r = 0; r < std::min(kPrefetchRows, h); ++r) prefetch_row(r);
+      for (int r = 0; r < h; ++r) {
+        if (r + kPrefetchRows < h) prefetch_row(r + kPrefetchRows);
+        const Vec3* row = block + static_cast<ptrdiff_t>(r) * w;
         for (int j = 0; j < nb; ++j) {
           if (!OrganizedCloud::valid(row[j])) continue;
-          pixel[static_cast<size_t>(j)].push_back(r * w + c0 + j);
-          points[static_cast<size_t>(j)].push_back(row[j]);
+          const size_t at = static_cast<size_t>(j) * hs + count[static_cast<size_t>(j)]++;
+          s.pixel_buf[at] = r * w + c0 + j;
+          s.points_buf[at] = row[j];
         }
       }
       for (int j = 0; j < nb; ++j) {
-        std::swap(s.pixel, pixel[static_cast<size_t>(j)]);
-        std::swap(s.points, points[static_cast<size_t>(j)]);
+        const size_t first = static_cast<size_t>(j) * hs;
+        s.pixel = {s.pixel_buf.data() + first, count[static_cast<size_t>(j)]};
+        s.points = {s.points_buf.data() + first, count[static_cast<size_t>(j)]};
         scan();
-        std::swap(s.pixel, pixel[static_cast<size_t>(j)]);
-        std::swap(s.points, points[static_cast<size_t>(j)]);
       }
     }
   }
@@ -277,6 +297,7 @@ RangeEdgeResult detect_range_edges(const OrganizedCloud& cloud, const RangeEdgeC
   out.map.flags.assign(cloud.points_mm.size(), 0);
   ScanLineConfig scan_config = config.scan;
   scan_config.depth = DepthAxis::kY;
+  scan_config.stage_timings = false;  // not reported per profile
   std::vector<std::uint8_t> col_flags(cloud.points_mm.size(), 0);
   LineScanner rows{cloud, config, scan_config, out.map.flags.data(), kRowJump, kRowCrease};
   // The columns are scanned on a second thread; the rows' thread, when done, takes its share of

@@ -28,87 +28,137 @@ struct Tests {
   }
 };
 
-}  // namespace
+enum class Verdict { kInvalid, kKept, kMixed, kSpike, kIsolated };
 
-RangeFilterResult filter_range_image(const OrganizedCloud& cloud, const RangeFilterConfig& config) {
-  return filter_range_image(OrganizedCloud(cloud), config);
-}
+// Counts and removals of one band of rows.
+struct Band {
+  int valid_in = 0, valid_out = 0, mixed = 0, spikes = 0, isolated = 0;
+  std::vector<int> removed;  // pixel indices (only when the output is applied afterwards)
 
-RangeFilterResult filter_range_image(OrganizedCloud&& cloud, const RangeFilterConfig& config) {
-  const auto t0 = std::chrono::steady_clock::now();
+  // Counts verdict v; true when it removes the pixel.
+  bool count(Verdict v) {
+    if (v == Verdict::kInvalid) return false;
+    ++valid_in;
+    switch (v) {
+      case Verdict::kMixed:
+        return ++mixed, true;
+      case Verdict::kSpike:
+        return ++spikes, true;
+      case Verdict::kIsolated:
+        return ++isolated, true;
+      default:
+        return ++valid_out, false;
+    }
+  }
+};
+
+void check(const OrganizedCloud& cloud, const RangeFilterConfig& config) {
   if (cloud.width < 0 || cloud.height < 0 ||
       cloud.points_mm.size() !=
           static_cast<size_t>(cloud.width) * static_cast<size_t>(cloud.height))
     throw std::invalid_argument("range filter: cloud size does not match width x height");
   if (!(config.jump_mm > 0.0) || !(config.between_slack >= 1.0))
     throw std::invalid_argument("range filter: need jump_mm > 0 and between_slack >= 1");
-  RangeFilterResult out;
+}
+
+// Filters the w x h points `pts`. Every test reads `pts` unchanged, so the rows' two halves are
+// filtered on two threads, each with its own band. With `dst` (a separate w x h buffer) each
+// pixel's output is written there as it is decided (NaN when removed); without, each band lists
+// its removals for the caller to apply afterwards.
+void filter_rows(const Vec3* pts, int w, int h, const RangeFilterConfig& config, Vec3* dst,
+                 Band (&bands)[2]) {
   const Tests t{config.jump_mm * config.jump_mm, config.between_slack};
-  const int w = cloud.width, h = cloud.height;
-  const Vec3* const pts = cloud.points_mm.data();
   // The valid point at (r, c), nullptr outside the image or for an invalid pixel.
   const auto get = [&](int r, int c) -> const Vec3* {
     if (r < 0 || c < 0 || r >= h || c >= w) return nullptr;
     const Vec3* q = pts + static_cast<ptrdiff_t>(r) * w + c;
     return OrganizedCloud::valid(*q) ? q : nullptr;
   };
-  // Every test reads the unfiltered input; the removals are applied at the end, so the rows'
-  // two halves are filtered on two threads, each with its own counts and removals.
-  struct Band {
-    int valid_in = 0, valid_out = 0, mixed = 0, spikes = 0, isolated = 0;
-    std::vector<int> removed;
+  const auto verdict = [&](int r, int c, const Vec3& p) {
+    if (!OrganizedCloud::valid(p)) return Verdict::kInvalid;
+    const Vec3 *left = get(r, c - 1), *right = get(r, c + 1);
+    const bool near_l = left && t.near(p, *left), near_r = right && t.near(p, *right);
+    // Near a neighbour along the row and one along the column: neither mixed (that needs both
+    // neighbours of a direction far) nor a spike (all far). Most pixels end here after three of
+    // the four distance tests.
+    const Vec3 *up = get(r - 1, c), *down = get(r + 1, c);
+    const bool near_u = up && t.near(p, *up);
+    if ((near_l || near_r) && near_u) return Verdict::kKept;
+    const bool near_d = down && t.near(p, *down);
+    if (!left && !right && !up && !down)
+      return config.remove_isolated ? Verdict::kIsolated : Verdict::kKept;
+    if ((left && right && !near_l && !near_r &&
+         t.mixed(p, *left, *right, get(r, c - 2), get(r, c + 2))) ||
+        (up && down && !near_u && !near_d && t.mixed(p, *up, *down, get(r - 2, c), get(r + 2, c))))
+      return Verdict::kMixed;
+    // Far from and above every valid 4-neighbour.
+    if (config.remove_spikes && !near_l && !near_r && !near_u && !near_d &&
+        (!left || left->z() < p.z()) && (!right || right->z() < p.z()) &&
+        (!up || up->z() < p.z()) && (!down || down->z() < p.z()))
+      return Verdict::kSpike;
+    return Verdict::kKept;
   };
-  Band bands[2];
-  split_rows(
-      h, split_worthwhile(config.parallel, static_cast<long>(w) * h),
-      [&](int r0, int r1, int band) {
-        Band& b = bands[band];
-        for (int r = r0; r < r1; ++r) {
-          for (int c = 0; c < w; ++c) {
-            const Vec3& p = pts[static_cast<ptrdiff_t>(r) * w + c];
-            if (!OrganizedCloud::valid(p)) continue;
-            ++b.valid_in;
-            const Vec3 *left = get(r, c - 1), *right = get(r, c + 1), *up = get(r - 1, c),
-                       *down = get(r + 1, c);
-            const bool near_l = left && t.near(p, *left), near_r = right && t.near(p, *right),
-                       near_u = up && t.near(p, *up), near_d = down && t.near(p, *down);
-            const int valid = (left ? 1 : 0) + (right ? 1 : 0) + (up ? 1 : 0) + (down ? 1 : 0);
-            if (valid == 0) {
-              if (!config.remove_isolated) {
-                ++b.valid_out;
-                continue;
-              }
-              ++b.isolated;
-            } else if ((left && right && !near_l && !near_r &&
-                        t.mixed(p, *left, *right, get(r, c - 2), get(r, c + 2))) ||
-                       (up && down && !near_u && !near_d &&
-                        t.mixed(p, *up, *down, get(r - 2, c), get(r + 2, c)))) {
-              ++b.mixed;
-            } else if (config.remove_spikes && !near_l && !near_r && !near_u && !near_d &&
-                       (!left || left->z() < p.z()) && (!right || right->z() < p.z()) &&
-                       (!up || up->z() < p.z()) && (!down || down->z() < p.z())) {
-              // Far from and above every valid 4-neighbour.
-              ++b.spikes;
-            } else {
-              ++b.valid_out;
-              continue;
-            }
-            b.removed.push_back(r * w + c);
-          }
-        }
-      });
   const Vec3 nan = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+  split_rows(h, split_worthwhile(config.parallel, static_cast<long>(w) * h),
+             [&](int r0, int r1, int band) {
+               Band& b = bands[band];
+               for (int r = r0; r < r1; ++r) {
+                 for (int c = 0; c < w; ++c) {
+                   const int i = r * w + c;
+                   const Vec3& p = pts[i];
+                   const bool removed = b.count(verdict(r, c, p));
+                   if (dst)
+                     dst[i] = removed ? nan : p;
+                   else if (removed)
+                     b.removed.push_back(i);
+                 }
+               }
+             });
+}
+
+// The bands' counts into `out`, and the time since t0.
+void finish(RangeFilterResult& out, const Band (&bands)[2],
+            std::chrono::steady_clock::time_point t0) {
   for (const Band& b : bands) {
     out.valid_in += b.valid_in;
     out.valid_out += b.valid_out;
     out.mixed_removed += b.mixed;
     out.spikes_removed += b.spikes;
     out.isolated_removed += b.isolated;
-    for (int i : b.removed) cloud.points_mm[static_cast<size_t>(i)] = nan;
   }
-  out.cloud = std::move(cloud);
   out.time_us =
       std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+RangeFilterResult filter_range_image(const OrganizedCloud& cloud, const RangeFilterConfig& config) {
+  const auto t0 = std::chrono::steady_clock::now();
+  check(cloud, config);
+  RangeFilterResult out;
+  out.cloud.width = cloud.width;
+  out.cloud.height = cloud.height;
+  out.cloud.label = cloud.label;
+  // Every element is written by the filter (no initial copy of the image).
+  out.cloud.points_mm.resize(cloud.points_mm.size());
+  Band bands[2];
+  filter_rows(cloud.points_mm.data(), cloud.width, cloud.height, config, out.cloud.points_mm.data(),
+              bands);
+  finish(out, bands, t0);
+  return out;
+}
+
+RangeFilterResult filter_range_image(OrganizedCloud&& cloud, const RangeFilterConfig& config) {
+  const auto t0 = std::chrono::steady_clock::now();
+  check(cloud, config);
+  RangeFilterResult out;
+  Band bands[2];
+  filter_rows(cloud.points_mm.data(), cloud.width, cloud.height, config, nullptr, bands);
+  const Vec3 nan = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+  for (const Band& b : bands)
+    for (int i : b.removed) cloud.points_mm[static_cast<size_t>(i)] = nan;
+  out.cloud = std::move(cloud);
+  finish(out, bands, t0);
   return out;
 }
 

@@ -261,21 +261,23 @@ class Segmenter {
         robust_(config.method == SegmentationMethod::kRobust) {}
 
   Clock::time_point run() {
-    const auto t0 = Clock::now();
+    const bool timed = cfg_.stage_timings;
+    const auto now = [timed] { return timed ? Clock::now() : Clock::time_point{}; };
+    const auto t0 = now();
     prepare();
     if (robust_)
       quality<true>();
     else
       quality<false>();
-    const auto t1 = Clock::now();
+    const auto t1 = now();
     split();
-    const auto t2 = Clock::now();
+    const auto t2 = now();
     approximate();
-    const auto t3 = Clock::now();
+    const auto t3 = now();
     merge();
-    const auto t4 = Clock::now();
+    const auto t4 = now();
     edges();
-    const auto t5 = Clock::now();
+    const auto t5 = now();
     out_.timing = {micros(t0, t1), micros(t1, t2), micros(t2, t3),
                    micros(t3, t4), micros(t4, t5), micros(t0, t5)};
     return t5;

@@ -35,18 +35,6 @@ SensorRays SensorRays::swept(const Vec3& path_point, const Vec3& motion) {
   return {Kind::kSwept, path_point, unit(motion, "the motion")};
 }
 
-Vec3 SensorRays::origin_for(const Vec3& p) const {
-  switch (kind) {
-    case Kind::kCentral:
-      return point;
-    case Kind::kSwept:
-      return point + direction.dot(p - point) * direction;
-    case Kind::kParallel:
-      break;
-  }
-  return p - 1e5 * direction;
-}
-
 SensorRays SensorRays::transformed(const Iso3& T) const {
   SensorRays r = *this;
   r.point = T * point;

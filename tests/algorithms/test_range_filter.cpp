@@ -20,6 +20,15 @@ OrganizedCloud step_cloud() {
   return c;
 }
 
+void expect_same_results(const RangeFilterResult& a, const RangeFilterResult& b) {
+  test::expect_identical_clouds(a.cloud, b.cloud);
+  EXPECT_EQ(a.valid_in, b.valid_in);
+  EXPECT_EQ(a.valid_out, b.valid_out);
+  EXPECT_EQ(a.mixed_removed, b.mixed_removed);
+  EXPECT_EQ(a.spikes_removed, b.spikes_removed);
+  EXPECT_EQ(a.isolated_removed, b.isolated_removed);
+}
+
 TEST(RangeFilter, RemovesMixedPixelsAndUpwardSpikesKeepsDipsAndSurfaces) {
   OrganizedCloud c = step_cloud();
   c.at(5, 10).z() = 150.0;  // mixed: between the two levels
@@ -66,12 +75,31 @@ TEST(RangeFilter, TwoThreadsGiveTheSameResult) {
     config.parallel = false;
     const RangeFilterResult b = filter_range_image(s.cloud, config);
     EXPECT_GT(a.mixed_removed + a.spikes_removed, 0);
-    test::expect_identical_clouds(a.cloud, b.cloud);
-    EXPECT_EQ(a.valid_in, b.valid_in);
-    EXPECT_EQ(a.valid_out, b.valid_out);
-    EXPECT_EQ(a.mixed_removed, b.mixed_removed);
-    EXPECT_EQ(a.spikes_removed, b.spikes_removed);
-    EXPECT_EQ(a.isolated_removed, b.isolated_removed);
+    expect_same_results(a, b);
+  }
+}
+
+TEST(RangeFilter, CopyAndInPlaceGiveTheSameResult) {
+  // filter_range_image(const&) writes a filtered copy as it decides; (&&) filters in place and
+  // applies the removals afterwards. Both must decide on the unfiltered input alike.
+  for (auto sensor : {sim::SensorKind::sweep, sim::SensorKind::camera}) {
+    const sim::Scenario3d s = sim::simulate_scenario(sim::SceneKind::jumbled, sensor, 5);
+    const RangeFilterConfig config = sim::detection_config_for(s).filter;
+    const RangeFilterResult a = filter_range_image(s.cloud, config);
+    const RangeFilterResult b = filter_range_image(OrganizedCloud(s.cloud), config);
+    EXPECT_GT(a.mixed_removed + a.spikes_removed, 0);
+    EXPECT_FALSE(a.cloud.label.empty());
+    expect_same_results(a, b);
+    // Removed pixels are NaN, the others the input's points.
+    int removed = 0;
+    for (size_t i = 0; i < s.cloud.points_mm.size(); ++i) {
+      if (!OrganizedCloud::valid(s.cloud.points_mm[i])) continue;
+      if (OrganizedCloud::valid(a.cloud.points_mm[i]))
+        EXPECT_EQ(a.cloud.points_mm[i], s.cloud.points_mm[i]) << i;
+      else
+        ++removed;
+    }
+    EXPECT_EQ(removed, a.mixed_removed + a.spikes_removed + a.isolated_removed);
   }
 }
 

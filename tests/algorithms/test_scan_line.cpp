@@ -252,5 +252,27 @@ TEST(ScanLine, AvxAndSse2QualityLoopsGiveIdenticalResults) {
     }
 }
 
+TEST(ScanLine, UntimedStagesGiveIdenticalResults) {
+  const Scene2 sc = corner_scene();
+  const auto pts = scan(sc, 5.0, 10.0, 7);
+  ScanLineConfig untimed;
+  untimed.stage_timings = false;
+  ScanLineWorkspace ws;
+  ScanLineResult a, b;
+  segment_scan_line(pts, ScanLineConfig{}, ws, a);
+  const auto end = segment_scan_line(pts, {}, untimed, ws, b);
+  EXPECT_GT(a.timing.total_us, 0.0);
+  EXPECT_EQ(b.timing.total_us, 0.0);
+  EXPECT_EQ(end, std::chrono::steady_clock::time_point{});
+  ASSERT_EQ(a.segments.size(), b.segments.size());
+  for (size_t i = 0; i < a.segments.size(); ++i) {
+    EXPECT_EQ(a.segments[i].first, b.segments[i].first);
+    EXPECT_EQ(a.segments[i].last, b.segments[i].last);
+    EXPECT_EQ(a.segments[i].line.offset, b.segments[i].line.offset);
+  }
+  ASSERT_EQ(a.edges.size(), b.edges.size());
+  for (size_t i = 0; i < a.edges.size(); ++i) EXPECT_EQ(a.edges[i].jump_mm, b.edges[i].jump_mm);
+}
+
 }  // namespace
 }  // namespace depal::algo

@@ -72,6 +72,10 @@ struct ScanLineConfig {
   /// (checked at run time). false forces the two-lane SSE2 path. Both give the same results bit
   /// for bit; the switch exists so that both paths can be tested on one machine.
   bool use_avx = true;
+  /// Measure each stage's time (ScanLineResult::timing). Off: timing stays zero and no clock is
+  /// read (a range image segments ~1000 short profiles, where six clock reads per profile cost
+  /// ~2 % of the edge stage).
+  bool stage_timings = true;
 };
 
 struct ScanLineSegment {
@@ -139,7 +143,8 @@ void segment_scan_line(std::span<const Vec2> points, const ScanLineConfig& confi
 /// ranges of exactly 2 (R + E) = 30 mm is smooth, while |p| of the same points lands on either
 /// side of 30 mm by rounding. Throws std::invalid_argument unless one range per point or none.
 /// Returns the time at which the last stage (edges) ended, so that a caller timing its next
-/// stage from there needs no clock read of its own (one costs ~50 ns here, ~0.6 % of a scan).
+/// stage from there needs no clock read of its own (one costs ~50 ns here, ~0.6 % of a scan);
+/// the clock's epoch when config.stage_timings is off.
 std::chrono::steady_clock::time_point segment_scan_line(std::span<const Vec2> points,
                                                         std::span<const double> ranges_mm,
                                                         const ScanLineConfig& config,

@@ -21,7 +21,18 @@ struct SensorRays {
   static SensorRays central(const Vec3& centre);
   static SensorRays swept(const Vec3& path_point, const Vec3& motion);
   /// The origin of the ray that observed p (parallel rays: 100 m back along the direction).
-  Vec3 origin_for(const Vec3& p) const;
+  /// Inline: the edge stage asks it for every pixel of a camera image.
+  Vec3 origin_for(const Vec3& p) const {
+    switch (kind) {
+      case Kind::kCentral:
+        return point;
+      case Kind::kSwept:
+        return point + direction.dot(p - point) * direction;
+      case Kind::kParallel:
+        break;
+    }
+    return p - 1e5 * direction;
+  }
   /// The same rays in another frame: T maps this frame's coordinates into the other.
   SensorRays transformed(const Iso3& T) const;
 };
