@@ -28,6 +28,10 @@ Detect3dConfig Detect3dConfig::sweep() {
   // The LMS beam's 0.25 deg divergence (sim::SweepConfig::default_lms), a pixel's range the mean
   // over 5 sub-rays across it, each standing for a fifth of the footprint: 0.25 * 5 / 4 wide.
   c.refinement.footprint_half_deg = 0.15625;
+  // Edge points on faces tilted up to 5 deg (the side-face rule keeps the footprints that a
+  // tilted box's own side face takes): eval3d --count 60 sweep jumbled yaw p95 0.41-0.53 deg at
+  // 2 deg -> 0.32-0.39 on six seeds (docs/detect3d.md). A 6.6 deg tray once got 2.8 deg of yaw.
+  c.refinement.edge_point_max_tilt_deg = 5.0;
   return c;
 }
 

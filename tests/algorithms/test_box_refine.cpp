@@ -193,6 +193,7 @@ TEST(BoxRefine, ATiltedTrayOffAlongTheSweepReturns) {
     b.T_world_box.translation().x() += dx;
     const BoxRefinement r = refine(s, Detect3dConfig::sweep().refinement, b);
     ASSERT_TRUE(r.applied && r.in_plane) << r.reason;
+    EXPECT_GT(r.edge_points, 0);  // the sweep preset takes edge points up to 5 deg of tilt
     EXPECT_LT(grasp_error_mm(b, truth), 5.0) << dx;
     EXPECT_LT(yaw_error_deg(b, truth), 1.0) << dx;
   }
