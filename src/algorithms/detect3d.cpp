@@ -110,36 +110,32 @@ Detect3dResult detect_edges(const OrganizedCloud& cloud, const Detect3dConfig& c
   Detect3dResult out;
   auto t0 = Clock::now();
   out.T_detect_cloud.linear() = rotation_to_z_up(config.up_cloud);
+  OrganizedCloud rotated;
+  rotated.width = cloud.width;
+  rotated.height = cloud.height;
+  rotated.label = cloud.label;
   const Mat3 R = out.T_detect_cloud.linear();
-  RangeFilterResult filtered;
-  if (R == Mat3::Identity()) {
-    // Up is +z already: the filter reads the cloud itself and writes the filtered copy (one
-    // pass over the image instead of a copy and a filter pass).
-    out.timing.rotate = ms_since(t0);
-    filtered = filter_range_image(cloud, config.filter);
-  } else {
-    OrganizedCloud rotated;
-    rotated.width = cloud.width;
-    rotated.height = cloud.height;
-    rotated.label = cloud.label;
-    const size_t n = cloud.points_mm.size();
-    rotated.points_mm.resize(n);
-    // Two halves of the rows on two threads; a cloud whose size does not match its width and
-    // height (refused by the filter below) as one row.
-    const bool rows_fit = cloud.width > 0 && cloud.height > 0 &&
-                          n == static_cast<size_t>(cloud.width) * static_cast<size_t>(cloud.height);
-    const size_t w = rows_fit ? static_cast<size_t>(cloud.width) : n;
-    split_rows(rows_fit ? cloud.height : 1,
-               split_worthwhile(config.filter.parallel, static_cast<long>(n)),
-               [&](int r0, int r1, int) {
-                 const Vec3* in = cloud.points_mm.data();
-                 Vec3* to = rotated.points_mm.data();
-                 for (size_t i = static_cast<size_t>(r0) * w; i < static_cast<size_t>(r1) * w; ++i)
-                   to[i] = R * in[i];
-               });
-    out.timing.rotate = ms_since(t0);
-    filtered = filter_range_image(std::move(rotated), config.filter);
-  }
+  // Up is +z already: a plain copy. (Filtering the input straight into a fresh copy, with the
+  // filter's own const& overload, measured no faster in the pipeline: 15-18 -> 17-20 ms wall
+  // of rotation + filter on the camera cloud at load ~5.5.)
+  const bool identity = R == Mat3::Identity();
+  const size_t n = cloud.points_mm.size();
+  rotated.points_mm.resize(n);
+  // Two halves of the rows on two threads; a cloud whose size does not match its width and
+  // height (refused by the filter below) as one row.
+  const bool rows_fit = cloud.width > 0 && cloud.height > 0 &&
+                        n == static_cast<size_t>(cloud.width) * static_cast<size_t>(cloud.height);
+  const size_t w = rows_fit ? static_cast<size_t>(cloud.width) : n;
+  split_rows(rows_fit ? cloud.height : 1,
+             split_worthwhile(config.filter.parallel, static_cast<long>(n)),
+             [&](int r0, int r1, int) {
+               const Vec3* in = cloud.points_mm.data();
+               Vec3* to = rotated.points_mm.data();
+               for (size_t i = static_cast<size_t>(r0) * w; i < static_cast<size_t>(r1) * w; ++i)
+                 to[i] = identity ? in[i] : Vec3(R * in[i]);
+             });
+  out.timing.rotate = ms_since(t0);
+  auto filtered = filter_range_image(std::move(rotated), config.filter);
   out.valid_pixels = filtered.valid_out;
   out.mixed_removed = filtered.mixed_removed;
   out.spikes_removed = filtered.spikes_removed;
