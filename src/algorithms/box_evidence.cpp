@@ -436,19 +436,30 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
 std::array<std::vector<Vec2>, 4> side_profiles(const OrganizedCloud& cloud, const FaceFrame& face,
                                                const BoxEvidence& evidence, double inside_mm,
                                                double outside_mm, int window_px,
-                                               const SensorRays* rays) {
+                                               const SensorRays* rays, double level_step_mm) {
   std::array<std::vector<Vec2>, 4> out;
   if (evidence.row_max < evidence.row_min) return out;
   const int r0 = std::max(0, evidence.row_min - window_px);
   const int r1 = std::min(cloud.height - 1, evidence.row_max + window_px);
   const int c0 = std::max(0, evidence.col_min - window_px);
   const int c1 = std::min(cloud.width - 1, evidence.col_max + window_px);
+  auto depth_of = [&](const Vec3& q) { return -(q - face.centre).dot(face.normal); };
+  // Both row neighbours on a surface parallel to the face with the pixel.
+  auto level = [&](int r, int col, double depth) {
+    for (const int c : {col - 1, col + 1}) {
+      if (c < 0 || c >= cloud.width) return false;
+      const Vec3& q = cloud.at(r, c);
+      if (!OrganizedCloud::valid(q) || std::abs(depth_of(q) - depth) > level_step_mm) return false;
+    }
+    return true;
+  };
   for (int r = r0; r <= r1; ++r)
     for (int col = c0; col <= c1; ++col) {
       const Vec3& p = cloud.at(r, col);
       if (!OrganizedCloud::valid(p)) continue;
       const Vec3 d = p - face.centre;
       const double depth = -d.dot(face.normal);
+      if (level_step_mm > 0.0 && !level(r, col, depth)) continue;
       Vec3 at = d;
       if (rays) {
         const auto crossing = crossing_of_face_plane(rays->origin_for(p), p, face);

@@ -105,6 +105,38 @@ TEST(BoxEvidence, SideProfilesShowTheSupportOneBoxHeightBelow) {
   }
 }
 
+TEST(BoxEvidence, SideProfilesOfLevelSurfacesLeaveOutAGapsWallAndMixedPixels) {
+  // Beyond the +u side, three columns (x 60.5 .. 64.5) step down 40 mm per pixel, as a narrow
+  // gap's mixed pixels or a wall seen by oblique beams: at 40, 80 and 120 mm below the face.
+  OrganizedCloud c = face_on_floor();
+  for (int r = 0; r < c.height; ++r)
+    for (int k = 0; k < 3; ++k) c.at(r, 105 + k).z() = 50.0 - 40.0 * (k + 1);
+  const FaceFrame ff = face(50, 30, Vec3(0, 0, 50));
+  auto depths = [](const std::vector<Vec2>& side) {
+    int other = 0, floor = 0;
+    for (const Vec2& q : side) {
+      if (std::abs(q.y() - 180.0) < 1e-9)
+        ++floor;
+      else if (std::abs(q.y()) > 1e-9)
+        ++other;
+    }
+    return std::pair{other, floor};
+  };
+  const auto all = side_profiles(c, ff, region_of_face(), 10.0, 40.0, 30);
+  EXPECT_EQ(depths(all[1]).first, 3 * 30);  // the stripe's pixels across the side's 30 rows
+  const auto level = side_profiles(c, ff, region_of_face(), 10.0, 40.0, 30, nullptr, 15.0);
+  for (int sd = 0; sd < 4; ++sd) {
+    const auto [other, floor] = depths(level[static_cast<size_t>(sd)]);
+    EXPECT_EQ(other, 0) << sd;
+    EXPECT_GT(floor, 0) << sd;  // the floor beyond the stripe (x 68.5 .. 90.5) stays
+  }
+  // Nor are the pixels with a neighbour across a step: the face's last one (x 48.5), the
+  // floor's first (50.5) and the floor's on either side of the stripe (58.5, 66.5).
+  for (const Vec2& q : level[1])
+    for (const double step : {-1.5, 0.5, 8.5, 16.5}) EXPECT_GT(std::abs(q.x() - step), 1e-6);
+  EXPECT_EQ(static_cast<int>(level[1].size()), 30 * (4 + 3 + 11));  // face, floor 2.5..6.5, 68.5..
+}
+
 TEST(BoxEvidence, FaceEdgesFindWhereTheFaceEnds) {
   // A hypothesis 10 mm too narrow along u and 6 mm too wide along v: the face continues 10 mm
   // beyond the u sides and ends 6 mm inside the v sides.

@@ -525,6 +525,30 @@ TEST(Detect3d, ASplitRowEndBesideANarrowGapIsRefused) {
   EXPECT_NE(find(r0, db, s.boxes[1]), nullptr);
 }
 
+TEST(Detect3d, ACartonLayerOnTraysIsNotTiledOrSplitByTheWallsInItsGaps) {
+  // Neat scenes (eval3d seeds 2023, 9042): 2 x 2 cartons 400 x 300 (400 along the sweep) on a
+  // tray layer, gaps of 5-30 mm. Each top could be two trays' 300 x 200 tops, their joint
+  // parallel to the scan lines; the tray layer lies one carton height below the outer sides.
+  // The oblique beams into the gaps between the cartons see their walls (and mixed pixels) at
+  // every depth, one tray height below too: that is no surface the trays could stand on, so
+  // every carton is found (it was refused as may_be_touching_boxes), and no pair of trays.
+  const auto db = build_model_database(models());
+  for (const std::uint64_t seed : {2023u, 9042u}) {
+    const sim::Scenario3d s =
+        sim::simulate_scenario(sim::SceneKind::neat, sim::SensorKind::sweep, seed);
+    Detect3dConfig config = sim::detection_config_for(s);
+    const sim::ScenarioScore sc = sim::score_detections(s, detect_boxes(s.cloud, db, config), db);
+    EXPECT_EQ(sc.false_boxes, 0) << seed;
+    EXPECT_GE(sc.eligible, 4) << seed;
+    EXPECT_EQ(sc.eligible_detected, sc.eligible) << seed;
+    // Taking every pixel below a side for a surface, the cartons are refused (and a split row's
+    // tray ends pass their height test on the walls: tray pairs are reported on cartons).
+    config.recognition.support_level_mm = 0.0;
+    const sim::ScenarioScore all = sim::score_detections(s, detect_boxes(s.cloud, db, config), db);
+    EXPECT_LE(all.eligible_detected, sc.eligible - 4) << seed;
+  }
+}
+
 TEST(Detect3d, AnEmptyPalletGivesNoBox) {
   sim::Scene s;
   s.pallet.size_mm = Vec2(1500, 700);

@@ -125,10 +125,15 @@ FaceFrame face_frame(const OrientedBox& box, int face);
 /// offset is where its ray crosses the face plane (where the face would have been seen) instead
 /// of where the point lies: a lower surface seen past a side lies anywhere beyond it along an
 /// oblique ray (a scanner's fan, a camera), and "inside" it along a tilted face's axis.
+/// level_step_mm > 0: only pixels on a surface parallel to the face along their image row (both
+/// row neighbours valid, their depths within level_step_mm of the pixel's): a narrow gap's mixed
+/// pixels and a wall seen by oblique beams (depths stepping by tens of mm per beam) lie at any
+/// height and are no surface something could stand on.
 std::array<std::vector<Vec2>, 4> side_profiles(const OrganizedCloud& cloud, const FaceFrame& face,
                                                const BoxEvidence& evidence, double inside_mm,
                                                double outside_mm, int window_px,
-                                               const SensorRays* rays = nullptr);
+                                               const SensorRays* rays = nullptr,
+                                               double level_step_mm = 0.0);
 
 /// Where the face really ends across each side (offset, mm, > 0 outside): scanning a side's
 /// profile outward in bins of bin_mm, the start of the first bin whose pixels are mostly more

@@ -97,6 +97,11 @@ struct RecognitionConfig {
   // some side refuses it, and the surface one box height below some side (what it stands on)
   // accepts it. Otherwise the data cannot tell: refused.
   double support_tolerance_mm = 15.0;  ///< |depth outside - box height| for "stands on it"
+  /// A surface below a side (what a box stands on) is made of pixels level with both their row
+  /// neighbours within this (side_profiles' level_step_mm; ~2 sigma of the difference of two
+  /// 5 mm range errors): not a gap's mixed pixels or a wall seen by oblique beams. 0: every
+  /// pixel counts.
+  double support_level_mm = 15.0;
   double support_band_inner_mm = 8.0;  ///< band outside the sides searched for the support, mm
   double support_band_outer_mm = 80.0;
   int support_window_px = 14;          ///< image search window around the box region
