@@ -70,10 +70,11 @@ double side_length(const FaceFrame& face, int side, const HiddenSideConfig& conf
   return 2.0 * ((side < 2 ? face.half.y() : face.half.x()) - config.corner_margin_mm);
 }
 
-// Calls f(o, a, class, depth behind the plane) for every valid pixel of the evidence window (grown
-// by window_px) whose ray crosses the face plane between inside_mm inside side `side` and reach_mm
-// outside it (offset o, > 0 outside), within the side's length (a from 0 to side_length), and which
-// lies on the plane (face), in front of it (occluder) or behind it; pixels in between are left out.
+// Calls f(o, a, class, depth behind the plane, point, ray from the origin to it) for every valid
+// pixel of the evidence window (grown by window_px) whose ray crosses the face plane between
+// inside_mm inside side `side` and reach_mm outside it (offset o, > 0 outside), within the side's
+// length (a from 0 to side_length), and which lies on the plane (face), in front of it (occluder)
+// or behind it; pixels in between are left out.
 template <class F>
 void each_side_crossing(const OrganizedCloud& cloud, const FaceFrame& face,
                         const BoxEvidence& evidence, int side, const SensorRays& rays,
@@ -92,7 +93,8 @@ void each_side_crossing(const OrganizedCloud& cloud, const FaceFrame& face,
     for (int col = c0; col <= c1; ++col) {
       const Vec3& p = cloud.at(r, col);
       if (!OrganizedCloud::valid(p)) continue;
-      const auto at = crossing_of_face_plane(rays.origin_for(p), p, face);
+      const Vec3 origin = rays.origin_for(p);
+      const auto at = crossing_of_face_plane(origin, p, face);
       if (!at) continue;
       const Vec3 d = *at - face.centre;
       const double o = sign * d.dot(across) - half;
@@ -100,11 +102,11 @@ void each_side_crossing(const OrganizedCloud& cloud, const FaceFrame& face,
       if (o < -inside_mm || o > reach_mm || a < 0.0 || a >= along_len) continue;
       const double depth = -(p - face.centre).dot(face.normal);  // > 0 behind the plane
       if (std::abs(depth) <= config.face_tolerance_mm)
-        f(o, a, Crossing::kFace, depth);
+        f(o, a, Crossing::kFace, depth, p, Vec3(p - origin));
       else if (depth <= -config.occluder_mm)
-        f(o, a, Crossing::kOccluder, depth);
+        f(o, a, Crossing::kOccluder, depth, p, Vec3(p - origin));
       else if (depth >= config.behind_mm)
-        f(o, a, Crossing::kBehind, depth);
+        f(o, a, Crossing::kBehind, depth, p, Vec3(p - origin));
     }
 }
 
@@ -489,7 +491,7 @@ HiddenSide hidden_side(const OrganizedCloud& cloud, const FaceFrame& face,
   std::vector<double> past;  // offsets of clear looks past the plane beyond the side
   each_side_crossing(
       cloud, face, evidence, side, rays, config, config.inside_mm, config.reach_mm,
-      [&](double o, double a, Crossing cls, double depth) {
+      [&](double o, double a, Crossing cls, double depth, const Vec3&, const Vec3&) {
         ++(cls == Crossing::kFace       ? out.face_samples
            : cls == Crossing::kOccluder ? out.occluder_samples
                                         : out.behind_samples);
@@ -563,7 +565,7 @@ std::optional<double> side_offset(const OrganizedCloud& cloud, const FaceFrame& 
   std::vector<std::pair<double, int>> samples;
   int faces = 0;
   each_side_crossing(cloud, face, evidence, side, rays, config, range_mm, range_mm,
-                     [&](double o, double, Crossing cls, double) {
+                     [&](double o, double, Crossing cls, double, const Vec3&, const Vec3&) {
                        if (cls == Crossing::kOccluder) return;
                        samples.emplace_back(o, cls == Crossing::kFace ? 1 : -1);
                        faces += cls == Crossing::kFace;
@@ -586,6 +588,61 @@ std::optional<double> side_offset(const OrganizedCloud& cloud, const FaceFrame& 
     }
   }
   return 0.5 * (best_lo + best_hi);
+}
+
+std::vector<WallBin> wall_extent(const OrganizedCloud& cloud, const OrientedBox& box,
+                                 const BoxEvidence& evidence, int side, const SensorRays& rays,
+                                 const WallConfig& config) {
+  const FaceFrame top = face_frame(box, evidence.grasp_face);
+  const int wall_axis = side < 2 ? top.a : top.b;
+  const FaceFrame wall = face_frame(box, 2 * wall_axis + (side & 1));
+  // The wall's side along the grasp face's edge.
+  const int edge = (wall.a == top.axis ? 0 : 2) + (top.sign > 0.0 ? 1 : 0);
+  HiddenSideConfig c;
+  c.face_tolerance_mm = config.on_wall_mm;
+  c.occluder_mm = config.on_wall_mm;
+  c.behind_mm = config.behind_mm;
+  c.bin_mm = config.bin_mm;
+  c.corner_margin_mm = config.corner_margin_mm;
+  c.window_px = config.window_px;
+  const double along_len = side_length(wall, edge, c);
+  std::vector<WallBin> bins;
+  const Vec3 to_sensor = rays.origin_for(wall.centre) - wall.centre;
+  if (evidence.row_max < evidence.row_min || along_len <= 0.0 ||
+      to_sensor.dot(wall.normal) < std::sin(deg2rad(config.min_view_deg)) * to_sensor.norm())
+    return bins;
+  bins.resize(static_cast<size_t>(std::max(1, static_cast<int>(std::ceil(along_len / c.bin_mm)))));
+  std::vector<std::vector<double>> on_wall(bins.size()), behind(bins.size());
+  const Vec3 top_edge = top.centre + (wall.centre - box.centre());  // a point on the top edge
+  each_side_crossing(
+      cloud, wall, evidence, edge, rays, c, box.size_mm[top.axis] + config.below_mm, 0.0,
+      [&](double o, double a, Crossing cls, double, const Vec3& p, const Vec3& ray) {
+        const size_t i = std::min(static_cast<size_t>(a / c.bin_mm), bins.size() - 1);
+        if (cls == Crossing::kFace) {
+          // Its own depth: along a ray grazing the wall the range noise moves it along the wall.
+          on_wall[i].push_back(-(p - top_edge).dot(top.normal));
+        } else if (cls == Crossing::kBehind) {
+          // Where it crossed, moved down by what a wall side_error_mm farther in would change.
+          const double sin_view = std::abs(ray.dot(wall.normal)) / ray.norm();
+          const double cot = std::sqrt(std::max(0.0, 1.0 - sin_view * sin_view)) / sin_view;
+          behind[i].push_back(-o + config.side_error_mm * cot);
+        }
+      });
+  for (size_t i = 0; i < bins.size(); ++i) {
+    // The wall followed down from its top edge, sample by sample (a floor meeting its plane far
+    // below is not the wall).
+    std::sort(on_wall[i].begin(), on_wall[i].end());
+    WallBin& b = bins[i];
+    for (double d : on_wall[i]) {
+      if (d - std::max(b.seen_to_mm, 0.0) > config.max_gap_mm) break;
+      ++b.wall_samples;
+      b.seen_to_mm = d;
+    }
+    if (b.wall_samples == 0) continue;
+    for (double d : behind[i])
+      if (d > b.seen_to_mm && (!b.ends_before_mm || d < *b.ends_before_mm)) b.ends_before_mm = d;
+  }
+  return bins;
 }
 
 double joint_dip_mm(double joint_mm, double footprint_mm, double depth_per_mm, double depth_mm) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include "depal/algorithms/evidence_prefetch.hpp"
@@ -583,9 +584,10 @@ class Recogniser {
   // meet (scan lines crossing it dip or break) supports them (refused); every seam line crossed
   // cleanly by scan lines that would have shown a narrow joint there (seam_evidence) while no
   // neighbour stands level with the face (a narrow joint that hides itself would hide the
-  // neighbours' joints too) refutes them (accepted); otherwise
-  // a surface one tiling-box height below some side supports them (refused), and the surface
-  // one box height below some side (what the box stands on) refutes them (accepted).
+  // neighbours' joints too) refutes them (accepted); so does a side wall seen continuing below
+  // the tiling boxes' height and ending before a flush box under them could (walls_refute);
+  // otherwise a surface one tiling-box height below some side supports them (refused), and the
+  // surface one box height below some side (what the box stands on) refutes them (accepted).
   bool ambiguous_tiling(const OrientedBox& box, const BoxEvidence& ev) const {
     const FaceFrame ff = face_frame(box, ev.grasp_face);
     const Vec2 size = 2.0 * ff.half;
@@ -646,12 +648,31 @@ class Recogniser {
           // Scan lines crossing every seam line cleanly outweigh a surface at the tiling boxes'
           // height nearby (in a pile, any height shows somewhere around a box).
           if (seams_clean && !level_neighbour()) continue;
+          if (walls_refute(box, ev, tile_height)) continue;
           if (stands_on(tile_height, config_.alternative_support_pixels,
                         config_.alternative_support_fraction))
             return true;
           if (!stands_on(height, config_.min_support_pixels, config_.min_support_fraction))
             return true;
         }
+    }
+    return false;
+  }
+
+  // True when some side wall of the box is seen continuing wall_margin_mm or more below
+  // `tile_height` and ending before tile_height plus the smallest model size, on wall_min_bins
+  // bins of one side: tiling boxes that tall would stand flush on a box shorter than any model.
+  bool walls_refute(const OrientedBox& box, const BoxEvidence& ev, double tile_height) const {
+    if (config_.wall_min_bins <= 0) return false;
+    double smallest = std::numeric_limits<double>::infinity();
+    for (const ModelEntry& m : db_.models)
+      smallest = std::min(smallest, m.model.size_mm.minCoeff());
+    for (int side = 0; side < 4; ++side) {
+      int bins = 0;
+      for (const WallBin& b : wall_extent(cloud_, box, ev, side, rays_, config_.wall))
+        bins += b.seen_to_mm >= tile_height + config_.wall_margin_mm && b.ends_before_mm &&
+                *b.ends_before_mm < tile_height + smallest;
+      if (bins >= config_.wall_min_bins) return true;
     }
     return false;
   }

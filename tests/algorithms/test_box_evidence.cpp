@@ -8,6 +8,7 @@
 #include "depal/algorithms/box_evidence.hpp"
 #include "depal/algorithms/range_filter.hpp"
 #include "depal/geometry/pose.hpp"
+#include "depal/sim/scenario3d.hpp"
 #include "depal/sim/sweep.hpp"
 #include "support/evidence_expect.hpp"
 
@@ -485,6 +486,64 @@ TEST(BoxEvidence, AnOccludersShadowEndingAtTheSideIsAnEdgeThere) {
       hidden_side(c, f, region_of_face(), 1, SensorRays::parallel(-Vec3::UnitZ()), {});
   EXPECT_EQ(wider.edge_bins, 0);
   EXPECT_EQ(wider.hidden_bins, 2);
+}
+
+// Bins of the box's side walls (wall_extent) seen >= 135 mm down and past before 240 mm: below
+// a 120 mm tray's height, above where any box flush under it would end. No bin may be seen
+// deeper than max_seen_mm.
+int deep_wall_bins(const OrganizedCloud& cloud, const OrientedBox& box, const BoxEvidence& ev,
+                   const SensorRays& rays, double max_seen_mm, int* facing) {
+  int deep = 0;
+  *facing = 0;
+  for (int sd = 0; sd < 4; ++sd) {
+    const auto bins = wall_extent(cloud, box, ev, sd, rays, WallConfig{});
+    *facing += !bins.empty();
+    for (const WallBin& b : bins) {
+      EXPECT_LE(b.seen_to_mm, max_seen_mm) << sd;
+      if (b.ends_before_mm) {
+        EXPECT_GT(*b.ends_before_mm, b.seen_to_mm);
+      }
+      deep += b.seen_to_mm >= 135.0 && b.ends_before_mm && *b.ends_before_mm < 240.0;
+    }
+  }
+  return deep;
+}
+
+TEST(BoxEvidence, AWallFacingTheSensorIsSeenDownToItsBottomAndEndsThere) {
+  // eval3d jumbled sweep seed 4: a carton tilted 8 deg on hidden boxes; its high side's wall
+  // faces up, seen to ~140-165 mm and past from ~180-230 mm on 4 bins (elsewhere down to the
+  // surface it rests on, ~220 mm, which meets the wall's plane). A tray tilted so with nothing
+  // under it: its wall is never seen deeper than its height (+ 15 mm). Walls turned away from
+  // the sensor give nothing.
+  const sim::Scenario3d s =
+      sim::simulate_scenario(sim::SceneKind::jumbled, sim::SensorKind::sweep, 4);
+  const sim::BoxTruth* carton = nullptr;
+  for (const sim::BoxTruth& t : s.truth)
+    if ((t.box.centre() - Vec3(-172, 39, 407)).norm() < 5.0) carton = &t;
+  ASSERT_NE(carton, nullptr);
+  const sim::SweepConfig sc;
+  const SensorRays rays = SensorRays::swept(sc.start_world, sc.direction_world);
+  const OrganizedCloud cloud = filter_range_image(s.cloud, RangeFilterConfig{}).cloud;
+  double best = 1e300;
+  Vec2 seed_pixel;
+  for (int r = 0; r < cloud.height; ++r)
+    for (int col = 0; col < cloud.width; ++col) {
+      const Vec3& p = cloud.at(r, col);
+      if (OrganizedCloud::valid(p) && (p - carton->grasp_position_world).squaredNorm() < best)
+        best = (p - carton->grasp_position_world).squaredNorm(), seed_pixel = Vec2(col, r);
+    }
+  EvidenceWorkspace ws;
+  const BoxEvidence ev = measure_box(cloud, carton->box, seed_pixel, rays, EvidenceConfig{}, ws);
+  int facing = 0;
+  EXPECT_GE(deep_wall_bins(cloud, carton->box, ev, rays, 300.0, &facing), 3);
+  EXPECT_GE(facing, 1);
+  EXPECT_LE(facing, 3);
+  const SweptBox tray = sweep_of(Vec3(300, 200, 120), Vec3(60, -30, 420), yaw_tilt(20, 8));
+  const BoxEvidence tray_ev =
+      measure_box(tray.cloud, tray.box, tray.seed_pixel, tray.rays, EvidenceConfig{}, ws);
+  EXPECT_EQ(deep_wall_bins(tray.cloud, tray.box, tray_ev, tray.rays, 135.0, &facing), 0);
+  EXPECT_GE(facing, 1);
+  EXPECT_LE(facing, 3);
 }
 
 TEST(BoxEvidence, ASeamShowsWhereTheScanLinesDipAndNotWhereTheyRunOn) {

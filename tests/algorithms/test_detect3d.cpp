@@ -6,6 +6,7 @@
 #include "depal/geometry/pose.hpp"
 #include "depal/sim/camera3d.hpp"
 #include "depal/sim/eval3d.hpp"
+#include "depal/sim/scenario3d.hpp"
 #include "depal/sim/sweep.hpp"
 #include "support/sim_fixtures.hpp"
 
@@ -401,6 +402,62 @@ TEST(Detect3d, TwoTouchingTraysOnACartonAreNeverOneCarton) {
           EXPECT_EQ(db.models[static_cast<size_t>(d.model)].model.name, "tray")
               << y << " " << yaw << " " << off;
       }
+}
+
+TEST(Detect3d, ATiltedCartonWhoseWallEndsAboveWhereAFlushBoxWouldIsOneBox) {
+  // eval3d jumbled sweep seeds 4 and 11: a carton tilted 8 deg on hidden boxes, its top 500 mm
+  // up; the surfaces around it lie neither one carton nor one tray height below, no scan line
+  // would show a joint on its seam line. The wall on its high side faces up: seen down to
+  // 140-176 mm and past it before 240 mm, where two trays (120 mm) making its top would need a
+  // flush box shorter than any model under them. Refused at main d02b8e8
+  // (may_be_touching_boxes); now found, with grasp accuracy, and no false box in those scenes.
+  for (const auto& [seed, centre] :
+       {std::pair{4, Vec3(-172, 39, 407)}, std::pair{11, Vec3(-209, 66, 417)}}) {
+    const sim::Scenario3d s =
+        sim::simulate_scenario(sim::SceneKind::jumbled, sim::SensorKind::sweep, seed);
+    const auto db = build_model_database(s.models);
+    const auto r = detect_boxes(s.cloud, db, sim::detection_config_for(s));
+    bool found = false;
+    for (const DetectedBox& d : r.boxes) {
+      const std::string& name = db.models[static_cast<size_t>(d.model)].model.name;
+      const sim::BoxTruth* match = nullptr;
+      for (const sim::BoxTruth& t : s.truth)
+        if (t.model == name && (t.box.centre() - d.box.centre()).norm() < 20.0) match = &t;
+      ASSERT_NE(match, nullptr) << seed << " " << d.box.centre().transpose();
+      if ((match->box.centre() - centre).norm() > 5.0) continue;
+      found = true;
+      EXPECT_LT((d.grasp_position - match->grasp_position_world).norm(), 5.0) << seed;
+    }
+    EXPECT_TRUE(found) << seed;
+  }
+}
+
+TEST(Detect3d, TwoTiltedTraysMakingACartonTopAreNeverOneCarton) {
+  // Two trays 1 mm apart tilted 8 deg together, their tops a carton's 400 x 300, 300 mm and more
+  // above the pallet: their walls end 120 mm below the top (the rays pass under them there), so
+  // nothing refutes them. Nor when a tray stands flush under each (their walls run on to 240 mm,
+  // where a tray would continue them).
+  const auto db = build_model_database(models());
+  const Vec3 c(60, -30, 420);
+  for (double yaw : {20.0, 65.0})
+    for (bool stacked : {false, true}) {
+      const Quat q(Eigen::AngleAxisd(deg2rad(8.0), Vec3::UnitX()) *
+                   Eigen::AngleAxisd(deg2rad(yaw), Vec3::UnitZ()));
+      sim::Scene t;
+      t.pallet.size_mm = Vec2(1500, 700);
+      for (double side : {-1.0, 1.0})
+        for (int level = 0; level < (stacked ? 2 : 1); ++level) {
+          sim::SceneBox tray = box_at(1, c, 0.0);
+          tray.box.T_world_box =
+              make_pose(c + q * Vec3(side * 100.5, 0, 30 - 120.0 * level),
+                        q * Quat(Eigen::AngleAxisd(deg2rad(90.0), Vec3::UnitZ())));
+          t.boxes.push_back(tray);
+        }
+      const auto rt = detect_boxes(sweep(t), db, sweep_config());
+      for (const DetectedBox& b : rt.boxes)
+        EXPECT_EQ(db.models[static_cast<size_t>(b.model)].model.name, "tray")
+            << yaw << " " << stacked;
+    }
 }
 
 // A tray lying on the pallet with its near side (toward the sweep path, 250 mm off the pallet's

@@ -238,6 +238,40 @@ HiddenSide hidden_side(const OrganizedCloud& cloud, const FaceFrame& face,
                        const BoxEvidence& evidence, int side, const SensorRays& rays,
                        const HiddenSideConfig& config);
 
+/// What the image shows of a box's side wall: the box face below side `side` of the grasp face
+/// (0..3 as BoxEvidence::side_support), when it faces the sensor (its plane seen at least
+/// min_view_deg off the ray to its centre). Every valid pixel of the evidence window whose ray
+/// crosses the wall's plane within the side's extent (without corner_margin_mm at each end), from
+/// the top edge to below_mm below the box's height, goes to a bin of bin_mm along the side: on the
+/// wall (within on_wall_mm of its plane), at its own depth below the top edge (along a ray grazing
+/// the wall the range noise moves a point along it, little off it), or at least behind_mm behind
+/// the plane: a look past the wall where the ray crossed the plane (nothing of the wall there),
+/// that depth moved down by the change a wall side_error_mm farther in would make (a ray
+/// grazing the wall at angle a crosses it 1 / tan(a) mm deeper per mm). Pixels in front of the
+/// wall (what lies outside the box) say nothing about it.
+struct WallConfig {
+  double on_wall_mm = 5.0;
+  double behind_mm = 20.0;
+  double side_error_mm = 3.0;
+  double max_gap_mm = 60.0;  ///< wall samples followed down from the top edge with gaps up to this
+  double bin_mm = 20.0;
+  double corner_margin_mm = 10.0;
+  double below_mm = 150.0;
+  double min_view_deg = 2.0;
+  int window_px = 30;
+};
+/// The wall in one bin, followed down from its top edge.
+struct WallBin {
+  int wall_samples = 0;      ///< on the wall, from the top edge down with gaps <= max_gap_mm
+  double seen_to_mm = -1.0;  ///< the deepest of them (mm below the top edge; -1 when none)
+  /// The shallowest look past the wall deeper than seen_to_mm: the wall ends above it here.
+  std::optional<double> ends_before_mm;
+};
+/// Empty when the wall does not face the sensor or the evidence has no region.
+std::vector<WallBin> wall_extent(const OrganizedCloud& cloud, const OrientedBox& box,
+                                 const BoxEvidence& evidence, int side, const SensorRays& rays,
+                                 const WallConfig& config);
+
 /// Where the face really ends across side `side` (mm outside the side as placed; 0 = there): the
 /// edge position that the fewest ray crossings within range_mm of the side contradict (face
 /// samples beyond it, looks past the plane before it), the middle of the positions where that

@@ -93,7 +93,9 @@ struct RecognitionConfig {
   // accepted when every seam line is crossed cleanly by scan lines that would have shown a
   // narrow joint (seam_evidence: a beam sees only a few mm into a 1 mm joint unless its ray runs
   // along the joint's walls), and no neighbour stands level with the face (a joint too narrow to
-  // show would hide the neighbours' joints too). Otherwise a surface one tiling-box height below
+  // show would hide the neighbours' joints too), or when a side wall of the box is seen below
+  // the tiling boxes' height and ending above where any box flush under them would end (wall_*
+  // below). Otherwise a surface one tiling-box height below
   // some side refuses it, and the surface one box height below some side (what it stands on)
   // accepts it. Otherwise the data cannot tell: refused.
   double support_tolerance_mm = 15.0;  ///< |depth outside - box height| for "stands on it"
@@ -126,6 +128,14 @@ struct RecognitionConfig {
   /// decides (sensors whose neighbouring pixels' footprints do not touch, e.g. cameras).
   int seam_min_decisive = 2;
   int seam_max_clean_gaps = 2;
+  /// A box side wall seen (wall_extent) on wall_min_bins bins of one side continuing at least
+  /// wall_margin_mm below the tiling boxes' height and ending (a look past the wall) before that
+  /// height plus the smallest model size refutes the tiling boxes: under them a flush box shorter
+  /// than any model would continue their walls. Weighed after the seams, before the surfaces
+  /// around the face. 0 = walls never decide.
+  WallConfig wall;
+  double wall_margin_mm = 15.0;
+  int wall_min_bins = 3;
   /// A face whose size is near another model face's (within tiling_tolerance_mm) is accepted
   /// only when its measured extent is this much nearer its own size.
   double size_margin_mm = 4.0;
