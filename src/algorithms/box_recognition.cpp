@@ -506,7 +506,7 @@ class Recogniser {
     const bool tiled = ambiguous_tiling(box, ev);
     if (tiled && config_.refuse_ambiguous_tiling) return refused(Rejection::kAmbiguousTiling);
     // With a hidden side, the extent across it is what the data leave open, not measured.
-    if (hidden ? hidden_extent_ambiguous(box, ev, hidden) : ambiguous_size(box, ev, open_side))
+    if (hidden ? hidden_extent_ambiguous(box, ev, hidden) : ambiguous_size(box, ev))
       return refused(hidden ? Rejection::kHiddenExtent : Rejection::kAmbiguousSize);
     for (const DetectedBox& d : out_.boxes)
       if (overlaps(d.box, box, config_.overlap_margin_mm)) return refused(Rejection::kOverlap);
@@ -679,13 +679,8 @@ class Recogniser {
 
   // True when another model face of nearly the same size (within the tiling tolerance) fits the
   // measured extent of the grasp face (between opposite sides) as well as this one, or when the
-  // extent along an axis where they differ is not measured. A split row's end (open_side >= 0,
-  // as examine) has no edge across its open side: a face of a length along the row more than
-  // split_tolerance_mm off is one of the row's split_explanations, which split_decided must
-  // refute by the surroundings' height, so that axis is left to it (a tray's 300 x 200 top vs a
-  // carton's 300 x 180 end, 20 mm apart along the row); a nearer length would agree with the
-  // row there, so it must still be told apart by the extent.
-  bool ambiguous_size(const OrientedBox& box, const BoxEvidence& ev, int open_side = -1) const {
+  // extent along an axis where they differ is not measured.
+  bool ambiguous_size(const OrientedBox& box, const BoxEvidence& ev) const {
     const FaceFrame ff = face_frame(box, ev.grasp_face);
     const Vec2 own = 2.0 * ff.half;
     const double tol = config_.tiling_tolerance_mm;
@@ -698,12 +693,8 @@ class Recogniser {
           const Vec2 other(s[i], s[j]);
           const Vec2 diff = (other - own).cwiseAbs();
           if (diff.maxCoeff() > tol || diff.maxCoeff() < 2.0) continue;
-          for (int k = 0; k < 2; ++k) {
-            const bool left_to_row =
-                open_side >= 0 && open_side / 2 == k && diff[k] > config_.split_tolerance_mm;
-            if (diff[k] >= 2.0 && !left_to_row && !extent_tells(edges, k, own[k], other[k]))
-              return true;
-          }
+          for (int k = 0; k < 2; ++k)
+            if (diff[k] >= 2.0 && !extent_tells(edges, k, own[k], other[k])) return true;
         }
     }
     return false;
