@@ -506,7 +506,7 @@ class Recogniser {
     const bool tiled = ambiguous_tiling(box, ev);
     if (tiled && config_.refuse_ambiguous_tiling) return refused(Rejection::kAmbiguousTiling);
     // With a hidden side, the extent across it is what the data leave open, not measured.
-    if (hidden ? hidden_extent_ambiguous(box, ev, hidden) : ambiguous_size(box, ev))
+    if (hidden ? hidden_extent_ambiguous(box, ev, hidden) : ambiguous_size(box, ev, open_side))
       return refused(hidden ? Rejection::kHiddenExtent : Rejection::kAmbiguousSize);
     for (const DetectedBox& d : out_.boxes)
       if (overlaps(d.box, box, config_.overlap_margin_mm)) return refused(Rejection::kOverlap);
@@ -521,28 +521,33 @@ class Recogniser {
     rec.side_support = ev.side_support;
   }
 
-  // Whether the split pair is the only explanation of its region: it fits, and every other
+  // Whether the split pair is the only explanation of its region: it fits, each end is seen
+  // standing on a surface one own box height below some side of its face (a surface beside one
+  // end only may be a neighbour's top: what the row stands on is under both), and every other
   // sequence of model faces has an end face of another length whose box height the surroundings
-  // refute there (as for tiling: a surface one own box height below some side of that end's face,
-  // none at the other box's height, and the heights 2 support tolerances apart).
+  // refute there (none of them shows a surface at the other box's height, 2 support tolerances
+  // from the own).
   bool split_decided(const SplitPairHypothesis& h, const OrientedBox& b0, const BoxEvidence& e0,
                      const OrientedBox& b1, const BoxEvidence& e1,
                      const SplitExplanations& ex) const {
     if (!ex.row_fits || !ex.searched) return false;
     const std::array<const OrientedBox*, 2> boxes{&b0, &b1};
     const std::array<const BoxEvidence*, 2> evs{&e0, &e1};
-    std::array<std::optional<std::array<std::vector<Vec2>, 4>>, 2> profiles;
-    auto refuted_at = [&](size_t i, double other_height) {
+    std::array<std::array<std::vector<Vec2>, 4>, 2> profiles;
+    std::array<double, 2> own{};
+    for (size_t i = 0; i < 2; ++i) {
       const FaceFrame ff = face_frame(*boxes[i], evs[i]->grasp_face);
-      const double own = boxes[i]->size_mm[ff.axis];
-      if (std::abs(other_height - own) <= 2.0 * config_.support_tolerance_mm) return false;
-      if (!profiles[i])
-        profiles[i] = side_profiles(cloud_, ff, *evs[i], 0.0, config_.support_band_outer_mm,
-                                    config_.support_window_px, nullptr, config_.support_level_mm);
-      return !surface_below(*profiles[i], other_height, config_.alternative_support_pixels,
-                            config_.alternative_support_fraction) &&
-             surface_below(*profiles[i], own, config_.min_support_pixels,
-                           config_.min_support_fraction);
+      own[i] = boxes[i]->size_mm[ff.axis];
+      profiles[i] = side_profiles(cloud_, ff, *evs[i], 0.0, config_.support_band_outer_mm,
+                                  config_.support_window_px, nullptr, config_.support_level_mm);
+      if (!surface_below(profiles[i], own[i], config_.min_support_pixels,
+                         config_.min_support_fraction))
+        return false;
+    }
+    auto refuted_at = [&](size_t i, double other_height) {
+      return std::abs(other_height - own[i]) > 2.0 * config_.support_tolerance_mm &&
+             !surface_below(profiles[i], other_height, config_.alternative_support_pixels,
+                            config_.alternative_support_fraction);
     };
     for (const SplitAlternative& alt : ex.others) {
       bool refuted = false;
@@ -679,8 +684,13 @@ class Recogniser {
 
   // True when another model face of nearly the same size (within the tiling tolerance) fits the
   // measured extent of the grasp face (between opposite sides) as well as this one, or when the
-  // extent along an axis where they differ is not measured.
-  bool ambiguous_size(const OrientedBox& box, const BoxEvidence& ev) const {
+  // extent along an axis where they differ is not measured. A split row's end (open_side >= 0,
+  // as examine) has no edge across its open side: a face of a length along the row more than
+  // split_tolerance_mm off is one of the row's split_explanations, which split_decided must
+  // refute by the surroundings' height, so that axis is left to it (a tray's 300 x 200 top vs a
+  // carton's 300 x 180 end, 20 mm apart along the row); a nearer length would agree with the
+  // row there, so it must still be told apart by the extent.
+  bool ambiguous_size(const OrientedBox& box, const BoxEvidence& ev, int open_side = -1) const {
     const FaceFrame ff = face_frame(box, ev.grasp_face);
     const Vec2 own = 2.0 * ff.half;
     const double tol = config_.tiling_tolerance_mm;
@@ -693,8 +703,12 @@ class Recogniser {
           const Vec2 other(s[i], s[j]);
           const Vec2 diff = (other - own).cwiseAbs();
           if (diff.maxCoeff() > tol || diff.maxCoeff() < 2.0) continue;
-          for (int k = 0; k < 2; ++k)
-            if (diff[k] >= 2.0 && !extent_tells(edges, k, own[k], other[k])) return true;
+          for (int k = 0; k < 2; ++k) {
+            const bool left_to_row =
+                open_side >= 0 && open_side / 2 == k && diff[k] > config_.split_tolerance_mm;
+            if (diff[k] >= 2.0 && !left_to_row && !extent_tells(edges, k, own[k], other[k]))
+              return true;
+          }
         }
     }
     return false;

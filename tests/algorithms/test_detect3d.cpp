@@ -582,6 +582,26 @@ TEST(Detect3d, ASplitRowEndBesideANarrowGapIsRefused) {
   EXPECT_NE(find(r0, db, s.boxes[1]), nullptr);
 }
 
+TEST(Detect3d, ASplitRowIsNotDecidedByANeighboursTopBesideOneEnd) {
+  // A carton (400 x 300, 400 along the sweep, top at 300) flush on two trays it hides, a carton
+  // on the pallet 6 mm beyond one end (top at 180: one tray height below; the gap falls between
+  // two scan lines). The top could be two trays' tops on a hidden carton as well as a carton on
+  // hidden trays: the neighbour's top beside one end is no surface under the other end, whose
+  // sides all show the pallet 300 below. The split is refused (with the reason), no tray is
+  // reported on the carton (with the row decided by a surface beside either end, both tray ends
+  // were, in the cell's sweep one 105 mm off the carton's top centre).
+  const auto db = build_model_database(models());
+  sim::Scene s;
+  s.pallet.size_mm = Vec2(1500, 700);
+  s.boxes = {box_at(1, Vec3(-201, -20, 60), 90.0), box_at(1, Vec3(1, -20, 60), 90.0),
+             box_at(0, Vec3(-100, -20, 210), 0.0), box_at(0, Vec3(256, 10, 90), 90.0)};
+  const auto r = detect_boxes(sweep(s), db, sweep_config());
+  for (const DetectedBox& d : r.boxes)
+    EXPECT_TRUE(find(r, db, s.boxes[2]) == &d || find(r, db, s.boxes[3]) == &d)
+        << d.box.centre().transpose();
+  EXPECT_GT(r.recognition.rejections[static_cast<size_t>(Rejection::kAmbiguousSplit)], 0);
+}
+
 TEST(Detect3d, ACartonLayerOnTraysIsNotTiledOrSplitByTheWallsInItsGaps) {
   // Neat scenes (eval3d seeds 2023, 9042): 2 x 2 cartons 400 x 300 (400 along the sweep) on a
   // tray layer, gaps of 5-30 mm. Each top could be two trays' 300 x 200 tops, their joint

@@ -166,10 +166,12 @@ struct RecognitionConfig {
   // face long along the motion plus a gap of up to one scan-line step (split_pair_hypotheses),
   // gives the two faces, each verified with its side toward the other unbacked (the gap fell
   // between two scan lines: the faces continue level into each other). Both must verify and lie
-  // at one height, and every other sequence of model faces fitting their outer sides' distance
-  // (split_explanations) must be refuted at an end where its face differs: the surroundings show
-  // a surface one own box height below that end's face and none at the other box's height (as
-  // for tiling); else both are refused (kAmbiguousSplit).
+  // at one height, each must be seen standing on a surface one own box height below some side
+  // of its face (what the row stands on lies under both ends: a surface beside one end only may
+  // be a neighbour's top), and every other sequence of model faces fitting their outer sides'
+  // distance (split_explanations) must be refuted at an end where its face differs: the
+  // surroundings of that end's face show no surface at the other box's height; else both are
+  // refused (kAmbiguousSplit).
   bool split_pairs = true;
   double split_tolerance_mm = 15.0;   ///< outer sides' distance vs the faces (+ gap), mm
   double split_axis_deg = 10.0;       ///< region axis vs the motion
