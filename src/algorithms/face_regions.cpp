@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <future>
+#include <memory>
 #include <span>
 #include <stdexcept>
 #include <utility>
@@ -185,65 +186,80 @@ FaceRegionResult find_face_regions(const OrganizedCloud& cloud, const EdgeMap& e
   // Per pixel: open (valid, not an edge pixel, not yet grown) and which open 4-neighbours join
   // (heights within max_step_mm), computed once per pair in one pass over the image (its two
   // halves of the rows on two threads): the grower then reads bytes, not points scattered over
-  // the image.
+  // the image. The loops keep what they read in locals: a byte store may alias anything, so a
+  // value read through a reference would be reloaded after every store.
   std::vector<std::uint8_t> link(cloud.points_mm.size(), 0);
-  const auto is_open = [&](int i) {
-    return !edges.flags[static_cast<size_t>(i)] && OrganizedCloud::valid(pts3[i]);
-  };
   const bool split = split_worthwhile(config.parallel, n);
   split_rows(h, split, [&](int r0, int r1, int) {
+    std::uint8_t* const links = link.data();
+    const std::uint8_t* const edge_flags = edges.flags.data();
+    const Vec3* const pts = pts3;
+    const int width = w, height = h;
+    const double max_step = config.max_step_mm;
+    const auto is_open = [=](int i) { return !edge_flags[i] && OrganizedCloud::valid(pts[i]); };
     // Open pixels of the row and of the next one.
-    std::vector<char> open(static_cast<size_t>(w)), open_below(static_cast<size_t>(w));
-    for (int c = 0; c < w && r0 < r1; ++c) open[static_cast<size_t>(c)] = is_open(r0 * w + c);
+    std::vector<std::uint8_t> open_buf(2 * static_cast<size_t>(width));
+    std::uint8_t* open = open_buf.data();
+    std::uint8_t* open_below = open + width;
+    for (int c = 0; c < width && r0 < r1; ++c) open[c] = is_open(r0 * width + c);
     for (int r = r0; r < r1; ++r) {
-      const bool below = r + 1 < h;
-      for (int c = 0; c < w && below; ++c)
-        open_below[static_cast<size_t>(c)] = is_open((r + 1) * w + c);
-      for (int c = 0; c < w; ++c) {
-        if (!open[static_cast<size_t>(c)]) continue;
-        const int i = r * w + c;
-        const double z = pts3[i].z();
-        const bool right = c + 1 < w && open[static_cast<size_t>(c + 1)] &&
-                           !(std::abs(pts3[i + 1].z() - z) > config.max_step_mm);
-        const bool down = below && open_below[static_cast<size_t>(c)] &&
-                          !(std::abs(pts3[i + w].z() - z) > config.max_step_mm);
-        link[static_cast<size_t>(i)] =
+      const bool below = r + 1 < height;
+      for (int c = 0; c < width && below; ++c) open_below[c] = is_open((r + 1) * width + c);
+      for (int c = 0; c < width; ++c) {
+        if (!open[c]) continue;
+        const int i = r * width + c;
+        const double z = pts[i].z();
+        const bool right =
+            c + 1 < width && open[c + 1] && !(std::abs(pts[i + 1].z() - z) > max_step);
+        const bool down = below && open_below[c] && !(std::abs(pts[i + width].z() - z) > max_step);
+        links[i] =
             static_cast<std::uint8_t>(kOpen | (right ? kJoinsRight : 0) | (down ? kJoinsDown : 0));
       }
       std::swap(open, open_below);
     }
   });
   // The regions of at least min_pixels, in the order they are found: each one's pixels (in
-  // growing order) are a span of `pixels`.
-  std::vector<int> pixels(cloud.points_mm.size()), stack;
+  // growing order) are a span of `pixels`. A pixel is pushed at most once (it is closed when
+  // pushed), so a stack of n entries never overflows.
+  const auto pixels = std::make_unique_for_overwrite<int[]>(static_cast<size_t>(n));
+  const auto stack = std::make_unique_for_overwrite<int[]>(static_cast<size_t>(n));
   std::vector<std::span<const int>> grown;
-  size_t used = 0;
-  for (int start = 0; start < n; ++start) {
-    if (!(link[static_cast<size_t>(start)] & kOpen)) continue;
-    link[static_cast<size_t>(start)] &= static_cast<std::uint8_t>(~kOpen);
-    const size_t first = used;
-    stack.assign(1, start);
-    while (!stack.empty()) {
-      const int p = stack.back();
-      stack.pop_back();
-      pixels[used++] = p;
-      // Left, right, up, down (the link bits of the pixel at the end of the row never join).
-      const std::uint8_t here = link[static_cast<size_t>(p)];
-      const bool join[4] = {
-          p > 0 && (link[static_cast<size_t>(p - 1)] & kJoinsRight), (here & kJoinsRight) != 0,
-          p >= w && (link[static_cast<size_t>(p - w)] & kJoinsDown), (here & kJoinsDown) != 0};
-      const int nbr[4] = {p - 1, p + 1, p - w, p + w};
-      for (int k = 0; k < 4; ++k) {
-        std::uint8_t& l = link[static_cast<size_t>(nbr[k])];
-        if (!join[k] || !(l & kOpen)) continue;
-        l &= static_cast<std::uint8_t>(~kOpen);
-        stack.push_back(nbr[k]);
+  {
+    std::uint8_t* const links = link.data();
+    int* const px = pixels.get();
+    int* const stk = stack.get();
+    const int width = w;
+    const int min_pixels = config.min_pixels;
+    constexpr auto kClosed = static_cast<std::uint8_t>(~kOpen);
+    // Pushes pixel q when `joins` and q is still open.
+    const auto push = [links, stk](bool joins, int q, int& top) {
+      if (!joins || !(links[q] & kOpen)) return;
+      links[q] &= kClosed;
+      stk[top++] = q;
+    };
+    int used = 0;
+    for (int start = 0; start < n; ++start) {
+      if (!(links[start] & kOpen)) continue;
+      links[start] &= kClosed;
+      const int first = used;
+      int top = 0;
+      stk[top++] = start;
+      while (top > 0) {
+        const int p = stk[--top];
+        px[used++] = p;
+        // Left, right, up, down (the link bits of the pixel at the end of the row never join;
+        // clearing kOpen leaves the join bits as they are).
+        const std::uint8_t here = links[p];
+        push(p > 0 && (links[p - 1] & kJoinsRight), p - 1, top);
+        push((here & kJoinsRight) != 0, p + 1, top);
+        push(p >= width && (links[p - width] & kJoinsDown), p - width, top);
+        push((here & kJoinsDown) != 0, p + width, top);
       }
+      if (used - first >= min_pixels)
+        grown.emplace_back(px + first, static_cast<size_t>(used - first));
+      else
+        used = first;
     }
-    if (static_cast<int>(used - first) >= config.min_pixels)
-      grown.emplace_back(pixels.data() + first, used - first);
-    else
-      used = first;
   }
   out.components = static_cast<int>(grown.size());
   // Each region is measured on its own (from the read-only cloud): two threads take the regions
