@@ -102,17 +102,31 @@ void filter_rows(const Vec3* pts, int w, int h, const RangeFilterConfig& config,
   split_rows(h, split_worthwhile(config.parallel, static_cast<long>(w) * h),
              [&](int r0, int r1, int band) {
                Band& b = bands[band];
+               // Counted in a local band: an int store through `b` could alias w and h, which
+               // would then be reloaded for every pixel.
+               Band counts;
+               const int width = w;
                for (int r = r0; r < r1; ++r) {
-                 for (int c = 0; c < w; ++c) {
-                   const int i = r * w + c;
-                   const Vec3& p = pts[i];
-                   const bool removed = b.count(verdict(r, c, p));
+                 const Vec3* const row = pts + static_cast<ptrdiff_t>(r) * width;
+                 const Vec3* const above = r > 0 ? row - width : nullptr;
+                 for (int c = 0; c < width; ++c) {
+                   const Vec3& p = row[c];
+                   // Inside the image, a valid pixel near the one above and one along its row is
+                   // kept by verdict's first test. That test without its validity checks (an
+                   // invalid neighbour is NaN or infinite: never near): most pixels end here.
+                   const bool kept_fast = above && c > 0 && c + 1 < width &&
+                                          OrganizedCloud::valid(p) && t.near(p, above[c]) &&
+                                          (t.near(p, row[c - 1]) || t.near(p, row[c + 1]));
+                   const bool removed = !kept_fast && counts.count(verdict(r, c, p));
+                   if (kept_fast) ++counts.valid_in, ++counts.valid_out;
+                   const int i = r * width + c;
                    if (dst)
                      dst[i] = removed ? nan : p;
                    else if (removed)
-                     b.removed.push_back(i);
+                     counts.removed.push_back(i);
                  }
                }
+               b = std::move(counts);
              });
 }
 
