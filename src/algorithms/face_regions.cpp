@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <future>
+#include <limits>
 #include <memory>
 #include <span>
 #include <stdexcept>
@@ -27,38 +28,50 @@ double cross2(const Vec2& o, const Vec2& a, const Vec2& b) {
 // those not well inside the octagon of the extreme points in 8 directions (Akl-Toussaint; a
 // large region's hull then sorts its boundary points only). "Well inside" (1 um from every side)
 // keeps every point that rounding could put on the hull, so the hull is the one of all points.
-// `at(k)` is the k-th of the n points; the kept points keep their order.
-template <class At>
-void hull_candidates(size_t n, const At& at, std::vector<Vec2>& out) {
+// The kept points keep their order.
+void hull_candidates(std::span<const Vec2> pts, std::vector<Vec2>& out) {
   constexpr double kMarginMm = 1e-3;
-  // Support directions counter-clockwise from -y: their extreme points go round the hull.
-  const Vec2 dirs[8] = {{0, -1}, {1, -1}, {1, 0}, {1, 1}, {0, 1}, {-1, 1}, {-1, 0}, {-1, -1}};
   out.clear();
-  if (n == 0) return;
+  if (pts.empty()) return;
+  // Support values in the directions (0,-1), (1,-1), (1,0), (1,1), (0,1), (-1,1), (-1,0),
+  // (-1,-1), counter-clockwise from -y (their extreme points go round the hull): each is exactly
+  // the dot product with its direction (the products with 0 and +-1 are exact).
+  const auto support = [](const Vec2& p, double(&s)[8]) {
+    const double x = p.x(), y = p.y(), sum = x + y, diff = x - y;
+    s[0] = -y, s[1] = diff, s[2] = x, s[3] = sum, s[4] = y, s[5] = -diff, s[6] = -x, s[7] = -sum;
+  };
   Vec2 ext[8];
-  double best[8];
-  const Vec2 first = at(0);
-  for (int d = 0; d < 8; ++d) ext[d] = first, best[d] = dirs[d].dot(first);
-  for (size_t k = 0; k < n; ++k) {
-    const Vec2 p = at(k);
+  double best[8], s[8];
+  support(pts.front(), best);
+  for (Vec2& e : ext) e = pts.front();
+  for (const Vec2& p : pts) {
+    support(p, s);
     for (int d = 0; d < 8; ++d)
-      if (const double s = dirs[d].dot(p); s > best[d]) best[d] = s, ext[d] = p;
+      if (s[d] > best[d]) best[d] = s[d], ext[d] = p;
   }
-  Vec2 from[8], edge[8];
-  double min_cross[8];
+  // The octagon's sides, padded to 8 with sides that every point is inside (0 > -inf), so that
+  // each point takes the same 8 tests (no early exit: the compiler can pair them up).
+  double from_x[8], from_y[8], edge_x[8], edge_y[8], min_cross[8];
   int sides = 0;
   for (int d = 0; d < 8; ++d) {
     const Vec2 e = ext[(d + 1) % 8] - ext[d];
     if (e.norm() < kMarginMm) continue;  // repeated extreme point
-    from[sides] = ext[d], edge[sides] = e, min_cross[sides] = kMarginMm * e.norm();
+    from_x[sides] = ext[d].x(), from_y[sides] = ext[d].y();
+    edge_x[sides] = e.x(), edge_y[sides] = e.y(), min_cross[sides] = kMarginMm * e.norm();
     ++sides;
   }
-  for (size_t k = 0; k < n; ++k) {
-    const Vec2 p = at(k);
-    bool inside = sides >= 3;
-    for (int i = 0; i < sides && inside; ++i) {
-      const Vec2 q = p - from[i];
-      inside = edge[i].x() * q.y() - edge[i].y() * q.x() > min_cross[i];
+  if (sides < 3) {
+    out.assign(pts.begin(), pts.end());
+    return;
+  }
+  for (int i = sides; i < 8; ++i)
+    from_x[i] = from_y[i] = edge_x[i] = edge_y[i] = 0.0,
+    min_cross[i] = -std::numeric_limits<double>::infinity();
+  for (const Vec2& p : pts) {
+    bool inside = true;
+    for (int i = 0; i < 8; ++i) {
+      const double qx = p.x() - from_x[i], qy = p.y() - from_y[i];
+      inside &= edge_x[i] * qy - edge_y[i] * qx > min_cross[i];
     }
     if (!inside) out.push_back(p);
   }
@@ -114,8 +127,9 @@ Rect min_area_rect(const std::vector<Vec2>& hull) {
 
 // Per-thread buffers of the measurements (reused from region to region).
 struct MeasureScratch {
-  std::vector<int> kept;  // the region's pixels within the outlier limit of the first plane
-  std::vector<Vec2> flat;
+  std::vector<int> kept;       // the region's pixels within the outlier limit of the first plane
+  std::vector<Vec2> on_plane;  // the kept points on the plane (2D)
+  std::vector<Vec2> flat;      // those that may be hull vertices
 };
 
 // Plane, outliers dropped, rectangle: nullopt when the region is not an upward planar face. The
@@ -145,13 +159,12 @@ std::optional<FaceRegion> measure_region(const OrganizedCloud& cloud, std::span<
   const Vec3 n = plane->normal;
   const Vec3 e1 = (Vec3::UnitX() - n.x() * n).normalized(), e2 = n.cross(e1);
   const Vec3 c = plane->centroid;
-  hull_candidates(
-      s.kept.size(),
-      [&](size_t k) {
-        const Vec3 d = point(s.kept, k) - c;
-        return Vec2(e1.dot(d), e2.dot(d));
-      },
-      s.flat);
+  s.on_plane.resize(s.kept.size());
+  for (size_t k = 0; k < s.kept.size(); ++k) {
+    const Vec3 d = point(s.kept, k) - c;
+    s.on_plane[k] = Vec2(e1.dot(d), e2.dot(d));
+  }
+  hull_candidates(s.on_plane, s.flat);
   const Rect r = min_area_rect(convex_hull(s.flat));
   FaceRegion f;
   f.pixels = static_cast<int>(pix.size());
