@@ -128,8 +128,14 @@ struct LineScanner {
     Vec3 depth = centroid - config.rays.origin_for(centroid);
     if (depth.norm() < 1e-9) return;
     depth.normalize();
-    Mat3 scatter = Mat3::Zero();
-    for (const Vec3& p : s.points) scatter.noalias() += (p - centroid) * (p - centroid).transpose();
+    // The six distinct sums of the outer products (the same products, in the same order).
+    double xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;
+    for (const Vec3& p : s.points) {
+      const double x = p.x() - centroid.x(), y = p.y() - centroid.y(), z = p.z() - centroid.z();
+      xx += x * x, xy += x * y, xz += x * z, yy += y * y, yz += y * z, zz += z * z;
+    }
+    Mat3 scatter;
+    scatter << xx, xy, xz, xy, yy, yz, xz, yz, zz;
     Eigen::SelfAdjointEigenSolver<Mat3> es;
     es.computeDirect(scatter);
     Vec3 along = es.eigenvectors().col(2);
