@@ -3,6 +3,7 @@
 #include <chrono>
 #include <limits>
 #include <stdexcept>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -67,67 +68,78 @@ void check(const OrganizedCloud& cloud, const RangeFilterConfig& config) {
 // its removals for the caller to apply afterwards.
 void filter_rows(const Vec3* pts, int w, int h, const RangeFilterConfig& config, Vec3* dst,
                  Band (&bands)[2]) {
-  const Tests t{config.jump_mm * config.jump_mm, config.between_slack};
-  // The valid point at (r, c), nullptr outside the image or for an invalid pixel.
-  const auto get = [&](int r, int c) -> const Vec3* {
-    if (r < 0 || c < 0 || r >= h || c >= w) return nullptr;
-    const Vec3* q = pts + static_cast<ptrdiff_t>(r) * w + c;
-    return OrganizedCloud::valid(*q) ? q : nullptr;
-  };
-  const auto verdict = [&](int r, int c, const Vec3& p) {
-    if (!OrganizedCloud::valid(p)) return Verdict::kInvalid;
-    const Vec3 *left = get(r, c - 1), *right = get(r, c + 1);
-    const bool near_l = left && t.near(p, *left), near_r = right && t.near(p, *right);
-    // Near a neighbour along the row and one along the column: neither mixed (that needs both
-    // neighbours of a direction far) nor a spike (all far). Most pixels end here after three of
-    // the four distance tests.
-    const Vec3 *up = get(r - 1, c), *down = get(r + 1, c);
-    const bool near_u = up && t.near(p, *up);
-    if ((near_l || near_r) && near_u) return Verdict::kKept;
-    const bool near_d = down && t.near(p, *down);
-    if (!left && !right && !up && !down)
-      return config.remove_isolated ? Verdict::kIsolated : Verdict::kKept;
-    if ((left && right && !near_l && !near_r &&
-         t.mixed(p, *left, *right, get(r, c - 2), get(r, c + 2))) ||
-        (up && down && !near_u && !near_d && t.mixed(p, *up, *down, get(r - 2, c), get(r + 2, c))))
-      return Verdict::kMixed;
-    // Far from and above every valid 4-neighbour.
-    if (config.remove_spikes && !near_l && !near_r && !near_u && !near_d &&
-        (!left || left->z() < p.z()) && (!right || right->z() < p.z()) &&
-        (!up || up->z() < p.z()) && (!down || down->z() < p.z()))
-      return Verdict::kSpike;
-    return Verdict::kKept;
-  };
+  const Tests tests{config.jump_mm * config.jump_mm, config.between_slack};
   const Vec3 nan = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
-  split_rows(h, split_worthwhile(config.parallel, static_cast<long>(w) * h),
-             [&](int r0, int r1, int band) {
-               Band& b = bands[band];
-               // Counted in a local band: an int store through `b` could alias w and h, which
-               // would then be reloaded for every pixel.
-               Band counts;
-               const int width = w;
-               for (int r = r0; r < r1; ++r) {
-                 const Vec3* const row = pts + static_cast<ptrdiff_t>(r) * width;
-                 const Vec3* const above = r > 0 ? row - width : nullptr;
-                 for (int c = 0; c < width; ++c) {
-                   const Vec3& p = row[c];
-                   // Inside the image, a valid pixel near the one above and one along its row is
-                   // kept by verdict's first test. That test without its validity checks (an
-                   // invalid neighbour is NaN or infinite: never near): most pixels end here.
-                   const bool kept_fast = above && c > 0 && c + 1 < width &&
-                                          OrganizedCloud::valid(p) && t.near(p, above[c]) &&
-                                          (t.near(p, row[c - 1]) || t.near(p, row[c + 1]));
-                   const bool removed = !kept_fast && counts.count(verdict(r, c, p));
-                   if (kept_fast) ++counts.valid_in, ++counts.valid_out;
-                   const int i = r * width + c;
-                   if (dst)
-                     dst[i] = removed ? nan : p;
-                   else if (removed)
-                     counts.removed.push_back(i);
-                 }
-               }
-               b = std::move(counts);
-             });
+  const auto filter_band = [&](int r0, int r1, int band) {
+    // What the tests read, in locals of this thread (a store of a count could alias values read
+    // through references, which would then be reloaded for every pixel).
+    const Tests t = tests;
+    const int width = w, height = h;
+    const Vec3* const points = pts;
+    const bool remove_isolated = config.remove_isolated, remove_spikes = config.remove_spikes;
+    // The valid point at (r, c), nullptr outside the image or for an invalid pixel.
+    // `inside` (std::true_type): (r, c) is known to be in the image.
+    const auto get = [=](int r, int c, auto inside) -> const Vec3* {
+      if constexpr (!decltype(inside)::value)
+        if (r < 0 || c < 0 || r >= height || c >= width) return nullptr;
+      const Vec3* q = points + static_cast<ptrdiff_t>(r) * width + c;
+      return OrganizedCloud::valid(*q) ? q : nullptr;
+    };
+    // `inside`: std::true_type when every pixel within 2 of (r, c) is in the image.
+    const auto verdict = [=](int r, int c, const Vec3& p, auto inside) {
+      if (!OrganizedCloud::valid(p)) return Verdict::kInvalid;
+      const Vec3 *left = get(r, c - 1, inside), *right = get(r, c + 1, inside);
+      const bool near_l = left && t.near(p, *left), near_r = right && t.near(p, *right);
+      // Near a neighbour along the row and one along the column: neither mixed (that
+      // needs both neighbours of a direction far) nor a spike (all far).
+      const Vec3 *up = get(r - 1, c, inside), *down = get(r + 1, c, inside);
+      const bool near_u = up && t.near(p, *up);
+      if ((near_l || near_r) && near_u) return Verdict::kKept;
+      const bool near_d = down && t.near(p, *down);
+      if (!left && !right && !up && !down)
+        return remove_isolated ? Verdict::kIsolated : Verdict::kKept;
+      if ((left && right && !near_l && !near_r &&
+           t.mixed(p, *left, *right, get(r, c - 2, inside), get(r, c + 2, inside))) ||
+          (up && down && !near_u && !near_d &&
+           t.mixed(p, *up, *down, get(r - 2, c, inside), get(r + 2, c, inside))))
+        return Verdict::kMixed;
+      // Far from and above every valid 4-neighbour.
+      if (remove_spikes && !near_l && !near_r && !near_u && !near_d &&
+          (!left || left->z() < p.z()) && (!right || right->z() < p.z()) &&
+          (!up || up->z() < p.z()) && (!down || down->z() < p.z()))
+        return Verdict::kSpike;
+      return Verdict::kKept;
+    };
+    Band counts;
+    for (int r = r0; r < r1; ++r) {
+      const Vec3* const row = points + static_cast<ptrdiff_t>(r) * width;
+      const Vec3* const above = r > 0 ? row - width : nullptr;
+      const bool inner_row = r >= 2 && r + 2 < height;
+      for (int c = 0; c < width; ++c) {
+        const Vec3& p = row[c];
+        // Inside the image, a valid pixel near the one above and one along its row is
+        // kept by verdict's first test. That test without its validity checks (an
+        // invalid neighbour is NaN or infinite: never near): most pixels end here.
+        const bool kept_fast = above && c > 0 && c + 1 < width && OrganizedCloud::valid(p) &&
+                               t.near(p, above[c]) &&
+                               (t.near(p, row[c - 1]) || t.near(p, row[c + 1]));
+        bool removed = false;
+        if (kept_fast)
+          ++counts.valid_in, ++counts.valid_out;
+        else if (inner_row && c >= 2 && c + 2 < width)
+          removed = counts.count(verdict(r, c, p, std::true_type{}));
+        else
+          removed = counts.count(verdict(r, c, p, std::false_type{}));
+        const int i = r * width + c;
+        if (dst)
+          dst[i] = removed ? nan : p;
+        else if (removed)
+          counts.removed.push_back(i);
+      }
+    }
+    bands[band] = std::move(counts);
+  };
+  split_rows(h, split_worthwhile(config.parallel, static_cast<long>(w) * h), filter_band);
 }
 
 // The bands' counts into `out`, and the time since t0.
