@@ -1,6 +1,7 @@
 #include "depal/algorithms/face_regions.hpp"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -50,7 +51,7 @@ void hull_candidates(std::span<const Vec2> pts, std::vector<Vec2>& out) {
       if (s[d] > best[d]) best[d] = s[d], ext[d] = p;
   }
   // The octagon's sides, padded to 8 with sides that every point is inside (0 > -inf), so that
-  // each point takes the same 8 tests (no early exit: the compiler can pair them up).
+  // each point takes the same 8 tests.
   double from_x[8], from_y[8], edge_x[8], edge_y[8], min_cross[8];
   int sides = 0;
   for (int d = 0; d < 8; ++d) {
@@ -67,13 +68,52 @@ void hull_candidates(std::span<const Vec2> pts, std::vector<Vec2>& out) {
   for (int i = sides; i < 8; ++i)
     from_x[i] = from_y[i] = edge_x[i] = edge_y[i] = 0.0,
     min_cross[i] = -std::numeric_limits<double>::infinity();
-  for (const Vec2& p : pts) {
+  // Side i's test value of (x, y) (inside: > min_cross[i]).
+  const auto side_value = [&](int i, double x, double y) {
+    const double qx = x - from_x[i], qy = y - from_y[i];
+    return edge_x[i] * qy - edge_y[i] * qx;
+  };
+  const auto inside_all = [&](double x, double y, const double(&limit)[8]) {
     bool inside = true;
-    for (int i = 0; i < 8; ++i) {
-      const double qx = p.x() - from_x[i], qy = p.y() - from_y[i];
-      inside &= edge_x[i] * qy - edge_y[i] * qx > min_cross[i];
+    for (int i = 0; i < 8; ++i) inside &= side_value(i, x, y) > limit[i];
+    return inside;
+  };
+  // A box inside the octagon whose points all pass every side test, so that only the points
+  // outside it are tested (the same points are kept): each test is linear in the point, so its
+  // least value over the box is at a corner, and the corners pass with a margin of
+  // 1e-12 R (|edge.x| + |edge.y|), over 1000 times the tests' rounding error (at most
+  // ~6 * 2^-53 times that product; R bounds the coordinates' differences, as every point lies in
+  // the box of the extreme points). The box is the extreme points' box scaled about their mean,
+  // as far as its corners pass (bisection).
+  const double x_lo = ext[6].x(), x_hi = ext[2].x(), y_lo = ext[0].y(), y_hi = ext[4].y();
+  const double range = (x_hi - x_lo) + (y_hi - y_lo) + 1.0;
+  double limit[8];
+  for (int i = 0; i < 8; ++i)
+    limit[i] = min_cross[i] + 1e-12 * range * (std::abs(edge_x[i]) + std::abs(edge_y[i]));
+  Vec2 mid = Vec2::Zero();
+  for (const Vec2& e : ext) mid += e / 8.0;
+  const auto box = [&](double scale) {
+    return std::array<double, 4>{
+        mid.x() + scale * (x_lo - mid.x()), mid.x() + scale * (x_hi - mid.x()),
+        mid.y() + scale * (y_lo - mid.y()), mid.y() + scale * (y_hi - mid.y())};
+  };
+  const auto corners_inside = [&](const std::array<double, 4>& b) {
+    return inside_all(b[0], b[2], limit) && inside_all(b[1], b[2], limit) &&
+           inside_all(b[0], b[3], limit) && inside_all(b[1], b[3], limit);
+  };
+  std::array<double, 4> inner{0.0, 0.0, 0.0, 0.0};  // x lo, x hi, y lo, y hi; empty: none
+  if (corners_inside(box(0.0))) {
+    double fits = 0.0, fails = 1.0;
+    for (int k = 0; k < 30; ++k) {
+      const double scale = 0.5 * (fits + fails);
+      (corners_inside(box(scale)) ? fits : fails) = scale;
     }
-    if (!inside) out.push_back(p);
+    inner = box(fits);
+  }
+  for (const Vec2& p : pts) {
+    const bool in_box =
+        p.x() > inner[0] && p.x() < inner[1] && p.y() > inner[2] && p.y() < inner[3];
+    if (!in_box && !inside_all(p.x(), p.y(), min_cross)) out.push_back(p);
   }
 }
 
