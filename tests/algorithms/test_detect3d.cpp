@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <stdexcept>
+#include <tuple>
 
 #include "depal/algorithms/detect3d.hpp"
 #include "depal/geometry/pose.hpp"
@@ -411,8 +412,11 @@ TEST(Detect3d, ATiltedCartonWhoseWallEndsAboveWhereAFlushBoxWouldIsOneBox) {
   // 140-176 mm and past it before 240 mm, where two trays (120 mm) making its top would need a
   // flush box shorter than any model under them. Refused at main d02b8e8
   // (may_be_touching_boxes); now found, with grasp accuracy, and no false box in those scenes.
+  // Seed 20: a carton tilted 6 deg on a tray, its wall seen to 142-148 mm and past it at
+  // 220-239 mm on 2 bins only (refused at main caf32ce, 3 bins needed).
   for (const auto& [seed, centre] :
-       {std::pair{4, Vec3(-172, 39, 407)}, std::pair{11, Vec3(-209, 66, 417)}}) {
+       {std::pair{4, Vec3(-172, 39, 407)}, std::pair{11, Vec3(-209, 66, 417)},
+        std::pair{20, Vec3(465, 103, 346)}}) {
     const sim::Scenario3d s =
         sim::simulate_scenario(sim::SceneKind::jumbled, sim::SensorKind::sweep, seed);
     const auto db = build_model_database(s.models);
@@ -436,12 +440,16 @@ TEST(Detect3d, TwoTiltedTraysMakingACartonTopAreNeverOneCarton) {
   // Two trays 1 mm apart tilted 8 deg together, their tops a carton's 400 x 300, 300 mm and more
   // above the pallet: their walls end 120 mm below the top (the rays pass under them there), so
   // nothing refutes them. Nor when a tray stands flush under each (their walls run on to 240 mm,
-  // where a tray would continue them).
+  // where a tray would continue them). The last three poses: tilted 7-9 deg about the sweep, 120
+  // and 250 mm beside its path, where on a flush tray one bin of the wall showed a look past it
+  // before 240 mm (range noise), the most of 1920 such poses (docs/detect3d.md).
   const auto db = build_model_database(models());
-  const Vec3 c(60, -30, 420);
-  for (double yaw : {20.0, 65.0})
+  for (const auto& [yaw, tilt, y] :
+       {std::tuple{20.0, 8.0, -30.0}, std::tuple{65.0, 8.0, -30.0}, std::tuple{0.0, 9.0, -250.0},
+        std::tuple{0.0, 9.0, -120.0}, std::tuple{0.0, 7.0, -250.0}})
     for (bool stacked : {false, true}) {
-      const Quat q(Eigen::AngleAxisd(deg2rad(8.0), Vec3::UnitX()) *
+      const Vec3 c(60, y, 420);
+      const Quat q(Eigen::AngleAxisd(deg2rad(tilt), Vec3::UnitX()) *
                    Eigen::AngleAxisd(deg2rad(yaw), Vec3::UnitZ()));
       sim::Scene t;
       t.pallet.size_mm = Vec2(1500, 700);
@@ -456,7 +464,7 @@ TEST(Detect3d, TwoTiltedTraysMakingACartonTopAreNeverOneCarton) {
       const auto rt = detect_boxes(sweep(t), db, sweep_config());
       for (const DetectedBox& b : rt.boxes)
         EXPECT_EQ(db.models[static_cast<size_t>(b.model)].model.name, "tray")
-            << yaw << " " << stacked;
+            << yaw << " " << tilt << " " << y << " " << stacked;
     }
 }
 

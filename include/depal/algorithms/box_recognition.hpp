@@ -132,10 +132,13 @@ struct RecognitionConfig {
   /// wall_margin_mm below the tiling boxes' height and ending (a look past the wall) before that
   /// height plus the smallest model size refutes the tiling boxes: under them a flush box shorter
   /// than any model would continue their walls. Weighed after the seams, before the surfaces
-  /// around the face. 0 = walls never decide.
+  /// around the face. 0 = walls never decide. Two bins: a wall tilted a few degrees toward the
+  /// sensor projects onto 2-3 scan lines, so its bins hold samples of the same few lines; two
+  /// tilted trays tiling a carton top never showed such a bin, on a flush tray at most one
+  /// (docs/detect3d.md, "Walls on two bins").
   WallConfig wall;
   double wall_margin_mm = 15.0;
-  int wall_min_bins = 3;
+  int wall_min_bins = 2;
   /// A face whose size is near another model face's (within tiling_tolerance_mm) is accepted
   /// only when its measured extent is this much nearer its own size.
   double size_margin_mm = 4.0;
