@@ -525,8 +525,8 @@ class Recogniser {
   // standing on a surface one own box height below some side of its face (a surface beside one
   // end only may be a neighbour's top: what the row stands on is under both), and every other
   // sequence of model faces has an end face of another length whose box height the surroundings
-  // refute there (none of them shows a surface at the other box's height, 2 support tolerances
-  // from the own).
+  // refute there (none of them shows a surface at the other box's height; heights nearer than 2
+  // support tolerances are compared within half their difference, support_resolution_mm).
   bool split_decided(const SplitPairHypothesis& h, const OrientedBox& b0, const BoxEvidence& e0,
                      const OrientedBox& b1, const BoxEvidence& e1,
                      const SplitExplanations& ex) const {
@@ -544,10 +544,17 @@ class Recogniser {
                          config_.min_support_fraction))
         return false;
     }
+    // Heights nearer than two support tolerances are told apart by surfaces within half their
+    // difference (support_resolution_mm at least).
     auto refuted_at = [&](size_t i, double other_height) {
-      return std::abs(other_height - own[i]) > 2.0 * config_.support_tolerance_mm &&
+      const double tol =
+          std::min(config_.support_tolerance_mm, 0.5 * std::abs(other_height - own[i]));
+      if (tol < config_.support_resolution_mm) return false;
+      return (tol >= config_.support_tolerance_mm ||
+              surface_below(profiles[i], own[i], config_.min_support_pixels,
+                            config_.min_support_fraction, tol)) &&
              !surface_below(profiles[i], other_height, config_.alternative_support_pixels,
-                            config_.alternative_support_fraction);
+                            config_.alternative_support_fraction, tol);
     };
     for (const SplitAlternative& alt : ex.others) {
       bool refuted = false;
@@ -561,16 +568,18 @@ class Recogniser {
 
   // True when some side's profile (side_profiles) shows a surface `height` below the face: at
   // least min_pixels of its pixels support_band_inner_mm or more outside, and min_fraction of
-  // those there lower than lower_pixel_depth_mm, within support_tolerance_mm of that depth.
+  // those there lower than lower_pixel_depth_mm, within `tolerance` of that depth (0:
+  // support_tolerance_mm).
   bool surface_below(const std::array<std::vector<Vec2>, 4>& profiles, double height,
-                     int min_pixels, double min_fraction) const {
+                     int min_pixels, double min_fraction, double tolerance = 0.0) const {
+    if (tolerance <= 0.0) tolerance = config_.support_tolerance_mm;
     for (const auto& side : profiles) {
       int lower = 0, at = 0;
       for (const Vec2& q : side) {
         const double d = q.y();
         if (q.x() < config_.support_band_inner_mm || d < config_.lower_pixel_depth_mm) continue;
         ++lower;
-        if (std::abs(d - height) <= config_.support_tolerance_mm) ++at;
+        if (std::abs(d - height) <= tolerance) ++at;
       }
       if (at >= min_pixels && at >= min_fraction * lower) return true;
     }

@@ -610,6 +610,29 @@ TEST(Detect3d, ASplitRowIsNotDecidedByANeighboursTopBesideOneEnd) {
   EXPECT_GT(r.recognition.rejections[static_cast<size_t>(Rejection::kAmbiguousSplit)], 0);
 }
 
+TEST(Detect3d, ASplitRowOfCartonsIsToldFromTraysOnTheirSidesByTheSupportsHeight) {
+  // Neat scene (eval3d seed 9): two cartons 400 x 300 along the sweep on a tray layer, their
+  // gap between two scan lines: one flat region. Six trays on their sides (300 x 120 tops, 200
+  // tall) would fit it too; their height is 20 mm from a carton's, inside two support
+  // tolerances, but the tray layer lies 180 mm below the outer sides (with 5 mm range noise
+  // ~95 % of its pixels lie within 10 mm of 180, ~2 % within 10 mm of 200). The outer carton is
+  // found; without telling heights 20 mm apart, the split is refused.
+  const auto db = build_model_database(models());
+  const sim::Scenario3d s = sim::simulate_scenario(sim::SceneKind::neat, sim::SensorKind::sweep, 9);
+  const sim::SceneBox* outer = nullptr;
+  for (const sim::SceneBox& b : s.scene.boxes)
+    if (b.model == "carton" && (b.box.centre() - Vec3(-408, 0, 210)).norm() < 10.0) outer = &b;
+  ASSERT_NE(outer, nullptr);
+  Detect3dConfig config = sim::detection_config_for(s);
+  const auto r = detect_boxes(s.cloud, db, config);
+  EXPECT_NE(find(r, db, *outer), nullptr);
+  EXPECT_EQ(sim::score_detections(s, r, db).false_boxes, 0);
+  config.recognition.support_resolution_mm = config.recognition.support_tolerance_mm;
+  const auto coarse = detect_boxes(s.cloud, db, config);
+  EXPECT_EQ(find(coarse, db, *outer), nullptr);
+  EXPECT_GT(coarse.recognition.rejections[static_cast<size_t>(Rejection::kAmbiguousSplit)], 0);
+}
+
 TEST(Detect3d, ACartonLayerOnTraysIsNotTiledOrSplitByTheWallsInItsGaps) {
   // Neat scenes (eval3d seeds 2023, 9042): 2 x 2 cartons 400 x 300 (400 along the sweep) on a
   // tray layer, gaps of 5-30 mm. Each top could be two trays' 300 x 200 tops, their joint

@@ -99,6 +99,11 @@ struct RecognitionConfig {
   // some side refuses it, and the surface one box height below some side (what it stands on)
   // accepts it. Otherwise the data cannot tell: refused.
   double support_tolerance_mm = 15.0;  ///< |depth outside - box height| for "stands on it"
+  /// Two box heights nearer than 2 support_tolerance_mm (a carton's 180 vs a tray's 200 on its
+  /// side) are told apart by the surfaces within half their difference of each, when that is at
+  /// least this (2 sigma of a 5 mm range error: a surface at one height puts ~2 % of its pixels
+  /// within it of the other, 20 mm off).
+  double support_resolution_mm = 10.0;
   /// A surface below a side (what a box stands on) is made of pixels level with both their row
   /// neighbours within this (side_profiles' level_step_mm; ~2 sigma of the difference of two
   /// 5 mm range errors): not a gap's mixed pixels or a wall seen by oblique beams. 0: every
@@ -173,8 +178,9 @@ struct RecognitionConfig {
   // of its face (what the row stands on lies under both ends: a surface beside one end only may
   // be a neighbour's top), and every other sequence of model faces fitting their outer sides'
   // distance (split_explanations) must be refuted at an end where its face differs: the
-  // surroundings of that end's face show no surface at the other box's height; else both are
-  // refused (kAmbiguousSplit).
+  // surroundings of that end's face show no surface at the other box's height (heights nearer
+  // than 2 support tolerances within half their difference: support_resolution_mm); else both
+  // are refused (kAmbiguousSplit).
   bool split_pairs = true;
   double split_tolerance_mm = 15.0;   ///< outer sides' distance vs the faces (+ gap), mm
   double split_axis_deg = 10.0;       ///< region axis vs the motion
