@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <future>
 #include <limits>
 #include <numeric>
 
@@ -131,12 +132,15 @@ bool overlaps(const OrientedBox& a, const OrientedBox& b, double margin) {
 
 class Recogniser {
  public:
+  // `pending`: the face regions are still being found (`regions` is then ignored).
   Recogniser(const OrganizedCloud& cloud, std::span<const SceneVertex> vertices,
              std::span<const FaceRegion> regions, const ModelDatabase& db, const SensorRays& rays,
-             const RecognitionConfig& config, RecognitionResult& out)
+             const RecognitionConfig& config, RecognitionResult& out,
+             const std::shared_future<FaceRegionResult>* pending = nullptr)
       : cloud_(cloud),
         vertices_(vertices),
         regions_(regions),
+        pending_(pending),
         db_(db),
         rays_(rays),
         config_(config),
@@ -164,11 +168,27 @@ class Recogniser {
           deg2rad(refined ? config_.max_plane_angle_deg : config_.max_hypothesis_angle_deg));
     }
     line_step_ = line_step();
-    EvidencePrefetch prefetch(cloud_, rays_, loose_, lengths_, predicted_tests(),
-                              static_cast<int>(vertices_.size()), config_.parallel, limits(false));
+    std::vector<EvidencePrefetch::Request> predicted = predicted_vertex_tests();
+    if (!pending_) append_region_tests(predicted);
+    EvidencePrefetch prefetch(cloud_, rays_, loose_, lengths_, std::move(predicted),
+                              static_cast<int>(vertices_.size()), config_.parallel, limits(false),
+                              pending_ != nullptr);
     prefetch_ = &prefetch;
-    const bool completed = each_vertex_hypothesis(
-        true, [&](int vi, const SceneVertex& v, int l) { return try_hypothesis(vi, v, l); });
+    // Pending regions: their tests are predicted as soon as they are found (checked before
+    // every vertex hypothesis), and waited for before the first region hypothesis.
+    const bool completed = each_vertex_hypothesis(true, [&](int vi, const SceneVertex& v, int l) {
+      if (pending_ && pending_->wait_for(std::chrono::seconds(0)) == std::future_status::ready)
+        take_regions();
+      return try_hypothesis(vi, v, l);
+    });
+    if (pending_) {
+      const auto t_wait = std::chrono::steady_clock::now();
+      pending_->wait();
+      out_.regions_wait_us =
+          std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t_wait)
+              .count();
+      take_regions();
+    }
     if (completed) run_regions();
     out_.tests_measured_ahead = prefetch.measured_ahead();
     prefetch_ = nullptr;
@@ -206,17 +226,27 @@ class Recogniser {
 
   // The first image tests that run() will ask for if no hypothesis is verified (a verified box
   // only drops later ones): every vertex hypothesis that passes the paper's gate, then every
-  // face region's hypotheses.
-  std::vector<EvidencePrefetch::Request> predicted_tests() {
+  // face region's hypotheses (append_region_tests).
+  std::vector<EvidencePrefetch::Request> predicted_vertex_tests() {
     std::vector<EvidencePrefetch::Request> out;
     each_vertex_hypothesis(false, [&](int vi, const SceneVertex& v, int l) {
       if (const auto f = form(v, l); f && !gated()) out.push_back({f->box, v.pixel, vi});
       return false;
     });
+    return out;
+  }
+  void append_region_tests(std::vector<EvidencePrefetch::Request>& out) const {
     for (const FaceRegion& region : regions_)
       for (const RegionHypothesis& h : hypotheses_from_region(region, db_, config_.regions))
         out.push_back({h.box, region.seed_pixel, -1});
-    return out;
+  }
+  // The pending face regions once found: recognised from now on, their tests predicted.
+  void take_regions() {
+    regions_ = pending_->get().regions;
+    pending_ = nullptr;
+    std::vector<EvidencePrefetch::Request> predicted;
+    append_region_tests(predicted);
+    prefetch_->append_last(std::move(predicted));
   }
 
   void adjacent(int vi) {
@@ -878,6 +908,7 @@ class Recogniser {
   const OrganizedCloud& cloud_;
   std::span<const SceneVertex> vertices_;
   std::span<const FaceRegion> regions_;
+  const std::shared_future<FaceRegionResult>* pending_;  // regions still being found, or null
   const ModelDatabase& db_;
   const SensorRays& rays_;
   const RecognitionConfig& config_;
@@ -973,16 +1004,36 @@ const char* to_string(Rejection r) {
   return "unknown";
 }
 
+namespace {
+
+RecognitionResult timed_recognition(const OrganizedCloud& cloud,
+                                    std::span<const SceneVertex> vertices,
+                                    std::span<const FaceRegion> regions,
+                                    const std::shared_future<FaceRegionResult>* pending,
+                                    const ModelDatabase& db, const SensorRays& rays,
+                                    const RecognitionConfig& config) {
+  const auto t0 = std::chrono::steady_clock::now();
+  RecognitionResult out;
+  Recogniser(cloud, vertices, regions, db, rays, config, out, pending).run();
+  out.time_us =
+      std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+}  // namespace
+
 RecognitionResult recognise_boxes(const OrganizedCloud& cloud,
                                   std::span<const SceneVertex> vertices, const ModelDatabase& db,
                                   const SensorRays& rays, const RecognitionConfig& config,
                                   std::span<const FaceRegion> regions) {
-  const auto t0 = std::chrono::steady_clock::now();
-  RecognitionResult out;
-  Recogniser(cloud, vertices, regions, db, rays, config, out).run();
-  out.time_us =
-      std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
-  return out;
+  return timed_recognition(cloud, vertices, regions, nullptr, db, rays, config);
+}
+
+RecognitionResult recognise_boxes(const OrganizedCloud& cloud,
+                                  std::span<const SceneVertex> vertices, const ModelDatabase& db,
+                                  const SensorRays& rays, const RecognitionConfig& config,
+                                  const std::shared_future<FaceRegionResult>& regions) {
+  return timed_recognition(cloud, vertices, {}, &regions, db, rays, config);
 }
 
 }  // namespace depal::algo

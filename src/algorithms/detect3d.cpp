@@ -207,22 +207,25 @@ Detect3dResult detect_boxes(const OrganizedCloud& cloud, const ModelDatabase& db
   const auto t_total = Clock::now();
   RangeEdgeConfig ec;
   Detect3dResult out = detect_edges(cloud, config, ec);
-  // The face regions read only the filtered cloud and the edges, as the lines and vertices do:
-  // they run on a second thread meanwhile (both only read `out`'s cloud and edges until joined).
-  FaceRegionResult regions;
-  std::future<void> regions_done;
-  if (config.face_regions)
-    regions_done = std::async(std::launch::async, [&] {
-      regions = find_face_regions(out.cloud_detect, out.edges, config.regions);
-    });
-  detect_lines_and_vertices(out, config, ec);
+  // The face regions read only the filtered cloud and the edges, as the lines, the vertices and
+  // the vertex hypotheses do: they run on a second thread meanwhile (everything only reads
+  // `out`'s cloud and edges until they are found); recognition waits for them only before its
+  // region hypotheses.
   if (config.face_regions) {
-    regions_done.get();
-    out.face_regions = static_cast<int>(regions.regions.size());
-    out.timing.regions = regions.time_us / 1000.0;
+    const std::shared_future<FaceRegionResult> regions =
+        std::async(std::launch::async, [&] {
+          return find_face_regions(out.cloud_detect, out.edges, config.regions);
+        }).share();
+    detect_lines_and_vertices(out, config, ec);
+    out.recognition =
+        recognise_boxes(out.cloud_detect, out.vertices, db, ec.rays, config.recognition, regions);
+    out.face_regions = static_cast<int>(regions.get().regions.size());
+    out.timing.regions = regions.get().time_us / 1000.0;
+  } else {
+    detect_lines_and_vertices(out, config, ec);
+    out.recognition =
+        recognise_boxes(out.cloud_detect, out.vertices, db, ec.rays, config.recognition);
   }
-  out.recognition = recognise_boxes(out.cloud_detect, out.vertices, db, ec.rays, config.recognition,
-                                    regions.regions);
   out.timing.recognition = out.recognition.time_us / 1000.0;
   out.boxes = std::move(out.recognition.boxes);
   out.recognition.boxes.clear();

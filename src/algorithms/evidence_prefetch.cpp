@@ -19,12 +19,17 @@ bool same_request(const EvidencePrefetch::Request& r, const OrientedBox& box, co
 EvidencePrefetch::EvidencePrefetch(const OrganizedCloud& cloud, const SensorRays& rays,
                                    const EvidenceConfig& config, std::span<const double> lengths,
                                    std::vector<Request> requests, int vertex_count, bool parallel,
-                                   const EvidenceLimits* limits)
-    : cloud_(cloud), rays_(rays), config_(config), lengths_(lengths), limits_(limits) {
-  items_.resize(requests.size());
-  for (size_t i = 0; i < requests.size(); ++i) items_[i].request = std::move(requests[i]);
+                                   const EvidenceLimits* limits, bool more_follow)
+    : cloud_(cloud),
+      rays_(rays),
+      config_(config),
+      lengths_(lengths),
+      limits_(limits),
+      more_follow_(more_follow) {
+  for (Request& r : requests) items_.push_back({std::move(r), State::kPending, {}});
   skipped_vertex_.assign(static_cast<size_t>(std::max(0, vertex_count)), 0);
-  if (parallel && items_.size() >= 2) worker_ = std::thread(&EvidencePrefetch::work, this);
+  if (parallel && (items_.size() >= 2 || more_follow))
+    worker_ = std::thread(&EvidencePrefetch::work, this);
 }
 
 EvidencePrefetch::~EvidencePrefetch() {
@@ -40,6 +45,15 @@ void EvidencePrefetch::skip_vertex(int vertex) {
   const std::lock_guard lock(mutex_);
   if (vertex >= 0 && static_cast<size_t>(vertex) < skipped_vertex_.size())
     skipped_vertex_[static_cast<size_t>(vertex)] = 1;
+}
+
+void EvidencePrefetch::append_last(std::vector<Request> requests) {
+  {
+    const std::lock_guard lock(mutex_);
+    for (Request& r : requests) items_.push_back({std::move(r), State::kPending, {}});
+    more_follow_ = false;
+  }
+  advanced_.notify_all();
 }
 
 size_t EvidencePrefetch::next_pending() {
@@ -62,7 +76,8 @@ size_t EvidencePrefetch::ahead(size_t k) const {
   return n;
 }
 
-// The requests never change after construction, so they are read without the lock.
+// A request never changes once added (and a deque's items stay in place when others are added),
+// so it is read without the lock.
 void EvidencePrefetch::run(std::unique_lock<std::mutex>& lock, Item& it, EvidenceWorkspace& ws) {
   it.state = State::kRunning;
   lock.unlock();
@@ -75,14 +90,14 @@ void EvidencePrefetch::run(std::unique_lock<std::mutex>& lock, Item& it, Evidenc
 }
 
 // The worker measures the next pending requests, not more than kLookahead results ahead of the
-// caller (a verified box may drop the next few).
+// caller (a verified box may drop the next few), and waits for the last requests when they follow.
 void EvidencePrefetch::work() {
   EvidenceWorkspace ws;
   std::unique_lock lock(mutex_);
   while (!stop_) {
     const size_t k = next_pending();
-    if (k >= items_.size()) break;
-    if (ahead(k) >= kLookahead)
+    if (k >= items_.size() && !more_follow_) break;
+    if (k >= items_.size() || ahead(k) >= kLookahead)
       advanced_.wait(lock);
     else
       run(lock, items_[k], ws);

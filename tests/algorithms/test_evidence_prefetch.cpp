@@ -1,5 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <future>
+#include <thread>
+
 #include "depal/algorithms/box_hypothesis.hpp"
 #include "depal/algorithms/detect3d.hpp"
 #include "depal/algorithms/evidence_prefetch.hpp"
@@ -16,13 +20,16 @@ struct Scene {
   ModelDatabase db;
   Detect3dConfig config;
   Detect3dResult features;
+  FaceRegionResult regions;
 };
 
 Scene scene(sim::SensorKind sensor, sim::SceneKind kind, std::uint64_t seed) {
-  Scene out{sim::simulate_scenario(kind, sensor, seed), {}, {}, {}};
+  Scene out{sim::simulate_scenario(kind, sensor, seed), {}, {}, {}, {}};
   out.db = build_model_database(out.s.models);
   out.config = sim::detection_config_for(out.s);
   out.features = detect_features(out.s.cloud, out.config);
+  out.regions =
+      find_face_regions(out.features.cloud_detect, out.features.edges, out.config.regions);
   return out;
 }
 
@@ -96,14 +103,98 @@ TEST(EvidencePrefetch, GivesMeasureBoxsResultWhateverWasPredicted) {
   }
 }
 
+// The same decisions: counts, refusals, boxes and every traced hypothesis.
+void expect_same_recognition(const RecognitionResult& a, const RecognitionResult& b) {
+  EXPECT_EQ(a.evidence_tests, b.evidence_tests);
+  EXPECT_EQ(a.hypotheses, b.hypotheses);
+  EXPECT_EQ(a.region_hypotheses, b.region_hypotheses);
+  EXPECT_EQ(a.rejections, b.rejections);
+  expect_same_boxes(a, b);
+  ASSERT_EQ(a.trace.size(), b.trace.size());
+  for (size_t i = 0; i < a.trace.size(); ++i) {
+    EXPECT_EQ(a.trace[i].box.T_world_box.matrix(), b.trace[i].box.T_world_box.matrix());
+    EXPECT_EQ(a.trace[i].stage, b.trace[i].stage);
+    EXPECT_EQ(a.trace[i].rejection, b.trace[i].rejection);
+    EXPECT_EQ(a.trace[i].coverage, b.trace[i].coverage);
+    EXPECT_EQ(a.trace[i].side_support, b.trace[i].side_support);
+  }
+}
+
+TEST(EvidencePrefetch, RequestsAppendedLaterGiveMeasureBoxsResult) {
+  // The first half of the requests given, the rest appended while the first are asked for
+  // (the worker waits for them); every answer equals measure_box's.
+  const Scene sc = scene(sim::SensorKind::camera, sim::SceneKind::jumbled, 3);
+  const SensorRays rays = rays_of(sim::SensorKind::camera, sc);
+  const EvidenceConfig& config = sc.config.recognition.evidence;
+  const auto& vertices = sc.features.vertices;
+  std::vector<EvidencePrefetch::Request> requests;
+  for (size_t vi = 0; vi < vertices.size() && requests.size() < 12; ++vi)
+    if (const auto h = make_hypothesis(vertices[vi], sc.db, 0)) {
+      OrientedBox box;
+      box.T_world_box = h->T_scene_model;
+      box.size_mm = sc.db.models[static_cast<size_t>(sc.db.lfs[0].model)].model.size_mm;
+      requests.push_back({box, vertices[vi].pixel, static_cast<int>(vi)});
+    }
+  ASSERT_GE(requests.size(), 6u);
+  const std::vector<double> lengths = ray_lengths(sc.features.cloud_detect, rays);
+  const size_t half = requests.size() / 2;
+  for (const bool parallel : {true, false}) {
+    EvidencePrefetch prefetch(
+        sc.features.cloud_detect, rays, config, lengths,
+        std::vector<EvidencePrefetch::Request>(requests.begin(), requests.begin() + half),
+        static_cast<int>(vertices.size()), parallel, nullptr, true);
+    EvidenceWorkspace ws, fresh;
+    for (size_t k = 0; k < requests.size(); ++k) {
+      if (k == 1)
+        prefetch.append_last(
+            std::vector<EvidencePrefetch::Request>(requests.begin() + half, requests.end()));
+      const auto& r = requests[k];
+      expect_same_evidence(
+          prefetch.measure(r.box, r.seed_pixel, ws),
+          measure_box(sc.features.cloud_detect, r.box, r.seed_pixel, rays, config, fresh));
+    }
+    if (!parallel) {
+      EXPECT_EQ(prefetch.measured_ahead(), 0);
+    }
+  }
+}
+
+TEST(EvidencePrefetch, RegionsFoundMeanwhileGiveTheSameRecognition) {
+  // detect_boxes finds the face regions on another thread while recognition tests the vertex
+  // hypotheses: whenever they become ready (at once, or after the vertex pass has begun), the
+  // result equals recognition given the regions, on two threads and serial.
+  for (auto sensor : {sim::SensorKind::sweep, sim::SensorKind::camera}) {
+    const Scene sc = scene(sensor, sim::SceneKind::jumbled, 3);
+    const SensorRays rays = rays_of(sensor, sc);
+    const FaceRegionResult& regions = sc.regions;
+    ASSERT_GT(regions.regions.size(), 0u);
+    RecognitionConfig config = sc.config.recognition;
+    const RecognitionResult given = recognise_boxes(sc.features.cloud_detect, sc.features.vertices,
+                                                    sc.db, rays, config, regions.regions);
+    EXPECT_GT(given.boxes.size(), 0u);
+    EXPECT_GT(given.region_hypotheses, 0);
+    for (const bool parallel : {true, false})
+      for (const int delay_ms : {0, 5}) {
+        config.parallel = parallel;
+        const std::shared_future<FaceRegionResult> later =
+            std::async(std::launch::async, [&] {
+              std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+              return regions;
+            }).share();
+        const RecognitionResult r = recognise_boxes(sc.features.cloud_detect, sc.features.vertices,
+                                                    sc.db, rays, config, later);
+        expect_same_recognition(given, r);
+        EXPECT_GE(r.regions_wait_us, 0.0);
+      }
+  }
+}
+
 TEST(EvidencePrefetch, RecognitionOnTwoThreadsEqualsTheSerialOne) {
   // The benchmark scenes (bench_detect.cpp): 5 and 3 boxes among 35 and 188 image tests.
   for (auto sensor : {sim::SensorKind::sweep, sim::SensorKind::camera}) {
     const Scene sc = scene(sensor, sim::SceneKind::jumbled, 3);
     const SensorRays rays = rays_of(sensor, sc);
-    FaceRegionResult regions;
-    if (sc.config.face_regions)
-      regions = find_face_regions(sc.features.cloud_detect, sc.features.edges, sc.config.regions);
+    const FaceRegionResult& regions = sc.regions;
     RecognitionConfig config = sc.config.recognition;
     config.parallel = true;
     // Whether the worker gets a core in time to measure ahead is up to the scheduler (on a
@@ -118,18 +209,7 @@ TEST(EvidencePrefetch, RecognitionOnTwoThreadsEqualsTheSerialOne) {
     EXPECT_GT(a.boxes.size(), 0u);
     EXPECT_GT(a.tests_measured_ahead, 0);
     EXPECT_EQ(b.tests_measured_ahead, 0);
-    EXPECT_EQ(a.evidence_tests, b.evidence_tests);
-    EXPECT_EQ(a.hypotheses, b.hypotheses);
-    EXPECT_EQ(a.region_hypotheses, b.region_hypotheses);
-    EXPECT_EQ(a.rejections, b.rejections);
-    expect_same_boxes(a, b);
-    ASSERT_EQ(a.trace.size(), b.trace.size());
-    for (size_t i = 0; i < a.trace.size(); ++i) {
-      EXPECT_EQ(a.trace[i].box.T_world_box.matrix(), b.trace[i].box.T_world_box.matrix());
-      EXPECT_EQ(a.trace[i].rejection, b.trace[i].rejection);
-      EXPECT_EQ(a.trace[i].coverage, b.trace[i].coverage);
-      EXPECT_EQ(a.trace[i].side_support, b.trace[i].side_support);
-    }
+    expect_same_recognition(a, b);
   }
 }
 
@@ -141,8 +221,7 @@ TEST(EvidencePrefetch, MeasurementsStoppedAtTheFirstRefusalDecideAsFullOnes) {
   for (auto sensor : {sim::SensorKind::sweep, sim::SensorKind::camera}) {
     const Scene sc = scene(sensor, sim::SceneKind::jumbled, 3);
     const SensorRays rays = rays_of(sensor, sc);
-    const FaceRegionResult regions =
-        find_face_regions(sc.features.cloud_detect, sc.features.edges, sc.config.regions);
+    const FaceRegionResult& regions = sc.regions;
     RecognitionConfig config = sc.config.recognition;
     config.trace_evidence = true;
     const RecognitionResult full = recognise_boxes(sc.features.cloud_detect, sc.features.vertices,

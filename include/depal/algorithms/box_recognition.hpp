@@ -17,6 +17,7 @@
 // Every refusal is counted by reason.
 
 #include <array>
+#include <future>
 #include <optional>
 #include <span>
 #include <string>
@@ -255,7 +256,9 @@ struct RecognitionResult {
   int refused = 0;  ///< hypotheses refused by the image tests (after the paper's gate)
   bool budget_exhausted = false;
   int tests_measured_ahead = 0;  ///< first image tests measured on the second thread
-  double time_us = 0.0;
+  /// With face regions found concurrently: how long the vertex pass's end waited for them, us.
+  double regions_wait_us = 0.0;
+  double time_us = 0.0;  ///< wall time, waiting for concurrent face regions included
 };
 
 /// The pose refinement step: plane normal and height of the grasp face from its plane fit,
@@ -271,5 +274,13 @@ RecognitionResult recognise_boxes(const OrganizedCloud& cloud,
                                   std::span<const SceneVertex> vertices, const ModelDatabase& db,
                                   const SensorRays& rays, const RecognitionConfig& config,
                                   std::span<const FaceRegion> regions = {});
+/// The same result, with the face regions still being found on another thread (detect_boxes):
+/// the vertex hypotheses are tested meanwhile; the regions' image tests are predicted for the
+/// prefetch (evidence_prefetch.hpp) as soon as `regions` is ready, and it is waited for before
+/// the first region hypothesis.
+RecognitionResult recognise_boxes(const OrganizedCloud& cloud,
+                                  std::span<const SceneVertex> vertices, const ModelDatabase& db,
+                                  const SensorRays& rays, const RecognitionConfig& config,
+                                  const std::shared_future<FaceRegionResult>& regions);
 
 }  // namespace depal::algo

@@ -12,6 +12,7 @@
 // a wrong prediction only costs time.
 
 #include <condition_variable>
+#include <deque>
 #include <mutex>
 #include <span>
 #include <thread>
@@ -33,11 +34,12 @@ class EvidencePrefetch {
 
   /// `cloud`, `rays`, `config`, `lengths` and `limits` (measure_box's) are used by every
   /// measurement (kept by reference: they must outlive this object). The worker thread starts
-  /// when `parallel` and there are >= 2 requests.
+  /// when `parallel` and there are >= 2 requests or `more_follow`. `more_follow`: the last
+  /// requests come later (append_last); the worker waits for them when it has measured the others.
   EvidencePrefetch(const OrganizedCloud& cloud, const SensorRays& rays,
                    const EvidenceConfig& config, std::span<const double> lengths,
                    std::vector<Request> requests, int vertex_count, bool parallel,
-                   const EvidenceLimits* limits = nullptr);
+                   const EvidenceLimits* limits = nullptr, bool more_follow = false);
   ~EvidencePrefetch();  ///< stops the worker after its current measurement
   EvidencePrefetch(const EvidencePrefetch&) = delete;
   EvidencePrefetch& operator=(const EvidencePrefetch&) = delete;
@@ -48,6 +50,8 @@ class EvidencePrefetch {
   BoxEvidence measure(const OrientedBox& box, const Vec2& seed_pixel, EvidenceWorkspace& ws);
   /// The remaining requests of this vertex will not be asked for.
   void skip_vertex(int vertex);
+  /// Predicts `requests` after the ones given so far; no more follow.
+  void append_last(std::vector<Request> requests);
 
   int measured_ahead() const { return measured_ahead_; }  ///< results handed over from the worker
 
@@ -68,10 +72,11 @@ class EvidencePrefetch {
   const EvidenceConfig& config_;
   std::span<const double> lengths_;
   const EvidenceLimits* limits_;
-  std::vector<Item> items_;
+  std::deque<Item> items_;  // a deque: run() keeps a reference to an item while others are added
   std::vector<char> skipped_vertex_;
   size_t next_ = 0;  // the caller's position in items_
   bool stop_ = false;
+  bool more_follow_ = false;
   int measured_ahead_ = 0;
   std::mutex mutex_;
   std::condition_variable done_;      // a measurement finished
