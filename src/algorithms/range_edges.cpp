@@ -320,7 +320,13 @@ RangeEdgeResult detect_range_edges(const OrganizedCloud& cloud, const RangeEdgeC
   cols_after_rows.columns(next_block);
   if (config.parallel) columns_done.get();
   out.cols_us = micros_since(t0) - (config.parallel ? 0.0 : out.rows_us);
-  for (size_t i = 0; i < col_flags.size(); ++i) out.map.flags[i] |= col_flags[i];
+  {
+    // Through local pointers: a byte store through the vector could change its own data pointer,
+    // which the loop would then reload for every byte.
+    std::uint8_t* const to = out.map.flags.data();
+    const std::uint8_t* const from = col_flags.data();
+    for (size_t i = 0; i < col_flags.size(); ++i) to[i] |= from[i];
+  }
   out.lines_scanned = rows.lines_scanned + cols.lines_scanned + cols_after_rows.lines_scanned;
   out.segments = rows.segments + cols.segments + cols_after_rows.segments;
   out.rejected_points =
