@@ -289,6 +289,191 @@ std::optional<Vec3> ray_crossing(const SensorRays& rays, const Vec3& p, const Ve
   return ray_crossing(o, p - o, n, c);
 }
 
+// The grasp face's plane and the side faces that oblique rays see, fitted as one rotation of
+// the box (the model's faces are perpendicular): the box's rotation, a point of the grasp face
+// plane, the side points used, and why not (empty: the fit holds).
+struct SidePlanesFit {
+  Mat3 R = Mat3::Identity();
+  Vec3 face_point = Vec3::Zero();
+  std::array<int, 4> side_points{};
+  std::string why_not;
+};
+
+// A point with its weight (1 / variance across its face, mm^-2).
+struct FacePoint {
+  Vec3 p;
+  double w;
+};
+
+// Weighted normal equations of a small rotation omega (rad) of the plane (normal n) through the
+// points' weighted centroid: residual n.q + omega.(n x q) per centred point q. Returns the
+// centroid; adds to A, g (A omega = g at the optimum).
+Vec3 add_plane(const std::vector<FacePoint>& pts, const Vec3& n, Mat3& A, Vec3& g) {
+  double sw = 0.0;
+  Vec3 c = Vec3::Zero();
+  for (const FacePoint& f : pts) sw += f.w, c += f.w * f.p;
+  c /= sw;
+  for (const FacePoint& f : pts) {
+    const Vec3 q = f.p - c;
+    const Vec3 a = n.cross(q);
+    A += f.w * a * a.transpose();
+    g -= f.w * n.dot(q) * a;
+  }
+  return c;
+}
+
+// Mean squared residual, in the points' sigmas, of the plane (normal n turned by omega) through
+// centroid c.
+double mean_chi2(const std::vector<FacePoint>& pts, const Vec3& n, const Vec3& c,
+                 const Vec3& omega) {
+  double s = 0.0;
+  for (const FacePoint& f : pts) {
+    const Vec3 q = f.p - c;
+    s += f.w * std::pow(n.dot(q) + omega.dot(n.cross(q)), 2);
+  }
+  return s / static_cast<double>(pts.size());
+}
+
+SidePlanesFit fit_side_planes(const OrganizedCloud& cloud, const SensorRays& rays, int r0, int r1,
+                              int c0, int c1, const OrientedBox& box, int face,
+                              const BoxRefineConfig& config) {
+  SidePlanesFit out;
+  const FaceFrame f0 = face_frame(box, face);
+  const std::array<int, 4> side_faces{2 * f0.a, 2 * f0.a + 1, 2 * f0.b, 2 * f0.b + 1};
+  const double half_div = config.side_footprint_fraction * deg2rad(config.footprint_half_deg);
+  const double min_incidence = std::sin(deg2rad(config.side_min_incidence_deg));
+  auto variance = [&](const Vec3& d, const Vec3& normal) {
+    return std::pow(config.range_sigma_mm * d.dot(normal), 2) +
+           std::pow(config.flatness_sigma_mm, 2);
+  };
+  // Whether the ray (o, d) and its footprint's ends cross face f inside its edges less the margin.
+  auto crosses_inside = [&](const Vec3& o, const Vec3& d, const FaceFrame& f) {
+    auto inside = [&](const std::optional<Vec3>& x) {
+      if (!x) return false;
+      const Vec3 q = *x - f.centre;
+      return std::abs(q.dot(f.u)) <= f.half.x() - config.side_margin_mm &&
+             std::abs(q.dot(f.v)) <= f.half.y() - config.side_margin_mm;
+    };
+    if (!inside(ray_crossing(o, d, f.normal, f.centre))) return false;
+    if (half_div <= 0.0 || rays.kind != SensorRays::Kind::kSwept) return true;
+    return inside(ray_crossing(o, Eigen::AngleAxisd(half_div, rays.direction) * d, f.normal,
+                               f.centre)) &&
+           inside(ray_crossing(o, Eigen::AngleAxisd(-half_div, rays.direction) * d, f.normal,
+                               f.centre));
+  };
+  // A side seen at grazing incidence steps far in height from pixel to pixel along the scan
+  // line (tens of mm): the pixels on both sides of a side point must be that far above or below
+  // it, or have no return. A level surface next to the side's plane (a lower neighbour's top
+  // 3 mm in front of it, within the first pass's tolerance) is not.
+  auto steep = [&](int r, int col, const Vec3& p, const Vec3& up) {
+    for (const int cc : {col - 1, col + 1}) {
+      if (cc < 0 || cc >= cloud.width) continue;
+      const Vec3& q = cloud.at(r, cc);
+      if (OrganizedCloud::valid(q) && std::abs(up.dot(q - p)) < config.side_step_mm) return false;
+    }
+    return true;
+  };
+  Mat3 R = box.T_world_box.linear();
+  Vec3 face_point = f0.centre;
+  std::array<std::optional<Vec3>, 4> side_point{};  // fitted centroids (after the first pass)
+  std::array<std::vector<FacePoint>, 4> side;
+  std::vector<FacePoint> top;
+  for (int pass = 0; pass < config.side_passes; ++pass) {
+    // The box turned by R, its grasp face centre on the current plane, its sides through their
+    // fitted centroids.
+    OrientedBox b = box;
+    b.T_world_box.linear() = R;
+    const Vec3 n = f0.sign * R.col(f0.axis);
+    b.T_world_box.translation() =
+        f0.centre - n.dot(f0.centre - face_point) * n - n * box.half()[f0.axis];
+    const FaceFrame ft = face_frame(b, face);
+    std::array<FaceFrame, 4> fs;
+    for (size_t k = 0; k < 4; ++k) {
+      fs[k] = face_frame(b, side_faces[k]);
+      if (side_point[k])
+        fs[k].centre += fs[k].normal.dot(*side_point[k] - fs[k].centre) * fs[k].normal;
+    }
+    top.clear();
+    for (auto& sp : side) sp.clear();
+    for (int r = r0; r <= r1; ++r)
+      for (int col = c0; col <= c1; ++col) {
+        const Vec3& p = cloud.at(r, col);
+        if (!OrganizedCloud::valid(p)) continue;
+        const Vec3 o = rays.origin_for(p);
+        const Vec3 d = (p - o).normalized();
+        // A side first: a point on a side just below the face's edge projects onto the face.
+        bool on_side = false;
+        for (size_t k = 0; k < 4 && !on_side; ++k) {
+          const FaceFrame& f = fs[k];
+          if (d.dot(f.normal) > -min_incidence) continue;  // faces away, or grazing
+          const double var = variance(d, f.normal);
+          const double tol =
+              pass == 0 ? config.side_tolerance_mm : config.side_trim_sigmas * std::sqrt(var);
+          if (std::abs((p - f.centre).dot(f.normal)) > tol || !crosses_inside(o, d, f) ||
+              !steep(r, col, p, ft.normal))
+            continue;
+          side[k].push_back({p, 1.0 / var});
+          on_side = true;
+        }
+        const Vec3 qt = p - ft.centre;
+        if (!on_side && std::abs(qt.dot(ft.normal)) <= config.face_tolerance_mm &&
+            std::abs(qt.dot(ft.u)) <= ft.half.x() && std::abs(qt.dot(ft.v)) <= ft.half.y())
+          top.push_back({p, 1.0 / variance(d, ft.normal)});
+      }
+    for (size_t k = 0; k < 4; ++k) out.side_points[k] = static_cast<int>(side[k].size());
+    if (top.size() < 3) {
+      out.why_not = "too few grasp face points";
+      return out;
+    }
+    Mat3 A_top = Mat3::Zero();
+    Vec3 g_top = Vec3::Zero();
+    const Vec3 c_top = add_plane(top, ft.normal, A_top, g_top);
+    Mat3 A = A_top;
+    Vec3 g = g_top;
+    std::array<bool, 4> used{};
+    std::array<Vec3, 4> c_side{};
+    for (size_t k = 0; k < 4; ++k) {
+      if (static_cast<int>(side[k].size()) < config.min_side_points) continue;
+      double lo = kInf, hi = -kInf;
+      for (const FacePoint& f : side[k]) {
+        const double h = ft.normal.dot(f.p);
+        lo = std::min(lo, h), hi = std::max(hi, h);
+      }
+      if (hi - lo < config.min_side_span_mm) continue;
+      used[k] = true;
+      c_side[k] = add_plane(side[k], fs[k].normal, A, g);
+    }
+    if (std::none_of(used.begin(), used.end(), [](bool u) { return u; })) {
+      out.why_not = "no side face seen";
+      return out;
+    }
+    // The face alone leaves the turn about its normal free (the sides fix it): a tiny ridge.
+    const double ridge = 1e-9 * A.trace();
+    const Vec3 omega = (A + ridge * Mat3::Identity()).ldlt().solve(g);
+    if (pass + 1 == config.side_passes) {
+      for (size_t k = 0; k < 4; ++k)
+        if (used[k] && mean_chi2(side[k], fs[k].normal, c_side[k], omega) > config.max_side_chi2) {
+          out.why_not = "a side face's points do not lie on one plane with the face's";
+          return out;
+        }
+      // The face's chi-square at the joint tilt over its own best tilt.
+      const Vec3 omega_top = (A_top + ridge * Mat3::Identity()).ldlt().solve(g_top);
+      const Vec3 dw = omega - omega_top;
+      if (dw.dot(A_top * dw) > config.max_face_chi2_rise) {
+        out.why_not = "the side faces disagree with the face's tilt";
+        return out;
+      }
+    }
+    if (omega.norm() > 0.0) R = Eigen::AngleAxisd(omega.norm(), omega.normalized()) * R;
+    face_point = c_top;
+    for (size_t k = 0; k < 4; ++k)
+      if (used[k]) side_point[k] = c_side[k];
+  }
+  out.R = R;
+  out.face_point = face_point;
+  return out;
+}
+
 }  // namespace
 
 void BoxRefineConfig::validate() const {
@@ -321,6 +506,20 @@ void BoxRefineConfig::validate() const {
   if (!(coarse_step_deg > 0.0 && fine_step_deg > 0.0 && fine_step_deg <= coarse_step_deg))
     fail("0 < fine_step_deg <= coarse_step_deg");
   if (!(max_shift_mm >= 0.0) || !(max_normal_deg >= 0.0)) fail("max_shift_mm, max_normal_deg");
+  if (!(range_sigma_mm > 0.0) || !(flatness_sigma_mm > 0.0))
+    fail("range_sigma_mm and flatness_sigma_mm must be > 0");
+  if (!(side_tolerance_mm > 0.0) || !(side_trim_sigmas > 0.0) || side_passes < 1)
+    fail("side planes: tolerance > 0, trim sigmas > 0, passes >= 1");
+  if (!(side_margin_mm >= 0.0) || side_window_grow_px < 0 || min_side_points < 3 ||
+      !(min_side_span_mm >= 0.0))
+    fail("side planes: margin >= 0, window grow >= 0, points >= 3, span >= 0");
+  if (!(side_step_mm >= 0.0)) fail("side_step_mm must be >= 0");
+  if (!(side_footprint_fraction >= 0.0 && side_footprint_fraction <= 1.0))
+    fail("side_footprint_fraction in [0, 1]");
+  if (!(side_min_incidence_deg > 0.0 && side_min_incidence_deg < 90.0))
+    fail("side_min_incidence_deg in (0, 90)");
+  if (!(max_side_chi2 > 0.0) || !(max_face_chi2_rise > 0.0))
+    fail("max_side_chi2 and max_face_chi2_rise must be > 0");
 }
 
 BoxRefinement refine_verified_box(const OrganizedCloud& cloud, const SensorRays& rays, int row_min,
@@ -371,8 +570,22 @@ BoxRefinement refine_verified_box(const OrganizedCloud& cloud, const SensorRays&
   if (n.dot(f0.normal) < 0.0) n = -n;
   Vec3 plane_point = plane->centroid;
   if (!config.apply_plane) n = f0.normal, plane_point = f0.centre;
+  if (config.side_planes) {
+    const int g = config.side_window_grow_px;
+    const SidePlanesFit sp =
+        fit_side_planes(cloud, rays, std::max(0, r0 - g), std::min(cloud.height - 1, r1 + g),
+                        std::max(0, c0 - g), std::min(w - 1, c1 + g), box, face, config);
+    out.side_points = sp.side_points;
+    out.side_planes_reason = sp.why_not;
+    if (sp.why_not.empty()) {
+      out.side_planes_applied = true;
+      n = f0.sign * sp.R.col(f0.axis);
+      plane_point = sp.face_point;
+    }
+  }
   out.normal_change_rad = std::acos(std::clamp(n.dot(f0.normal), -1.0, 1.0));
-  if (config.apply_plane && out.normal_change_rad > deg2rad(config.max_normal_deg)) {
+  if ((config.apply_plane || out.side_planes_applied) &&
+      out.normal_change_rad > deg2rad(config.max_normal_deg)) {
     out.reason = "plane normal turns more than max_normal_deg";
     return out;
   }

@@ -32,6 +32,9 @@ Detect3dConfig Detect3dConfig::sweep() {
   // tilted box's own side face takes): eval3d --count 60 sweep jumbled yaw p95 0.41-0.53 deg at
   // 2 deg -> 0.32-0.39 on six seeds (docs/detect3d.md). A 6.6 deg tray once got 2.8 deg of yaw.
   c.refinement.edge_point_max_tilt_deg = 5.0;
+  // The grasp normal from the face and the sides the oblique beams see: eval3d --count 60 sweep
+  // jumbled normal max 1.20 -> 0.88 (seed 1), 1.57 -> 0.76 deg (7001), p95 down on six seeds.
+  c.refinement.side_planes = true;
   return c;
 }
 

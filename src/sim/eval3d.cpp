@@ -72,7 +72,7 @@ std::string describe_match(const algo::DetectedBox& det, const algo::BoxRefineme
   const Vec3 dp = det.grasp_position - tr.grasp_position_world;
   const Vec3 u = algo::face_frame(tr.box, tr.grasp_face).u;
   const double true_yaw = rad2deg(std::atan2(u.y(), u.x()));
-  char buf[600];
+  char buf[800];
   std::snprintf(buf, sizeof buf,
                 "pos %.2f mm (%+.2f, %+.2f, %+.2f), normal %.2f deg, yaw %.2f deg: %s at (%.0f, "
                 "%.0f, %.0f), yaw %.1f deg, tilt %.1f deg, grasp face %.0f %% seen; from %s, %s, "
@@ -88,13 +88,16 @@ std::string describe_match(const algo::DetectedBox& det, const algo::BoxRefineme
     const auto& o = ref->outside_samples;
     std::snprintf(buf, sizeof buf,
                   "; refined %s%s%s (plane %d points, rms %.1f mm; outside samples %d %d %d %d, "
-                  "shift %.2f mm, yaw %.2f deg [%.2f, %.2f], normal %.2f deg, violations %d -> %d)",
+                  "shift %.2f mm, yaw %.2f deg [%.2f, %.2f], normal %.2f deg, violations %d -> %d; "
+                  "side planes %d %d %d %d%s%s)",
                   ref->applied ? (ref->in_plane ? "pose" : "plane") : "no",
                   ref->reason.empty() ? "" : ": ", ref->reason.c_str(), ref->plane_points,
                   ref->plane_rms_mm, o[0], o[1], o[2], o[3], ref->shift_mm,
                   rad2deg(ref->yaw_change_rad), rad2deg(ref->yaw_min_rad),
                   rad2deg(ref->yaw_max_rad), rad2deg(ref->normal_change_rad),
-                  ref->violations_before, ref->violations_after);
+                  ref->violations_before, ref->violations_after, ref->side_points[0],
+                  ref->side_points[1], ref->side_points[2], ref->side_points[3],
+                  ref->side_planes_applied ? " applied" : ": ", ref->side_planes_reason.c_str());
     out += buf;
   }
   return out;

@@ -228,6 +228,76 @@ TEST(BoxRefine, ASideFaceInViewGivesNoEdgePointsBeyondTheSide) {
   }
 }
 
+double normal_error_deg(const OrientedBox& a, const OrientedBox& b) {
+  const Vec3 na = face_frame(a, grasp_face_of(a)).normal,
+             nb = face_frame(b, grasp_face_of(b)).normal;
+  return rad2deg(std::acos(std::min(1.0, na.dot(nb))));
+}
+
+// A tray standing on its long side: its 120 mm wide grasp face alone fixes its tilt across to
+// ~0.45 deg (1 sigma) in the LMS noise (eval3d jumbled seed 7003: 1.57 deg). Its 300 x 200 side
+// face toward the sensor is seen by rays 3-6 deg off it, whose range error moves the points
+// little across it: fitted with the grasp face as one rotation, the normal is fixed by the side.
+// The verified pose here is tilted 1.5 deg across the face (0.3 deg along it), 2 mm off.
+TEST(BoxRefine, ATrayOnItsSideGetsItsNormalFromTheSideFaceInView) {
+  const BoxRefineConfig config = Detect3dConfig::sweep().refinement;
+  ASSERT_TRUE(config.side_planes);
+  BoxRefineConfig face_only = config;
+  face_only.side_planes = false;
+  for (const auto& [y, yaw] : {std::pair{200.0, 0.0}, {-230.0, 20.0}, {260.0, -35.0}}) {
+    sim::SceneBox tray = box(kTray, Vec3(-60, y, 100), yaw);
+    tray.box.T_world_box.linear() =
+        tray.box.T_world_box.linear() * Eigen::AngleAxisd(kPi / 2, Vec3::UnitX());
+    const Sweep s = sweep_of({tray}, false);
+    const OrientedBox truth = s.scene.boxes[0].box;
+    const Mat3 R = truth.T_world_box.linear();
+    OrientedBox start = truth;
+    start.T_world_box.translation() += Vec3(1.5, -1.0, 0.5);
+    // Box x: the 300 mm axis (across the face: its tilt about x).
+    start.T_world_box.linear() =
+        Eigen::AngleAxisd(deg2rad(1.5), R.col(0)) * Eigen::AngleAxisd(deg2rad(0.3), R.col(1)) * R;
+    OrientedBox b = start, alone = start;
+    const BoxRefinement r = refine(s, config, b);
+    ASSERT_TRUE(r.applied) << r.reason;
+    EXPECT_TRUE(r.side_planes_applied) << r.side_planes_reason;
+    // The side toward the sensor: box +z (face +v) at y > 0, -z (-v) at y < 0.
+    const size_t toward = y > 0 ? 3 : 2;
+    EXPECT_GE(r.side_points[toward], config.min_side_points) << y;
+    EXPECT_EQ(r.side_points[5 - toward], 0) << "faces away from the sensor";
+    EXPECT_LT(normal_error_deg(b, truth), 0.3) << y;
+    EXPECT_LT(grasp_error_mm(b, truth), 5.0) << y;
+    // Without the side the tilt stays (the face's own points are not fitted again).
+    refine(s, face_only, alone);
+    EXPECT_GT(normal_error_deg(alone, truth), 1.4) << y;
+  }
+}
+
+// The same tray with a level tray 3 mm in front of its side toward the sensor: the side is seen
+// only above the neighbour's top (80 mm), and the neighbour's top next to the side's plane lies
+// within the first pass's tolerance of it. The normal either comes from the side seen above the
+// neighbour, or stays; never from the neighbour.
+TEST(BoxRefine, ANeighbourInFrontOfASideIsNotFittedAsThatSide) {
+  const BoxRefineConfig config = Detect3dConfig::sweep().refinement;
+  for (const double yaw : {0.0, 15.0}) {
+    sim::SceneBox tray = box(kTray, Vec3(0, 200, 100), yaw);
+    tray.box.T_world_box.linear() =
+        tray.box.T_world_box.linear() * Eigen::AngleAxisd(kPi / 2, Vec3::UnitX());
+    const Vec3 toward = tray.box.T_world_box.linear().col(2);  // box +z: its side toward y = 0
+    const sim::SceneBox low = box(kTray, Vec3(0, 200, 60) + (60 + 3 + 100) * toward, yaw);
+    const Sweep s = sweep_of({tray, low}, false);
+    const OrientedBox truth = s.scene.boxes[0].box;
+    const Mat3 R = truth.T_world_box.linear();
+    OrientedBox b = truth;
+    b.T_world_box.linear() = Eigen::AngleAxisd(deg2rad(1.5), R.col(0)) * R;
+    const BoxRefinement r = refine(s, config, b);
+    ASSERT_TRUE(r.applied) << r.reason;
+    if (r.side_planes_applied)
+      EXPECT_LT(normal_error_deg(b, truth), 0.3) << yaw;
+    else
+      EXPECT_NEAR(normal_error_deg(b, truth), 1.5, 0.01) << yaw << ": " << r.side_planes_reason;
+  }
+}
+
 // Pruning the samples per yaw window is exact: the same pose and diagnostics, to the bit, as
 // every sample at every yaw (noisy sweeps, yaws from axis-aligned to diagonal, two models).
 TEST(BoxRefine, PruningTheSamplesPerYawWindowChangesNothing) {

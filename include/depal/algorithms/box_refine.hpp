@@ -117,7 +117,39 @@ struct BoxRefineConfig {
   /// still refined), mm: the verified pose is within ~5 mm, and along the sweep the data fixes a
   /// side only to the 10 mm between two scan lines. 0: only the yaw is refined.
   double max_shift_mm = 10.0;
-  double max_normal_deg = 3.0;  ///< apply_plane: refused when the normal turns more
+  double max_normal_deg = 3.0;  ///< apply_plane / side_planes: refused when the normal turns more
+  /// The grasp face's normal from one fit of the face and the side faces that oblique rays see
+  /// (perpendicular to it by the model), each point weighted by its error across its face: the
+  /// range error along a ray nearly parallel to a side face moves the point little across it,
+  /// so a side fixes the tilt about its own direction (a tray on its side: a 120 mm grasp face
+  /// alone is 0.45 deg (1 sigma) noisy across). Applied when a side has enough points with the
+  /// lever below, agrees with them and the face agrees with it (below); else the face's normal
+  /// (the verified one, or apply_plane's) stays.
+  bool side_planes = false;
+  double range_sigma_mm = 5.0;      ///< 1-sigma range error along a ray (the sensor's)
+  double flatness_sigma_mm = 0.5;   ///< ... plus this across a face (its flatness, the model)
+  double side_tolerance_mm = 10.0;  ///< first pass: side points this near the verified side
+  double side_trim_sigmas = 3.0;    ///< later passes: points within this many of their sigmas
+  int side_passes = 3;              ///< select, fit, reselect about the fit, ...
+  /// A side point's ray and the middle side_footprint_fraction of its footprint
+  /// (footprint_half_deg) must cross its side face this far inside its edges, mm: a beam
+  /// straddling an edge is mixed, but at grazing incidence (rays 3-6 deg off the face) the whole
+  /// footprint spans 80-160 mm of a 200 mm side; its outer sub-rays over an edge move the point
+  /// by a fraction of a mm across the face.
+  double side_margin_mm = 5.0;
+  double side_footprint_fraction = 0.5;
+  double side_min_incidence_deg = 2.0;  ///< rays nearer parallel to a side do not see it
+  /// A side point's neighbours along the scan line (image row) lie at least this far above or
+  /// below it along the grasp face's normal, or have no return, mm: a side at grazing incidence
+  /// steps 20-100 mm per beam, a level surface next to its plane (a lower neighbour's top) not.
+  double side_step_mm = 15.0;
+  int side_window_grow_px = 12;    ///< side points: the image window grown this much more
+  int min_side_points = 20;        ///< a side face with fewer points is not used
+  double min_side_span_mm = 40.0;  ///< ... nor one spanning less along the face normal
+  /// Consistency of the fit: each side's points' mean squared residual in their own sigmas, and
+  /// the rise of the grasp face's chi-square over its own best tilt (2 degrees of freedom).
+  double max_side_chi2 = 4.0;
+  double max_face_chi2_rise = 16.0;
   /// Throws std::invalid_argument naming the first bad field.
   void validate() const;
 };
@@ -156,6 +188,11 @@ struct BoxRefinement {
   bool position_kept = false;
   double yaw_change_rad = 0.0;
   double normal_change_rad = 0.0;
+  /// side_planes: points of each side face used by the last pass (-u, +u, -v, +v), whether the
+  /// joint normal was applied (normal_change_rad is then its turn), and why not.
+  std::array<int, 4> side_points{};
+  bool side_planes_applied = false;
+  std::string side_planes_reason;
 };
 
 /// refine_verified_box for every box (its image window from the verification), updating the
