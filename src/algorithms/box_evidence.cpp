@@ -51,6 +51,64 @@ struct SlabBox {
   return Slab{t_in, t_out, face};
 }
 
+// What a pixel's ray meets (measure_box): nothing of the grown box, the grown box only, or the
+// box: its point in front of the entry face, on it, or beyond it (through the shrunk box or not).
+enum class PixelClass { kOutside, kRegion, kInFront, kSupport, kThrough, kUnsure };
+struct Classified {
+  PixelClass cls;
+  int face = -1;  // the box's entry face (kInFront, kSupport)
+};
+
+// The faces of a box |x_i| <= H_i that face a central rays' origin O (box frame) for the
+// division-free classification: axis k, side sigma (O_k's sign), distance A = |O_k| - H_k.
+// A ray from O along D enters the box through such a face when it moves toward it
+// (sigma D_k < 0) and crosses its plane inside the face: |O_j + (A / |D_k|) D_j| <= H_j for the
+// two other axes, i.e. |O_j |D_k| + A D_j| <= H_j |D_k| (no division). Decided only by a margin
+// kFaceMarginMm from the face's edges, far above the rounding of this and of the slab tests
+// (~1e-12 mm at camera ranges), so it decides as they do.
+constexpr double kFaceMarginMm = 1e-4;
+struct FrontFaces {
+  struct Face {
+    int k;
+    double sigma, A;
+  };
+  std::array<Face, 3> f{};
+  int n = 0;
+  Vec3 in, out;  // H -+ the margin
+};
+FrontFaces front_faces(const Vec3& O, const Vec3& H, int first_axis) {
+  FrontFaces fr;
+  fr.in = H - Vec3::Constant(kFaceMarginMm);
+  fr.out = H + Vec3::Constant(kFaceMarginMm);
+  for (int q = 0; q < 3; ++q) {
+    const int k = (first_axis + q) % 3;
+    if (std::abs(O[k]) > H[k] + kFaceMarginMm)
+      fr.f[static_cast<size_t>(fr.n++)] = {k, O[k] > 0.0 ? 1.0 : -1.0, std::abs(O[k]) - H[k]};
+  }
+  return fr;
+}
+// The front face (index into fr.f) that the ray from O along D enters; -1: it misses the box;
+// -2: too near an edge to tell.
+[[gnu::always_inline]] inline int entered_face(const FrontFaces& fr, const Vec3& O, const Vec3& D) {
+  bool unsure = false;
+  for (int q = 0; q < fr.n; ++q) {
+    const FrontFaces::Face& f = fr.f[static_cast<size_t>(q)];
+    if (f.sigma * D[f.k] >= 0.0) continue;  // moving away from its plane
+    const double a = std::abs(D[f.k]);
+    int inside = 0;
+    for (int j = 0; j < 3 && inside >= 0; ++j) {
+      if (j == f.k) continue;
+      const double x = std::abs(O[j] * a + f.A * D[j]);
+      if (x <= fr.in[j] * a)
+        ++inside;
+      else
+        unsure |= x <= fr.out[j] * a, inside = -1;
+    }
+    if (inside == 2) return q;
+  }
+  return unsure ? -2 : -1;
+}
+
 // Where the ray from `origin` through p crosses the face's plane (nullopt: parallel to it).
 std::optional<Vec3> crossing_of_face_plane(const Vec3& origin, const Vec3& p,
                                            const FaceFrame& face) {
@@ -190,9 +248,67 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
                 shrunk_central = slab_box(shrunk, origin_central_box);
   const Vec3* const points = cloud.points_mm.data();
   const double* const length = lengths.empty() ? nullptr : lengths.data();
-  int region = 0, support = 0, on_top = 0, contradictions = 0;
+  int region = 0, support = 0, on_top = 0, contradictions = 0, slab_pixels = 0;
   // Whether the pixel's ray meets the grown box (the region); if so, it is classified along its
   // ray: support (on the box's visible surface), through the box volume, or in front of it.
+  // The slab tests of the three boxes along the ray (three divisions per pixel).
+  auto classify_by_slabs = [&](const Vec3& o, const Vec3& d, double s)
+                               __attribute__((always_inline))
+                                   ->Classified {
+    const Vec3 o_box = central ? origin_central_box : Vec3(Rt * (o - c));
+    // 1 / the unit direction's components, s / d_i (0: parallel to that axis' faces).
+    const Vec3 d_box = Rt * d;
+    Vec3 inv;
+    for (int k = 0; k < 3; ++k) inv[k] = std::abs(d_box[k]) >= 1e-12 * s ? s / d_box[k] : 0.0;
+    if (central ? !slab(o_box, inv, grown_central) : !slab(o_box, inv, slab_box(grown, o_box)))
+      return {PixelClass::kOutside};
+    const auto ex =
+        central ? slab(o_box, inv, half_central) : slab(o_box, inv, slab_box(half, o_box));
+    if (!ex) return {PixelClass::kRegion};
+    if (s < ex->t_in - tol) return {PixelClass::kInFront, ex->face};
+    if (s <= ex->t_in + tol) return {PixelClass::kSupport, ex->face};
+    const auto sh =
+        central ? slab(o_box, inv, shrunk_central) : slab(o_box, inv, slab_box(shrunk, o_box));
+    return {sh && s > sh->t_in + tol ? PixelClass::kThrough : PixelClass::kRegion};
+  };
+  // Central rays: the same classes without divisions where no threshold is within a margin
+  // (entered_face; along the ray, s - t_in = e s / |D_k| with e the point's depth below the entry
+  // face, compared with -+tol to 1e-6 mm), else kUnsure (the slab tests decide).
+  const FrontFaces grown_front = front_faces(origin_central_box, grown, ff.axis),
+                   half_front = front_faces(origin_central_box, half, ff.axis),
+                   shrunk_front = front_faces(origin_central_box, shrunk, ff.axis);
+  constexpr double kDepthMarginMm = 1e-6;
+  auto classify_central = [&](const Vec3& d, double s) __attribute__((always_inline))->Classified {
+    const Vec3& O = origin_central_box;
+    const Vec3 D = Rt * d;
+    const int qh = entered_face(half_front, O, D);
+    if (qh == -1) {
+      const int qg = entered_face(grown_front, O, D);
+      return {qg == -1  ? PixelClass::kOutside
+              : qg >= 0 ? PixelClass::kRegion
+                        : PixelClass::kUnsure};
+    }
+    if (qh < 0) return {PixelClass::kUnsure};
+    const FrontFaces::Face& f = half_front.f[static_cast<size_t>(qh)];
+    const double a = std::abs(D[f.k]);
+    const double es = (half[f.k] - f.sigma * (O[f.k] + D[f.k])) * s, r = tol * a,
+                 m = kDepthMarginMm * a;
+    const int face = 2 * f.k + (f.sigma > 0.0 ? 1 : 0);
+    if (es < -r - m) return {PixelClass::kInFront, face};
+    if (es > -r + m && es < r - m) return {PixelClass::kSupport, face};
+    if (es <= r + m) return {PixelClass::kUnsure};
+    const int qs = entered_face(shrunk_front, O, D);
+    if (qs == -1) return {PixelClass::kRegion};
+    if (qs < 0) return {PixelClass::kUnsure};
+    const FrontFaces::Face& g = shrunk_front.f[static_cast<size_t>(qs)];
+    const double as = std::abs(D[g.k]);
+    const double es2 = (shrunk[g.k] - g.sigma * (O[g.k] + D[g.k])) * s, r2 = tol * as,
+                 m2 = kDepthMarginMm * as;
+    if (es2 > r2 + m2) return {PixelClass::kThrough};
+    if (es2 < r2 - m2) return {PixelClass::kRegion};
+    return {PixelClass::kUnsure};
+  };
+  const bool divide_free = central && !config.exact_classification;
   auto classify = [&](size_t i) __attribute__((always_inline))->uint32_t {
     const Vec3& p = points[i];
     if (!OrganizedCloud::valid(p)) return 0;
@@ -200,30 +316,34 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
     const Vec3 d = p - o;
     const double s = length ? length[i] : d.norm();  // the point's distance along the ray
     if (s < 1e-9) return 0;
-    const Vec3 o_box = central ? origin_central_box : Vec3(Rt * (o - c));
-    // 1 / the unit direction's components, s / d_i (0: parallel to that axis' faces).
-    const Vec3 d_box = Rt * d;
-    Vec3 inv;
-    for (int k = 0; k < 3; ++k) inv[k] = std::abs(d_box[k]) >= 1e-12 * s ? s / d_box[k] : 0.0;
-    if (central ? !slab(o_box, inv, grown_central) : !slab(o_box, inv, slab_box(grown, o_box)))
-      return 0;
-    ++region;
-    const auto ex =
-        central ? slab(o_box, inv, half_central) : slab(o_box, inv, slab_box(half, o_box));
-    if (!ex) return kRegionMark;
-    if (s < ex->t_in - tol) {
-      if (ex->face == ev.grasp_face) ++on_top;
-    } else if (s <= ex->t_in + tol) {
-      ++support;
-      if (ex->face == ev.grasp_face) {
-        ws.face_pixels.push_back(static_cast<int>(i));
-        return kFaceMark;
-      }
-    } else {
-      const auto sh =
-          central ? slab(o_box, inv, shrunk_central) : slab(o_box, inv, slab_box(shrunk, o_box));
-      if (sh && s > sh->t_in + tol) ++contradictions;
+    Classified k{PixelClass::kUnsure};
+    if (divide_free) k = classify_central(d, s);
+    if (k.cls == PixelClass::kUnsure) {
+      k = classify_by_slabs(o, d, s);
+      ++slab_pixels;
     }
+    switch (k.cls) {
+      case PixelClass::kOutside:
+        return 0;
+      case PixelClass::kInFront:
+        on_top += k.face == ev.grasp_face;
+        break;
+      case PixelClass::kSupport:
+        ++support;
+        if (k.face == ev.grasp_face) {
+          ++region;
+          ws.face_pixels.push_back(static_cast<int>(i));
+          return kFaceMark;
+        }
+        break;
+      case PixelClass::kThrough:
+        ++contradictions;
+        break;
+      case PixelClass::kRegion:
+      case PixelClass::kUnsure:
+        break;
+    }
+    ++region;
     return kRegionMark;
   };
   // The pixel's mark bits in this measurement (0: not in the region); each pixel is classified
@@ -304,6 +424,7 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
   ev.support = support;
   ev.on_top = on_top;
   ev.contradictions = contradictions;
+  ev.slab_pixels = slab_pixels;
   ev.face_points = static_cast<int>(ws.face_pixels.size());
 
   // The tests that refuse before the sides (recognition's order), each as soon as measured.

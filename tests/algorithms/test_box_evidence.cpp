@@ -619,5 +619,69 @@ TEST(BoxEvidence, ACleanCrossingDecidesOnlyWhereAJointWouldHaveShown) {
   EXPECT_EQ(hidden.gaps, 0);
 }
 
+// The pixel (col, row) whose point lies nearest to q.
+Vec2 nearest_pixel(const OrganizedCloud& cloud, const Vec3& q) {
+  double best = std::numeric_limits<double>::infinity();
+  Vec2 px = Vec2::Zero();
+  for (int r = 0; r < cloud.height; ++r)
+    for (int c = 0; c < cloud.width; ++c) {
+      const Vec3& p = cloud.at(r, c);
+      if (!OrganizedCloud::valid(p) || (p - q).squaredNorm() >= best) continue;
+      best = (p - q).squaredNorm();
+      px = Vec2(c, r);
+    }
+  return px;
+}
+
+TEST(BoxEvidence, CameraRaysAreClassifiedWithoutDivisionsAsByTheSlabTests) {
+  // Central rays: the division-free classification (EvidenceConfig::exact_classification false)
+  // against the slab tests alone, on simulated camera clouds of a jumbled pile and a neat layer:
+  // every true box and poses around it (shifted up to 40 mm, turned up to 10 deg about each
+  // axis), measured in full and with limits: the same evidence bit for bit, and all but a few
+  // pixels decided without the slab tests.
+  int poses = 0;
+  long pixels = 0, by_slabs = 0;
+  for (const auto kind : {sim::SceneKind::jumbled, sim::SceneKind::neat}) {
+    const sim::Scenario3d s = sim::simulate_scenario(kind, sim::SensorKind::camera, 4);
+    const SensorRays rays = SensorRays::central(s.T_world_sensor.at(0).translation());
+    const std::vector<double> lengths = ray_lengths(s.cloud, rays);
+    EvidenceConfig fast, exact;
+    exact.exact_classification = true;
+    EvidenceLimits limits;
+    limits.max_contradiction_fraction = 0.02;
+    limits.min_coverage = 0.6;
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> shift(-40.0, 40.0), turn(-10.0, 10.0);
+    EvidenceWorkspace ws_fast, ws_exact;
+    for (const sim::BoxTruth& t : s.truth)
+      for (int k = 0; k < 4; ++k) {
+        OrientedBox box = t.box;
+        if (k > 0) {
+          box.T_world_box.translation() += Vec3(shift(rng), shift(rng), shift(rng) / 4.0);
+          box.T_world_box.linear() = (Eigen::AngleAxisd(deg2rad(turn(rng)), Vec3::UnitZ()) *
+                                      Eigen::AngleAxisd(deg2rad(turn(rng)), Vec3::UnitX()) *
+                                      Eigen::AngleAxisd(deg2rad(turn(rng)), Vec3::UnitY()))
+                                         .toRotationMatrix() *
+                                     box.T_world_box.linear();
+        }
+        const Vec2 seed = nearest_pixel(s.cloud, face_frame(box, grasp_face_of(box)).centre);
+        for (const EvidenceLimits* l :
+             std::initializer_list<const EvidenceLimits*>{nullptr, &limits}) {
+          const BoxEvidence a = measure_box(s.cloud, box, seed, rays, fast, ws_fast, lengths, l);
+          const BoxEvidence b = measure_box(s.cloud, box, seed, rays, exact, ws_exact, lengths, l);
+          expect_same_evidence(a, b);
+          EXPECT_EQ(a.complete, b.complete);
+          EXPECT_GE(b.slab_pixels, b.region_pixels);
+          pixels += a.region_pixels;
+          by_slabs += a.slab_pixels;
+        }
+        ++poses;
+      }
+  }
+  EXPECT_GT(poses, 40);
+  EXPECT_GT(pixels, 1000000);
+  EXPECT_LT(by_slabs, pixels / 1000);
+}
+
 }  // namespace
 }  // namespace depal::algo

@@ -45,6 +45,10 @@ struct EvidenceConfig {
   double side_bin_mm = 20.0;       ///< bin length for the side support fraction
   int max_region_pixels = 400000;  ///< flood fill bound
   int seed_window_px = 6;          ///< seeds searched within this of the seed pixel
+  /// Central rays (a camera): false = each pixel's ray is classified without divisions where it
+  /// is clearly inside or outside each box face and depth band (the slab tests decide the rest:
+  /// the same result); true = by the slab tests alone (to test the fast path against).
+  bool exact_classification = false;
 };
 
 /// Reusable buffers (sized to the image on first use); not shared between threads.
@@ -80,6 +84,9 @@ struct BoxEvidence {
   /// false: measure_box stopped at a failed EvidenceLimits test (the measurements after it are
   /// left at their defaults).
   bool complete = true;
+  /// Pixels classified by the slab tests (every one for parallel and swept rays; for central
+  /// rays only those the division-free test left undecided, EvidenceConfig::exact_classification).
+  int slab_pixels = 0;
   double contradiction_fraction() const {
     return support + contradictions > 0 ? double(contradictions) / (support + contradictions) : 1.0;
   }
