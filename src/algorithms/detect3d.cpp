@@ -33,8 +33,10 @@ Detect3dConfig Detect3dConfig::sweep() {
   // 2 deg -> 0.32-0.39 on six seeds (docs/detect3d.md). A 6.6 deg tray once got 2.8 deg of yaw.
   c.refinement.edge_point_max_tilt_deg = 5.0;
   // The grasp normal from the face and the sides the oblique beams see: eval3d --count 60 sweep
-  // jumbled normal max 1.20 -> 0.88 (seed 1), 1.57 -> 0.76 deg (7001), p95 down on six seeds.
+  // jumbled normal max 1.20 -> 0.88 (seed 1), 1.57 -> 0.76 deg (7001), p95 down on six seeds;
+  // sides from 12 points (20: the default): 0.94 -> 0.47 (5001), 0.80 -> 0.57 deg (9001).
   c.refinement.side_planes = true;
+  c.refinement.min_side_points = 12;
   return c;
 }
 
