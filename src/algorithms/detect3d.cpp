@@ -224,7 +224,7 @@ Detect3dResult detect_boxes(const OrganizedCloud& cloud, const ModelDatabase& db
     detect_lines_and_vertices(out, config, ec);
     out.recognition =
         recognise_boxes(out.cloud_detect, out.vertices, db, ec.rays, config.recognition, regions);
-    out.face_regions = static_cast<int>(regions.get().regions.size());
+    out.regions = regions.get().regions;
     out.timing.regions = regions.get().time_us / 1000.0;
   } else {
     detect_lines_and_vertices(out, config, ec);

@@ -85,7 +85,7 @@ SweepDetector make_sweep_detector(const std::vector<algo::BoxModel>& models,
     deferred.refuse_ambiguous_tiling = false;
     const algo::SensorRays rays_detect = config.rays_cloud.transformed(r.T_detect_cloud);
     algo::RecognitionResult again =
-        algo::recognise_boxes(r.cloud_detect, r.vertices, *db, rays_detect, deferred);
+        algo::recognise_boxes(r.cloud_detect, r.vertices, *db, rays_detect, deferred, r.regions);
     // The grasp pose refinement of detect_boxes, for these too (without it a tilted carton's
     // grasp lay 7.2 mm off: eval-cell sweep3d pallet 190).
     if (config.refine)

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <tuple>
 
@@ -88,6 +90,13 @@ TEST(Detect3d, FindsTwoFreeBoxesOnASweepWithGraspAccuracy) {
     EXPECT_LT(rad2deg(std::acos(std::min(1.0, d->grasp_normal.dot(Vec3::UnitZ())))), 1.0);
     EXPECT_LT(yaw_error_deg(d->box, truth.box), 1.0);
     EXPECT_TRUE(d->free);
+    // The face regions recognition used come with the result (the cell's second recognition
+    // pass reuses them): one on each top face, in the detection frame.
+    const Iso3 T_cloud_detect = r.T_detect_cloud.inverse();
+    EXPECT_TRUE(std::any_of(r.regions.begin(), r.regions.end(), [&](const FaceRegion& f) {
+      return (T_cloud_detect * f.centre - grasp_truth).norm() < 15.0 &&
+             (T_cloud_detect.linear() * f.plane.normal).z() > std::cos(deg2rad(2.0));
+    })) << truth.model;
   }
   // The carton's top is higher: it is the one pick.
   EXPECT_GE(r.chosen, 0);

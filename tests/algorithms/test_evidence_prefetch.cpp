@@ -198,9 +198,10 @@ TEST(EvidencePrefetch, RecognitionOnTwoThreadsEqualsTheSerialOne) {
     RecognitionConfig config = sc.config.recognition;
     config.parallel = true;
     // Whether the worker gets a core in time to measure ahead is up to the scheduler (on a
-    // loaded machine it may not, in one run): up to 5 runs, until one measured ahead.
+    // loaded machine it may not, in one run; at load ~10 five runs were once not enough): up to
+    // 50 runs, until one measured ahead.
     RecognitionResult a;
-    for (int run = 0; run < 5 && a.tests_measured_ahead == 0; ++run)
+    for (int run = 0; run < 50 && a.tests_measured_ahead == 0; ++run)
       a = recognise_boxes(sc.features.cloud_detect, sc.features.vertices, sc.db, rays, config,
                           regions.regions);
     config.parallel = false;

@@ -67,13 +67,15 @@ struct Detect3dResult {
   EdgeMap edges;
   std::vector<EdgeLine> lines;        ///< detection frame
   std::vector<SceneVertex> vertices;  ///< detection frame
+  /// Detection frame: the planar upward face regions measured (detect_boxes with
+  /// config.face_regions), the second hypothesis source of recognition.
+  std::vector<FaceRegion> regions;
   // Stage diagnostics.
   int valid_pixels = 0, mixed_removed = 0, spikes_removed = 0, isolated_removed = 0;
   int lines_scanned = 0, jump_pixels = 0, crease_pixels = 0;
   int components = 0, small_components = 0;
   int vertex_candidates = 0;
-  int face_regions = 0;           ///< planar upward face regions measured (detect_boxes only)
-  RecognitionResult recognition;  ///< its boxes are moved into `boxes`
+  RecognitionResult recognition;           ///< its boxes are moved into `boxes`
   std::vector<BoxRefinement> refinements;  ///< per box of `boxes` (empty when refine is off)
   Detect3dTimings timing;
 };
