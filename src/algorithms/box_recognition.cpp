@@ -130,6 +130,21 @@ bool overlaps(const OrientedBox& a, const OrientedBox& b, double margin) {
   return probe(a, b) || probe(b, a);
 }
 
+// Whether every corner of `a` lies within tol_mm of some corner of `b` (and so back): the same
+// box, whichever of its symmetric orientations each pose names.
+bool same_box(const OrientedBox& a, const OrientedBox& b, double tol_mm) {
+  const auto ca = a.corners_world(), cb = b.corners_world();
+  auto near_all = [tol_mm](const auto& x, const auto& y) {
+    for (const Vec3& p : x) {
+      bool near = false;
+      for (const Vec3& q : y) near = near || (p - q).norm() <= tol_mm;
+      if (!near) return false;
+    }
+    return true;
+  };
+  return near_all(ca, cb) && near_all(cb, ca);
+}
+
 class Recogniser {
  public:
   // `pending`: the face regions are still being found (`regions` is then ignored).
@@ -379,6 +394,8 @@ class Recogniser {
                                              line_step_, config_.split_axis_deg);
     for (const SplitPairHypothesis& h : pairs) {
       std::array<std::optional<Examined>, 2> e;
+      // An end that is a box verified before (from a vertex) is that box: it is not taken twice.
+      std::array<bool, 2> known{};
       for (int i = 0; i < 2; ++i) {
         const OrientedBox& b = h.box[static_cast<size_t>(i)];
         const Vec3 inward = i == 0 ? h.along : Vec3(-h.along);
@@ -387,7 +404,8 @@ class Recogniser {
             pixel_nearest_ray(cloud_, rays_, ff.centre, region.seed_pixel, kSplitSeedWindowPx)
                 .value_or(region.seed_pixel);
         ++out_.region_hypotheses;
-        e[static_cast<size_t>(i)] = examine(-1, -1, h.model, b, seed, side_toward(b, inward));
+        e[static_cast<size_t>(i)] = examine(-1, -1, h.model, b, seed, side_toward(b, inward),
+                                            &known[static_cast<size_t>(i)]);
         if (!e[static_cast<size_t>(i)]) break;
       }
       if (!e[0] || !e[1]) {
@@ -429,7 +447,9 @@ class Recogniser {
       // Each end is placed from its own outer side: one beside a narrow gap is refused alone.
       for (int i = 0; i < 2; ++i) {
         const Examined& x = *e[static_cast<size_t>(i)];
-        if (narrow_end(x.box, x.ev, i == 0 ? Vec3(-h.along) : h.along, *beyond))
+        if (known[static_cast<size_t>(i)])
+          refuse(out_.trace[x.record], Rejection::kOverlap);
+        else if (narrow_end(x.box, x.ev, i == 0 ? Vec3(-h.along) : h.along, *beyond))
           refuse(out_.trace[x.record], Rejection::kSplitEndNotFixed);
         else
           take(-1, -1, h.model, BoxKind::kSurface, x);
@@ -482,9 +502,10 @@ class Recogniser {
 
   // verify() up to the acceptance: nullopt when refused. open_side (0..3 as
   // BoxEvidence::side_support, -1: none) needs no backing and gives the refinement no points
-  // (a split pair's side toward the other face).
+  // (a split pair's side toward the other face). With `known`, a box that is a verified box of
+  // the same model (same_box) is not refused for overlapping it: *known tells so.
   std::optional<Examined> examine(int vi, int l, int model, OrientedBox box, const Vec2& seed_pixel,
-                                  int open_side = -1) {
+                                  int open_side = -1, bool* known = nullptr) {
     if (out_.evidence_tests >= config_.max_evidence_tests) {
       out_.budget_exhausted = true;
       return std::nullopt;
@@ -538,8 +559,12 @@ class Recogniser {
     // With a hidden side, the extent across it is what the data leave open, not measured.
     if (hidden ? hidden_extent_ambiguous(box, ev, hidden) : ambiguous_size(box, ev, open_side))
       return refused(hidden ? Rejection::kHiddenExtent : Rejection::kAmbiguousSize);
-    for (const DetectedBox& d : out_.boxes)
-      if (overlaps(d.box, box, config_.overlap_margin_mm)) return refused(Rejection::kOverlap);
+    for (const DetectedBox& d : out_.boxes) {
+      if (!overlaps(d.box, box, config_.overlap_margin_mm)) continue;
+      if (!known || d.model != model || !same_box(d.box, box, config_.split_tolerance_mm))
+        return refused(Rejection::kOverlap);
+      *known = true;
+    }
     return Examined{box, ev, tiled, hidden, record};
   }
 

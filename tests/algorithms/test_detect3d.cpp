@@ -642,6 +642,37 @@ TEST(Detect3d, ASplitRowOfCartonsIsToldFromTraysOnTheirSidesByTheSupportsHeight)
   EXPECT_GT(coarse.recognition.rejections[static_cast<size_t>(Rejection::kAmbiguousSplit)], 0);
 }
 
+TEST(Detect3d, ASplitRowWhoseOtherEndWasVerifiedFromAVertexIsSplit) {
+  // Neat scene (eval3d seed 26): three cartons in a row along the sweep on a tray layer, gaps
+  // between scan lines: one flat region. Its far end carton is verified first from a vertex;
+  // the row's split pair then finds that end overlapping it. That end is the verified box
+  // itself (not another): it fixes the row's outer side there, so the near end carton, which
+  // passes its own tests, is decided by the row and found within the grasp bars, and the far
+  // one is not reported twice.
+  const auto db = build_model_database(models());
+  const sim::Scenario3d s =
+      sim::simulate_scenario(sim::SceneKind::neat, sim::SensorKind::sweep, 26);
+  const sim::SceneBox* near_end = nullptr;
+  const sim::SceneBox* far_end = nullptr;
+  for (const sim::SceneBox& b : s.scene.boxes) {
+    if (b.model != "carton") continue;
+    if ((b.box.centre() - Vec3(-408, 0, 210)).norm() < 10.0) near_end = &b;
+    if ((b.box.centre() - Vec3(408, 0, 210)).norm() < 10.0) far_end = &b;
+  }
+  ASSERT_NE(near_end, nullptr);
+  ASSERT_NE(far_end, nullptr);
+  const auto r = detect_boxes(s.cloud, db, sim::detection_config_for(s));
+  const DetectedBox* d = find(r, db, *near_end);
+  ASSERT_NE(d, nullptr);
+  EXPECT_EQ(d->vertex, -1);  // from the region's split pair
+  EXPECT_LT((d->grasp_position - (near_end->box.centre() + Vec3(0, 0, 90))).norm(), 5.0);
+  EXPECT_LT(yaw_error_deg(d->box, near_end->box), 1.0);
+  const DetectedBox* f = find(r, db, *far_end);
+  ASSERT_NE(f, nullptr);
+  EXPECT_GE(f->vertex, 0);
+  EXPECT_EQ(sim::score_detections(s, r, db).false_boxes, 0);
+}
+
 TEST(Detect3d, ACartonLayerOnTraysIsNotTiledOrSplitByTheWallsInItsGaps) {
   // Neat scenes (eval3d seeds 2023, 9042): 2 x 2 cartons 400 x 300 (400 along the sweep) on a
   // tray layer, gaps of 5-30 mm. Each top could be two trays' 300 x 200 tops, their joint
