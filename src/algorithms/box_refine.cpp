@@ -28,7 +28,8 @@ enum : char { kInvalid, kFace, kLevel, kLevelOther, kAmbiguous, kDrop, kStop };
 // on the face, whatever its range error) and the point's normal projection (exact for a point on
 // the box's own side face just below the edge, whose ray crosses the plane outside the face).
 // Per side the one nearer the face centre is used. An edge point located inside a beam's
-// footprint reaches to its position less its uncertainty (`spread`).
+// footprint reaches to its position less its uncertainty (`spread`), a face pixel beside a
+// higher surface to its footprint's inner end (`spread` = the footprint's half-extent).
 struct InsideSample {
   Vec2 crossing, projection;
   Vec2 spread;     // uncertainty of the reach (face coordinates; 0 for a face pixel)
@@ -817,6 +818,12 @@ BoxRefinement refine_verified_box(const OrganizedCloud& cloud, const SensorRays&
     for (int col = c0; col <= c1; ++col) {
       if (class_at(r, col) != kFace) continue;
       bool boundary = false;
+      // The next pixel along the scan line lies above the face (an occluder, a taller
+      // neighbour): this pixel's footprint may straddle the edge, part on that surface, part on
+      // the face and part below the edge (a tilted box's own side face), and such a mean range
+      // can come out level with the face while its ray passes beyond the edge (eval3d jumbled
+      // seed 5053: three such pixels 2 mm beyond a side turned the yaw 1.2 deg).
+      bool beside_higher = false;
       for (const auto& dd : dirs) {
         std::optional<Vec3> removed;  // an unfiltered point passed on the way (maybe mixed)
         for (int k = 1; k <= config.max_walk_px; ++k) {
@@ -828,6 +835,7 @@ BoxRefinement refine_verified_box(const OrganizedCloud& cloud, const SensorRays&
           const char q = class_at(rr, cc);
           if (q == kFace) break;
           boundary = true;
+          beside_higher |= q == kStop && k == 1 && dd[0] == 0;
           if (q == kStop || q == kLevelOther) break;
           if (q == kInvalid) {
             if (!removed) removed = unfiltered_at(rr, cc);
@@ -868,7 +876,9 @@ BoxRefinement refine_verified_box(const OrganizedCloud& cloud, const SensorRays&
       Vec2 fp;
       const auto x = crossing_and_footprint(p, fp);
       const Vec2 proj = uv(p);
-      add_inside({x ? uv(*x) : proj, proj, Vec2::Zero(), 0});
+      // Beside a higher surface only part of the footprint is known to be on the face: the face
+      // reaches the footprint's inner end.
+      add_inside({x ? uv(*x) : proj, proj, beside_higher ? fp : Vec2::Zero(), 0});
     }
   for (int sd = 0; sd < 4; ++sd)
     if (out.outside_samples[static_cast<size_t>(sd)] >= config.min_side_samples)

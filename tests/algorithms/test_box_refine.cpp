@@ -5,6 +5,8 @@
 #include "depal/algorithms/box_refine.hpp"
 #include "depal/algorithms/detect3d.hpp"
 #include "depal/geometry/pose.hpp"
+#include "depal/sim/eval3d.hpp"
+#include "depal/sim/scenario3d.hpp"
 #include "depal/sim/sweep.hpp"
 
 namespace depal::algo {
@@ -296,6 +298,46 @@ TEST(BoxRefine, ANeighbourInFrontOfASideIsNotFittedAsThatSide) {
     else
       EXPECT_NEAR(normal_error_deg(b, truth), 1.5, 0.01) << yaw << ": " << r.side_planes_reason;
   }
+}
+
+// eval3d jumbled seed 5053: a tray tilted 2.7 deg, its side toward the sensor's nadir seen at
+// grazing incidence, a box 190 mm taller just beyond that side. Three beams at the side's end of
+// their scan lines straddle the edge: sub-rays on the face, on the tray's own side face 16-100
+// mm below and on the taller box; their mean range comes out level with the face while their
+// rays pass 2 mm beyond the side. Taken as the face reaching there, they excluded the true yaw
+// (the verified pose and the truth itself were refined to 1.2 deg of yaw); only their
+// footprints' inner ends are known to be on the face.
+TEST(BoxRefine, ABeamBesideAHigherBoxIsNotTakenAsTheFaceBeyondTheSide) {
+  const sim::Scenario3d s =
+      sim::simulate_scenario(sim::SceneKind::jumbled, sim::SensorKind::sweep, 5053);
+  const ModelDatabase db = build_model_database(s.models);
+  Detect3dConfig config = sim::detection_config_for(s);
+  config.refine = false;
+  const Detect3dResult r = detect_boxes(s.cloud, db, config);
+  const SensorRays rays = config.rays_cloud.transformed(r.T_detect_cloud);
+  const sim::BoxTruth& truth = s.truth.at(2);
+  ASSERT_LT((truth.box.centre() - Vec3(443, -186, 66)).norm(), 1.0) << "not the scene measured";
+  auto in_detection = [&](OrientedBox b) {
+    b.T_world_box = r.T_detect_cloud * b.T_world_box;
+    return b;
+  };
+  const OrientedBox truth_detect = in_detection(truth.box);
+  int found = 0;
+  for (const DetectedBox& d : r.boxes) {
+    if ((d.box.centre() - truth.box.centre()).norm() > 20.0) continue;
+    ++found;
+    // From the verified pose (as detect_boxes refines it) and from the truth itself.
+    for (const OrientedBox& start : {in_detection(d.box), truth_detect}) {
+      OrientedBox b = start;
+      const BoxRefinement ref =
+          refine_verified_box(r.cloud_detect, rays, d.row_min, d.row_max, d.col_min, d.col_max,
+                              config.refinement, b, &s.cloud, r.T_detect_cloud.linear());
+      ASSERT_TRUE(ref.applied && ref.in_plane) << ref.reason;
+      EXPECT_LT(grasp_error_mm(b, truth_detect), 5.0);
+      EXPECT_LT(yaw_error_deg(b, truth_detect), 1.0);  // was 1.17 and 1.22
+    }
+  }
+  EXPECT_EQ(found, 1);
 }
 
 // Pruning the samples per yaw window is exact: the same pose and diagnostics, to the bit, as

@@ -11,7 +11,9 @@
 //      next valid pixel outward along the image row or column lies well below the plane, that
 //      pixel is an "outside" sample (its ray passed the plane outside the face). Both are taken
 //      where their rays cross the fitted plane, which removes the range noise from the in-plane
-//      positions. The rectangle of the model's face size must contain the inside samples and
+//      positions (a swept beam's pixel next to a surface above the face along its scan line may
+//      be mixed with it: only its footprint's inner end is known to be on the face).
+//      The rectangle of the model's face size must contain the inside samples and
 //      exclude the outside ones: for each yaw the two offsets lie in intervals (trimmed of a few
 //      samples), and the estimate is the centroid of the feasible (yaw, offsets) region. Unlike a
 //      least-squares line through the last face pixels it is not pulled by the staircase of a
