@@ -290,6 +290,15 @@ std::optional<Vec3> ray_crossing(const SensorRays& rays, const Vec3& p, const Ve
   return ray_crossing(o, p - o, n, c);
 }
 
+// Where the two end rays of a swept beam's footprint (the ray (o, d) turned by +-half_div rad
+// about the sweep direction) cross the plane (n, c).
+std::array<std::optional<Vec3>, 2> footprint_crossings(const SensorRays& rays, const Vec3& o,
+                                                       const Vec3& d, double half_div,
+                                                       const Vec3& n, const Vec3& c) {
+  return {ray_crossing(o, Eigen::AngleAxisd(half_div, rays.direction) * d, n, c),
+          ray_crossing(o, Eigen::AngleAxisd(-half_div, rays.direction) * d, n, c)};
+}
+
 // The grasp face's plane and the side faces that oblique rays see, fitted as one rotation of
 // the box (the model's faces are perpendicular): the box's rotation, a point of the grasp face
 // plane, the side points used, and why not (empty: the fit holds).
@@ -357,10 +366,8 @@ SidePlanesFit fit_side_planes(const OrganizedCloud& cloud, const SensorRays& ray
     };
     if (!inside(ray_crossing(o, d, f.normal, f.centre))) return false;
     if (half_div <= 0.0 || rays.kind != SensorRays::Kind::kSwept) return true;
-    return inside(ray_crossing(o, Eigen::AngleAxisd(half_div, rays.direction) * d, f.normal,
-                               f.centre)) &&
-           inside(ray_crossing(o, Eigen::AngleAxisd(-half_div, rays.direction) * d, f.normal,
-                               f.centre));
+    const auto [a, b] = footprint_crossings(rays, o, d, half_div, f.normal, f.centre);
+    return inside(a) && inside(b);
   };
   // A side seen at grazing incidence steps far in height from pixel to pixel along the scan
   // line (tens of mm): the pixels on both sides of a side point must be that far above or below
@@ -711,8 +718,7 @@ BoxRefinement refine_verified_box(const OrganizedCloud& cloud, const SensorRays&
     if (!x || half_div <= 0.0 || rays.kind != SensorRays::Kind::kSwept) return x;
     const Vec3 o = rays.origin_for(p);
     const Vec3 d = p - o;
-    const auto a = ray_crossing(o, Eigen::AngleAxisd(half_div, rays.direction) * d, n, f1.centre);
-    const auto b = ray_crossing(o, Eigen::AngleAxisd(-half_div, rays.direction) * d, n, f1.centre);
+    const auto [a, b] = footprint_crossings(rays, o, d, half_div, n, f1.centre);
     if (a && b) fp = 0.5 * (uv(*a) - uv(*b));
     return x;
   };
