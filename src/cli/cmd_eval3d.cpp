@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "depal/interfaces/models_json.hpp"
 #include "depal/sim/eval3d.hpp"
 
 namespace depal::cli {
@@ -24,6 +25,7 @@ struct Options {
   bool misses = false;
   bool pose_errors = false;
   bool no_refine = false;
+  std::string models;  ///< optional MODELS.json replacing the two default models
   std::vector<std::string> scenes;
   std::vector<std::string> sensors;
 };
@@ -50,6 +52,7 @@ int run_eval3d(const Options& o) {
   config.seed = o.seed;
   config.count = o.count;
   config.refine = !o.no_refine;
+  if (!o.models.empty()) config.scenario.scene.models = io::read_models_json(o.models);
   if (!o.scenes.empty()) {
     config.scenes.clear();
     for (const auto& s : o.scenes) config.scenes.push_back(sim::parse_scene_kind(s));
@@ -140,6 +143,8 @@ const bool registered = register_command(
                    "Table: also list every detection beyond the grasp bars (5 mm, 1 deg, 1 deg)");
       app.add_flag("--no-refine", o->no_refine,
                    "Detect without the final grasp pose refinement (for comparison)");
+      app.add_option("--models", o->models,
+                     "MODELS.json with the box types of the scenes (default: carton and tray)");
       app.add_option("--scene", o->scenes, "Scene kinds (default: jumbled neat tight)")
           ->check(CLI::IsMember({"jumbled", "neat", "tight"}));
       app.add_option("--sensor", o->sensors, "Sensors (default: sweep camera)")

@@ -12,17 +12,24 @@ namespace depal::sim {
 
 namespace {
 
-// The rotations that map a cuboid with distinct sizes onto itself.
-const std::array<Mat3, 4>& symmetries() {
-  static const std::array<Mat3, 4> s = [] {
-    std::array<Mat3, 4> r;
-    r[0] = Mat3::Identity();
-    r[1] = Vec3(1, -1, -1).asDiagonal();
-    r[2] = Vec3(-1, 1, -1).asDiagonal();
-    r[3] = Vec3(-1, -1, 1).asDiagonal();
-    return r;
-  }();
-  return s;
+// The rotations that map a cuboid of this size onto itself: the signed axis permutations (det +1)
+// that swap only axes of equal length (0.5 mm). Four half turns for distinct sizes; eight for a
+// square face; 24 for a cube.
+std::vector<Mat3> symmetries(const Vec3& size_mm) {
+  std::vector<Mat3> out;
+  std::array<int, 3> perm{0, 1, 2};
+  do {
+    bool equal_lengths = true;
+    for (int i = 0; i < 3; ++i)
+      equal_lengths = equal_lengths && std::abs(size_mm[perm[i]] - size_mm[i]) <= 0.5;
+    if (!equal_lengths) continue;
+    for (int signs = 0; signs < 8; ++signs) {
+      Mat3 S = Mat3::Zero();
+      for (int i = 0; i < 3; ++i) S(perm[i], i) = (signs >> i) & 1 ? -1.0 : 1.0;
+      if (S.determinant() > 0.0) out.push_back(S);
+    }
+  } while (std::next_permutation(perm.begin(), perm.end()));
+  return out;
 }
 
 bool same_model(const algo::ModelDatabase& db, int model, const BoxTruth& truth) {
@@ -105,9 +112,9 @@ std::string describe_match(const algo::DetectedBox& det, const algo::BoxRefineme
 
 }  // namespace
 
-double box_rotation_error_deg(const Mat3& R_a, const Mat3& R_b) {
+double box_rotation_error_deg(const Mat3& R_a, const Mat3& R_b, const Vec3& size_mm) {
   double best = 180.0;
-  for (const Mat3& S : symmetries())
+  for (const Mat3& S : symmetries(size_mm))
     best = std::min(best, rad2deg(rotation_angle_between(R_a * S, R_b)));
   return best;
 }
@@ -140,8 +147,8 @@ std::string miss_reason(const BoxTruth& truth, const algo::Detect3dResult& resul
     bool near = false;
     for (const OrientedBox* b : {&h.hypothesis, &h.box})
       near = near || ((b->centre() - t.centre()).norm() <= config.hypothesis_centre_mm &&
-                      box_rotation_error_deg(b->T_world_box.linear(), t.T_world_box.linear()) <=
-                          config.hypothesis_rotation_deg);
+                      box_rotation_error_deg(b->T_world_box.linear(), t.T_world_box.linear(),
+                                             t.size_mm) <= config.hypothesis_rotation_deg);
     if (near && (!best || progress(h) > progress(*best))) best = &h;
   }
   if (!best) {
@@ -178,7 +185,7 @@ DetectionError detection_error(const algo::DetectedBox& detected, const BoxTruth
   e.centre_mm = (detected.box.centre() - truth.box.centre()).norm();
   const Mat3 Rd = detected.box.T_world_box.linear();
   const Mat3 Rt = truth.box.T_world_box.linear();
-  e.rotation_deg = box_rotation_error_deg(Rd, Rt);
+  e.rotation_deg = box_rotation_error_deg(Rd, Rt, truth.box.size_mm);
   e.grasp_position_mm = (detected.grasp_position - truth.grasp_position_world).norm();
   e.grasp_normal_deg = rad2deg(
       std::acos(std::clamp(detected.grasp_normal.dot(truth.grasp_normal_world), -1.0, 1.0)));

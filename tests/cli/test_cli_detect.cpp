@@ -100,6 +100,22 @@ TEST_F(CliDetect, Eval3dPrintsRecallAndPrecisionPerSceneKind) {
   EXPECT_EQ(run("eval3d --count 0"), 2);
 }
 
+// --models replaces the box types: a cube (24 symmetries) is matched whatever axes the detector
+// gives it; a bad models file names itself and exits 2.
+TEST_F(CliDetect, Eval3dScoresScenesOfOtherModels) {
+  const std::string models = (dir_ / "models.json").string();
+  io::write_file_atomic(models, R"({"models": [{"name": "cube", "size_mm": [300, 300, 300]}]})");
+  ASSERT_EQ(run("eval3d --count 2 --scene jumbled --sensor sweep --json --models '" + models + "'"),
+            0)
+      << err_text();
+  const auto r = nlohmann::json::parse(out_text())["rows"][0];
+  EXPECT_GT(r["eligible_detected"].get<int>(), 0);
+  EXPECT_EQ(r["false_boxes"].get<int>(), 0);
+  io::write_file_atomic(models, R"({"models": [{"name": "cube", "size_mm": [300, 300]}]})");
+  EXPECT_EQ(run("eval3d --count 1 --models '" + models + "'"), 2);
+  EXPECT_NE(err_text().find("models.json"), std::string::npos) << err_text();
+}
+
 // --mosd-labels scores the vertices against the labels of a mOSD cloud; a cloud without a label
 // field is bad input (exit 2, the file named).
 TEST_F(CliDetect, MosdLabelsScoreTheVertices) {

@@ -108,9 +108,22 @@ TEST(Eval3d, EveryEligibleBoxIsDetectedOrHasAMissReason) {
 
 TEST(Eval3d, RotationErrorIgnoresTheCuboidSymmetries) {
   const Mat3 R = Eigen::AngleAxisd(0.3, Vec3(1, 2, 3).normalized()).toRotationMatrix();
-  EXPECT_NEAR(box_rotation_error_deg(R * Vec3(-1, -1, 1).asDiagonal(), R), 0.0, 1e-6);
-  const Mat3 turned = R * Eigen::AngleAxisd(deg2rad(5), Vec3::UnitZ()).toRotationMatrix();
-  EXPECT_NEAR(box_rotation_error_deg(turned, R), 5.0, 1e-6);
+  const Vec3 distinct(400, 300, 180), square_top(300, 300, 180), cube(300, 300, 300);
+  auto turn = [](double deg, const Vec3& axis) {
+    return Eigen::AngleAxisd(deg2rad(deg), axis.normalized()).toRotationMatrix();
+  };
+  EXPECT_NEAR(box_rotation_error_deg(R * Vec3(-1, -1, 1).asDiagonal(), R, distinct), 0.0, 1e-6);
+  EXPECT_NEAR(box_rotation_error_deg(R * turn(5, Vec3::UnitZ()), R, distinct), 5.0, 1e-6);
+  // A quarter turn about z maps a square-topped box onto itself, not a 400 x 300 one.
+  const Mat3 quarter_z = R * turn(90, Vec3::UnitZ());
+  EXPECT_NEAR(box_rotation_error_deg(quarter_z, R, distinct), 90.0, 1e-6);
+  EXPECT_NEAR(box_rotation_error_deg(quarter_z, R, square_top), 0.0, 1e-6);
+  // A quarter turn about x only maps a cube onto itself; a cube's diagonal turn too.
+  const Mat3 quarter_x = R * turn(90, Vec3::UnitX());
+  EXPECT_NEAR(box_rotation_error_deg(quarter_x, R, square_top), 90.0, 1e-6);
+  EXPECT_NEAR(box_rotation_error_deg(quarter_x, R, cube), 0.0, 1e-6);
+  EXPECT_NEAR(box_rotation_error_deg(R * turn(120, Vec3(1, 1, 1)), R, cube), 0.0, 1e-6);
+  EXPECT_NEAR(box_rotation_error_deg(quarter_x * turn(3, Vec3::UnitY()), R, cube), 3.0, 1e-6);
 }
 
 }  // namespace

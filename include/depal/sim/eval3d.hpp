@@ -36,8 +36,10 @@ struct DetectionError {
 
 DetectionError detection_error(const algo::DetectedBox& detected, const BoxTruth& truth);
 
-/// Smallest rotation (degrees) between two box orientations over the symmetries of a cuboid.
-double box_rotation_error_deg(const Mat3& R_a, const Mat3& R_b);
+/// Smallest rotation (degrees) between two orientations of a box of size `size_mm` (mm, box
+/// axes), over the rotations that map that box onto itself (more than the half turns when two or
+/// three of its sides are equal, 0.5 mm).
+double box_rotation_error_deg(const Mat3& R_a, const Mat3& R_b, const Vec3& size_mm);
 
 /// Why an eligible true box was not detected (detection frame of `result`):
 ///   "rejected_<reason>"  hypotheses near the box (from a vertex or a face region) were refused;
