@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "depal/interfaces/models_json.hpp"
 #include "depal/sim/eval_cell.hpp"
 #include "perception.hpp"
 
@@ -15,6 +16,7 @@ namespace {
 
 struct EvalCellOptions {
   std::string mode, perception = "real";
+  std::string models;  ///< sweep3d: MODELS.json with the pallets' box types (default: the two)
   int count = 100;
   std::uint64_t seed = 1;
   bool json = false;
@@ -108,7 +110,11 @@ int run_eval_cell(const EvalCellOptions& o) {
     }
     return kExitOk;
   }
-  const sim::Perception perception = make_perception(o.perception, {});
+  if (!o.models.empty() && o.mode != "sweep3d")
+    throw std::invalid_argument("--models applies to --mode sweep3d only");
+  const std::vector<algo::BoxModel> models =
+      o.models.empty() ? std::vector<algo::BoxModel>{} : io::read_models_json(o.models);
+  const sim::Perception perception = make_perception(o.perception, models);
   if (o.mode == "table3") {
     const sim::Table3Eval t = sim::evaluate_table3(perception, o.seed, o.count);
     nlohmann::json rows = nlohmann::json::array();
@@ -147,8 +153,8 @@ int run_eval_cell(const EvalCellOptions& o) {
         t.calibration.translation_mean_mm);
     return kExitOk;
   }
-  return print_pallets(
-      o, sim::evaluate_pallets(sim::parse_pallet_mode(o.mode), o.count, o.seed, perception));
+  return print_pallets(o, sim::evaluate_pallets(sim::parse_pallet_mode(o.mode), o.count, o.seed,
+                                                perception, models));
 }
 
 const bool registered = register_command(
@@ -162,6 +168,8 @@ const bool registered = register_command(
       app.add_option("--seed", o->seed, "first seed (default 1)");
       app.add_option("--perception", o->perception, "real or oracle (default real)");
       app.add_flag("--json", o->json, "print JSON");
+      app.add_option("--models", o->models,
+                     "sweep3d: MODELS.json with the pallets' box types (default: carton and tray)");
       return [o] { return run_eval_cell(*o); };
     });
 

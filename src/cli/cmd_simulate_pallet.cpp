@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "command.hpp"
+#include "depal/interfaces/models_json.hpp"
 #include "depal/interfaces/scene_json.hpp"
 #include "depal/sim/pallets.hpp"
 
@@ -13,6 +14,7 @@ namespace {
 
 struct SimulatePalletOptions {
   std::string mode, out;
+  std::string models;  ///< sweep3d: MODELS.json with the pile's box types
   std::uint64_t seed = 1;
 };
 
@@ -23,8 +25,15 @@ const bool registered = register_command(
       app.add_option("--mode", o->mode, "layer2d or sweep3d")->required();
       app.add_option("--out", o->out, "SCENE.json to write")->required();
       app.add_option("--seed", o->seed, "random seed (default 1)");
+      app.add_option("--models", o->models,
+                     "sweep3d: MODELS.json with the pile's box types (default: carton and tray)");
       return [o] {
-        const sim::Scene scene = sim::random_pallet(sim::parse_pallet_mode(o->mode), o->seed);
+        const sim::PalletMode mode = sim::parse_pallet_mode(o->mode);
+        if (!o->models.empty() && mode != sim::PalletMode::sweep3d)
+          throw std::invalid_argument("--models applies to --mode sweep3d only");
+        const sim::Scene scene = sim::random_pallet(
+            mode, o->seed,
+            o->models.empty() ? std::vector<algo::BoxModel>{} : io::read_models_json(o->models));
         io::write_scene_json(o->out, scene);
         std::cout << o->out << ": " << scene.boxes.size() << " boxes\n";
         return kExitOk;

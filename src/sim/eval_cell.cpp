@@ -123,12 +123,13 @@ std::vector<LeftBox> explain_left_boxes(const SimCell& cell) {
 }
 
 PalletEval evaluate_pallets(PalletMode mode, int count, std::uint64_t seed,
-                            const Perception& perception) {
+                            const Perception& perception,
+                            const std::vector<algo::BoxModel>& models_3d) {
   PalletEval e;
   Stats offset, yaw, cycle;
   double time = 0.0, perception_s = 0.0;
   for (int i = 0; i < count; ++i) {
-    const Scene scene = random_pallet(mode, seed + static_cast<std::uint64_t>(i));
+    const Scene scene = random_pallet(mode, seed + static_cast<std::uint64_t>(i), models_3d);
     const cell::CellConfig c = fit_cell_to_scene(cell::CellConfig::paper_setup(), scene, mode);
     SimRun finished;
     const UnloadResult r = run_pallet(mode, c, scene, CellTruth::from(c), perception,

@@ -15,7 +15,8 @@ PalletMode parse_pallet_mode(const std::string& name) {
   throw std::invalid_argument("unknown mode '" + name + "' (layer2d or sweep3d)");
 }
 
-Scene random_pallet(PalletMode mode, std::uint64_t seed) {
+Scene random_pallet(PalletMode mode, std::uint64_t seed,
+                    const std::vector<algo::BoxModel>& models_3d) {
   std::mt19937_64 rng(seed * 0x9E3779B97F4A7C15ull + 17);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   SceneGenConfig gen;
@@ -23,6 +24,7 @@ Scene random_pallet(PalletMode mode, std::uint64_t seed) {
   gen.pallet_base_height_mm = 1000.0;
   if (mode == PalletMode::sweep3d) {
     gen.jumbled_box_count = 6 + static_cast<int>(u(rng) * 7.0);
+    if (!models_3d.empty()) gen.models = models_3d;
     return generate_scene(SceneKind::jumbled, gen, seed);
   }
   // The 2D layer generator (layer_scene.hpp) with general box sizes and layer patterns.

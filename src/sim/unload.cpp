@@ -37,17 +37,13 @@ void score(PickRecord& rec, const Scene& scene) {
   for (int k = 1; k < 3; ++k)
     if (std::abs(R(2, k)) > std::abs(R(2, k_up))) k_up = k;
   up(k_up) = 1.0;
-  if (b.size_mm.x() == b.size_mm.y() && k_up == 2) {  // square top: any side
-    rec.grasp_yaw_error_deg = rad2deg(std::remainder(
-        std::atan2(rec.T_pallet_grasp.linear()(1, 0), rec.T_pallet_grasp.linear()(0, 0)) -
-            std::atan2(R(1, 0), R(0, 0)),
-        0.5 * kPi));
-  } else {
-    const Vec3 a = long_axis(b, up);
-    const Vec3 t = rec.T_pallet_grasp.linear().col(0);
-    rec.grasp_yaw_error_deg =
-        rad2deg(std::remainder(std::atan2(t.y(), t.x()) - std::atan2(a.y(), a.x()), kPi));
-  }
+  // A square top (its two horizontal sides equal, 0.5 mm) maps onto itself by quarter turns.
+  const int side_a = (k_up + 1) % 3, side_b = (k_up + 2) % 3;
+  const bool square_top = std::abs(b.size_mm(side_a) - b.size_mm(side_b)) <= 0.5;
+  const Vec3 a = square_top ? Vec3(R.col(side_a)) : long_axis(b, up);
+  const Vec3 t = rec.T_pallet_grasp.linear().col(0);
+  rec.grasp_yaw_error_deg = rad2deg(std::remainder(
+      std::atan2(t.y(), t.x()) - std::atan2(a.y(), a.x()), square_top ? 0.5 * kPi : kPi));
   rec.grasp_yaw_error_deg = std::abs(rec.grasp_yaw_error_deg);
 }
 

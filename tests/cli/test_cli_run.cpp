@@ -83,6 +83,39 @@ TEST(CliRun, SweepModeUnloadsAMixedPallet) {
   fs::remove_all(d);
 }
 
+// Piles of other box types (simulate-pallet / eval-cell --models) unloaded by the real detector
+// that knows them: nothing grasped wrong, nothing dropped; --models with layer2d is bad input.
+TEST(CliRun, SweepModeUnloadsAPileOfOtherModels) {
+  const fs::path d = scratch_dir("cli_run_models");
+  const std::string scene = (d / "SCENE.json").string(), models = (d / "MODELS.json").string();
+  std::ofstream(models) << R"({"models": [{"name": "big", "size_mm": [500, 350, 250]},
+                                          {"name": "small", "size_mm": [320, 240, 150]}]})";
+  ASSERT_EQ(run_shell(cli_path() + " simulate-pallet --mode sweep3d --seed 2 --models " + models +
+                      " --out " + scene + " > /dev/null"),
+            0);
+  ASSERT_EQ(run_shell(cli_path() + " run --scene " + scene + " --mode sweep3d --models " + models +
+                      " --json > " + (d / "out.json").string()),
+            0);
+  const auto j = nlohmann::json::parse(read_text(d / "out.json"));
+  EXPECT_GT(j.at("picked").get<int>(), 3);
+  EXPECT_EQ(j.at("failed").get<int>(), 0);
+  // Cubes: a square top maps onto itself by quarter turns, so no grasp's yaw error is near 90 deg.
+  const std::string cubes = (d / "CUBES.json").string();
+  std::ofstream(cubes) << R"({"models": [{"name": "cube", "size_mm": [300, 300, 300]}]})";
+  ASSERT_EQ(run_shell(cli_path() + " eval-cell --mode sweep3d --count 2 --json --models " + cubes +
+                      " > " + (d / "cell.json").string()),
+            0);
+  const auto cell = nlohmann::json::parse(read_text(d / "cell.json"));
+  EXPECT_GT(cell.at("picked").get<int>(), 3);
+  EXPECT_EQ(cell.at("failed").get<int>(), 0);
+  EXPECT_LT(cell.at("yaw_error_max_deg").get<double>(), 2.0);
+  EXPECT_EQ(run_shell(cli_path() + " simulate-pallet --mode layer2d --models " + models +
+                      " --out " + scene + " 2> " + (d / "err.txt").string()),
+            2);
+  EXPECT_NE(read_text(d / "err.txt").find("sweep3d only"), std::string::npos);
+  fs::remove_all(d);
+}
+
 TEST(CliRun, BadInputExitsTwo) {
   const fs::path d = scratch_dir("cli_run_bad");
   std::ofstream(d / "bad.json") << "{\"boxes\": [{\"size_mm\": [1, 2]}]}";

@@ -80,5 +80,19 @@ TEST(Pallets, MixedPalletsMixSizes) {
   EXPECT_THROW(parse_pallet_mode("3d"), std::invalid_argument);
 }
 
+TEST(Pallets, MixedPalletsOfOtherModelsUseOnlyThoseSizes) {
+  const std::vector<algo::BoxModel> models{{"big", Vec3(500, 350, 250)},
+                                           {"small", Vec3(320, 240, 150)}};
+  int boxes = 0;
+  for (std::uint64_t seed = 1; seed <= 5; ++seed)
+    for (const auto& b : random_pallet(PalletMode::sweep3d, seed, models).boxes) {
+      ++boxes;
+      bool known = false;
+      for (const auto& m : models) known = known || (b.box.size_mm - m.size_mm).norm() < 1e-9;
+      EXPECT_TRUE(known) << b.box.size_mm.transpose();
+    }
+  EXPECT_GT(boxes, 10);
+}
+
 }  // namespace
 }  // namespace depal::sim

@@ -48,8 +48,11 @@ struct PalletEval {
   double perception_fraction = 0.0;  ///< perception time / total time
 };
 
+/// `models_3d`: the box types of the sweep3d pallets (random_pallet; empty = the defaults). The
+/// perception must know the same models.
 PalletEval evaluate_pallets(PalletMode mode, int count, std::uint64_t seed,
-                            const Perception& perception);
+                            const Perception& perception,
+                            const std::vector<algo::BoxModel>& models_3d = {});
 
 struct CalibrationEval {
   int trials = 0, refused = 0;

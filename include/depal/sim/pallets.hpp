@@ -3,7 +3,9 @@
 // cell's installation parameters to a simulated pallet.
 
 #include <cstdint>
+#include <vector>
 
+#include "depal/algorithms/box_model.hpp"
 #include "depal/cell/cell_config.hpp"
 #include "depal/sim/scene.hpp"
 
@@ -20,9 +22,11 @@ PalletMode parse_pallet_mode(const std::string& name);
 /// 1-9 mm, yaw jitter < 0.8 deg, every box above the first layer stands on one below, the top
 /// layer partly picked. Box size drawn per seed: L 260-460, W 170..L-80, H 110-260 mm, never a
 /// size of the papers (is_paper_box_size).
-/// sweep3d: a jumbled pile of the two mixed types of the 3D generator (400 x 300 x 180 and
-/// 300 x 200 x 120 mm), some stacked, some tilted, on the same pallet.
-Scene random_pallet(PalletMode mode, std::uint64_t seed);
+/// sweep3d: a jumbled pile of `models_3d` (empty: the two mixed types of the 3D generator,
+/// 400 x 300 x 180 and 300 x 200 x 120 mm), some stacked, some tilted, on the same pallet;
+/// layer2d ignores `models_3d`.
+Scene random_pallet(PalletMode mode, std::uint64_t seed,
+                    const std::vector<algo::BoxModel>& models_3d = {});
 
 /// The installer's parameters for this pallet: pallet size and H_p from the scene; for layer2d
 /// also the box size (all boxes must be the same size: std::invalid_argument otherwise), L_h =

@@ -11,14 +11,14 @@
 namespace depal::sim {
 
 struct Pallet {
-  Vec2 size_mm{1100.0, 600.0};   ///< length (x) and width (y) of the top surface (paper 001)
+  Vec2 size_mm{1100.0, 600.0};     ///< length (x) and width (y) of the top surface (paper 001)
   double base_height_mm = 1000.0;  ///< H_p: height of the pallet's top surface above the ground
 };
 
 struct SceneBox {
-  OrientedBox box;     ///< pose and full size, world frame
-  std::string model;   ///< model name (may be empty)
-  bool present = true; ///< false once picked: rays pass through, index stays stable
+  OrientedBox box;      ///< pose and full size, world frame
+  std::string model;    ///< model name (may be empty)
+  bool present = true;  ///< false once picked: rays pass through, index stays stable
 };
 
 struct Scene {
