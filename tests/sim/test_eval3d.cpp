@@ -106,6 +106,32 @@ TEST(Eval3d, EveryEligibleBoxIsDetectedOrHasAMissReason) {
   }
 }
 
+// Precision holds for box types the detector was not developed on (docs/models/A..F.json: sizes
+// that nearly tile each other, three models, one model, a cube, two near-equal sizes): no false
+// box and no wrong pick on sweeps of every scene kind, and some boxes are found.
+TEST(Eval3d, OtherBoxTypesGiveNoFalseBox) {
+  const std::vector<std::vector<algo::BoxModel>> sets{
+      {{"big", Vec3(500, 350, 250)}, {"small", Vec3(320, 240, 150)}},
+      {{"one", Vec3(360, 260, 200)}},
+      {{"m1", Vec3(450, 300, 200)}, {"m2", Vec3(300, 225, 150)}, {"m3", Vec3(600, 400, 250)}},
+      {{"s1", Vec3(250, 180, 100)}, {"s2", Vec3(350, 250, 200)}},
+      {{"cube", Vec3(300, 300, 300)}, {"flat", Vec3(400, 200, 150)}},
+      {{"f1", Vec3(420, 310, 210)}, {"f2", Vec3(390, 290, 160)}}};
+  for (const auto& models : sets) {
+    Eval3dConfig c;
+    c.seed = 11;
+    c.count = 3;
+    c.sensors = {SensorKind::sweep};
+    c.scenario.scene.models = models;
+    for (const Eval3dRow& row : run_eval3d(c)) {
+      SCOPED_TRACE(models.front().name + " " + std::string(to_string(row.scene)));
+      EXPECT_EQ(row.total.false_boxes, 0);
+      EXPECT_EQ(row.total.graspable_wrong, 0);
+      EXPECT_GT(row.total.correct, 0);
+    }
+  }
+}
+
 TEST(Eval3d, RotationErrorIgnoresTheCuboidSymmetries) {
   const Mat3 R = Eigen::AngleAxisd(0.3, Vec3(1, 2, 3).normalized()).toRotationMatrix();
   const Vec3 distinct(400, 300, 180), square_top(300, 300, 180), cube(300, 300, 300);
