@@ -406,6 +406,9 @@ class Recogniser {
         ++out_.region_hypotheses;
         e[static_cast<size_t>(i)] = examine(-1, -1, h.model, b, seed, side_toward(b, inward),
                                             &known[static_cast<size_t>(i)]);
+        if (!e[static_cast<size_t>(i)])
+          e[static_cast<size_t>(i)] =
+              verified_end(h, b, inward, region.seed_pixel, known[static_cast<size_t>(i)]);
         if (!e[static_cast<size_t>(i)]) break;
       }
       if (!e[0] || !e[1]) {
@@ -498,6 +501,30 @@ class Recogniser {
     accept(vi, l, model, kind, e.box, e.ev);
     out_.boxes.back().may_be_touching_boxes = e.tiled;
     out_.boxes.back().hidden_sides = e.hidden;
+  }
+
+  // A split pair's end whose hypothesis was refused (placed with the row's gaps at half a line
+  // step, it may lie off the box) can be a box verified before, of the row's model with its face
+  // of the row's length along the row, overlapping that end: the end is examined at the verified
+  // pose, its side toward the row open, and stands for that box (`known`: not reported twice).
+  std::optional<Examined> verified_end(const SplitPairHypothesis& h, const OrientedBox& end,
+                                       const Vec3& inward, const Vec2& region_seed, bool& known) {
+    for (const DetectedBox& d : out_.boxes) {
+      if (d.model != h.model || !overlaps(d.box, end, config_.overlap_margin_mm)) continue;
+      const FaceFrame ff = face_frame(d.box, grasp_face_of(d.box));
+      const bool along_u = std::abs(ff.u.dot(h.along)) >= std::abs(ff.v.dot(h.along));
+      if (std::abs(2.0 * (along_u ? ff.half.x() : ff.half.y()) - h.length_mm) > 1.0) continue;
+      const Vec2 seed = pixel_nearest_ray(cloud_, rays_, ff.centre, region_seed, kSplitSeedWindowPx)
+                            .value_or(region_seed);
+      ++out_.region_hypotheses;
+      auto x = examine(-1, -1, h.model, d.box, seed, side_toward(d.box, inward), &known);
+      if (x && !known) {  // moved off the verified box by the refinement: not that box
+        refuse(out_.trace[x->record], Rejection::kOverlap);
+        return std::nullopt;
+      }
+      return x;
+    }
+    return std::nullopt;
   }
 
   // verify() up to the acceptance: nullopt when refused. open_side (0..3 as

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
+#include <string>
 #include <tuple>
 
 #include "depal/algorithms/detect3d.hpp"
@@ -642,22 +644,21 @@ TEST(Detect3d, ASplitRowOfCartonsIsToldFromTraysOnTheirSidesByTheSupportsHeight)
   EXPECT_GT(coarse.recognition.rejections[static_cast<size_t>(Rejection::kAmbiguousSplit)], 0);
 }
 
-TEST(Detect3d, ASplitRowWhoseOtherEndWasVerifiedFromAVertexIsSplit) {
-  // Neat scene (eval3d seed 26): three cartons in a row along the sweep on a tray layer, gaps
-  // between scan lines: one flat region. Its far end carton is verified first from a vertex;
-  // the row's split pair then finds that end overlapping it. That end is the verified box
-  // itself (not another): it fixes the row's outer side there, so the near end carton, which
-  // passes its own tests, is decided by the row and found within the grasp bars, and the far
-  // one is not reported twice.
+// Neat scene `seed`: the `model` box centred at near_centre is found from its face region's split
+// pair within the grasp bars (its grasp face half_height above its centre), the one at
+// far_centre, the row's other end, once and from its vertex; no false box.
+void expect_split_with_vertex_end(std::uint64_t seed, const std::string& model,
+                                  const Vec3& near_centre, const Vec3& far_centre,
+                                  double half_height) {
   const auto db = build_model_database(models());
   const sim::Scenario3d s =
-      sim::simulate_scenario(sim::SceneKind::neat, sim::SensorKind::sweep, 26);
+      sim::simulate_scenario(sim::SceneKind::neat, sim::SensorKind::sweep, seed);
   const sim::SceneBox* near_end = nullptr;
   const sim::SceneBox* far_end = nullptr;
   for (const sim::SceneBox& b : s.scene.boxes) {
-    if (b.model != "carton") continue;
-    if ((b.box.centre() - Vec3(-408, 0, 210)).norm() < 10.0) near_end = &b;
-    if ((b.box.centre() - Vec3(408, 0, 210)).norm() < 10.0) far_end = &b;
+    if (b.model != model) continue;
+    if ((b.box.centre() - near_centre).norm() < 10.0) near_end = &b;
+    if ((b.box.centre() - far_centre).norm() < 10.0) far_end = &b;
   }
   ASSERT_NE(near_end, nullptr);
   ASSERT_NE(far_end, nullptr);
@@ -665,12 +666,33 @@ TEST(Detect3d, ASplitRowWhoseOtherEndWasVerifiedFromAVertexIsSplit) {
   const DetectedBox* d = find(r, db, *near_end);
   ASSERT_NE(d, nullptr);
   EXPECT_EQ(d->vertex, -1);  // from the region's split pair
-  EXPECT_LT((d->grasp_position - (near_end->box.centre() + Vec3(0, 0, 90))).norm(), 5.0);
+  EXPECT_LT((d->grasp_position - (near_end->box.centre() + Vec3(0, 0, half_height))).norm(), 5.0);
   EXPECT_LT(yaw_error_deg(d->box, near_end->box), 1.0);
   const DetectedBox* f = find(r, db, *far_end);
   ASSERT_NE(f, nullptr);
   EXPECT_GE(f->vertex, 0);
   EXPECT_EQ(sim::score_detections(s, r, db).false_boxes, 0);
+}
+
+TEST(Detect3d, ASplitRowWhoseOtherEndWasVerifiedFromAVertexIsSplit) {
+  // Neat scene (eval3d seed 26): three cartons in a row along the sweep on a tray layer, gaps
+  // between scan lines: one flat region. Its far end carton is verified first from a vertex;
+  // the row's split pair then finds that end overlapping it. That end is the verified box
+  // itself (not another): it fixes the row's outer side there, so the near end carton, which
+  // passes its own tests, is decided by the row and found within the grasp bars, and the far
+  // one is not reported twice.
+  expect_split_with_vertex_end(26, "carton", Vec3(-408, 0, 210), Vec3(408, 0, 210), 90.0);
+}
+
+TEST(Detect3d, ASplitRowEndWhoseOwnHypothesisMissedTheVerifiedBoxThereIsThatBox) {
+  // Neat scene (eval3d seed 9057): a row of trays along the sweep on a carton layer; the tray at
+  // x = 0 and the one at x = 208 meet across a gap (~8 mm) that falls between scan lines, and
+  // their tops make one flat region. The one at 208 is verified first from a vertex; the row's
+  // pair places its far end with the hidden gap at half a line step, off that box, and that
+  // hypothesis is refused (main c9dd12c: the tray at 0 was refused, may_be_another_split). The
+  // end is then examined at the verified box's pose: the row is decided and the tray at 0
+  // (placed from its own outer side) is found within the grasp bars.
+  expect_split_with_vertex_end(9057, "tray", Vec3(0, 0, 240), Vec3(208, 0, 240), 60.0);
 }
 
 TEST(Detect3d, ACartonLayerOnTraysIsNotTiledOrSplitByTheWallsInItsGaps) {
