@@ -501,6 +501,7 @@ class Recogniser {
     accept(vi, l, model, kind, e.box, e.ev);
     out_.boxes.back().may_be_touching_boxes = e.tiled;
     out_.boxes.back().hidden_sides = e.hidden;
+    out_.boxes.back().trace_record = static_cast<int>(e.record);
   }
 
   // A split pair's end whose hypothesis was refused (placed with the row's gaps at half a line
@@ -1050,6 +1051,8 @@ const char* to_string(Rejection r) {
       return "may_be_another_split";
     case Rejection::kSplitEndNotFixed:
       return "split_end_not_fixed";
+    case Rejection::kNormalNotFixed:
+      return "grasp_normal_not_fixed";
     case Rejection::kCount:
       break;
   }

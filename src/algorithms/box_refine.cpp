@@ -307,6 +307,10 @@ struct SidePlanesFit {
   Vec3 face_point = Vec3::Zero();
   std::array<int, 4> side_points{};
   std::string why_not;
+  // Standard errors of the grasp normal (rad, largest over the tilt directions): from the face's
+  // points alone (0: too few of them) and, when the fit holds, from the face and the sides.
+  double face_sigma = 0.0;
+  double joint_sigma = 0.0;
 };
 
 // A point with its weight (1 / variance across its face, mm^-2).
@@ -342,6 +346,20 @@ double mean_chi2(const std::vector<FacePoint>& pts, const Vec3& n, const Vec3& c
     s += f.w * std::pow(n.dot(q) + omega.dot(n.cross(q)), 2);
   }
   return s / static_cast<double>(pts.size());
+}
+
+// The normal's standard error (rad, the largest over the tilt directions u, v of face f) of a
+// small rotation whose normal equations are A omega = g (A: information, rad^-2), its variances
+// scaled by chi2 (>= 1: noise above the model's). The turn about the normal (free for the face
+// alone: A is singular there, with no coupling to the tilts) does not move the normal.
+double tilt_sigma(const Mat3& A, const FaceFrame& f, double chi2) {
+  const Mat3 C = (A + 1e-9 * A.trace() * Mat3::Identity()).inverse();
+  Eigen::Matrix<double, 3, 2> P;
+  P << f.u, f.v;
+  const Eigen::Matrix2d B = P.transpose() * C * P;
+  // Largest eigenvalue of the symmetric 2 x 2 block.
+  const double m = 0.5 * (B(0, 0) + B(1, 1)), d = 0.5 * (B(0, 0) - B(1, 1));
+  return std::sqrt(std::max(1.0, chi2) * (m + std::hypot(d, B(0, 1))));
 }
 
 SidePlanesFit fit_side_planes(const OrganizedCloud& cloud, const SensorRays& rays, int r0, int r1,
@@ -436,6 +454,9 @@ SidePlanesFit fit_side_planes(const OrganizedCloud& cloud, const SensorRays& ray
     Mat3 A_top = Mat3::Zero();
     Vec3 g_top = Vec3::Zero();
     const Vec3 c_top = add_plane(top, ft.normal, A_top, g_top);
+    // The face alone leaves the turn about its normal free (the sides fix it): a tiny ridge.
+    const Vec3 tilt_top = (A_top + 1e-9 * A_top.trace() * Mat3::Identity()).ldlt().solve(g_top);
+    out.face_sigma = tilt_sigma(A_top, ft, mean_chi2(top, ft.normal, c_top, tilt_top));
     Mat3 A = A_top;
     Vec3 g = g_top;
     std::array<bool, 4> used{};
@@ -455,15 +476,19 @@ SidePlanesFit fit_side_planes(const OrganizedCloud& cloud, const SensorRays& ray
       out.why_not = "no side face seen";
       return out;
     }
-    // The face alone leaves the turn about its normal free (the sides fix it): a tiny ridge.
     const double ridge = 1e-9 * A.trace();
     const Vec3 omega = (A + ridge * Mat3::Identity()).ldlt().solve(g);
     if (pass + 1 == config.side_passes) {
-      for (size_t k = 0; k < 4; ++k)
-        if (used[k] && mean_chi2(side[k], fs[k].normal, c_side[k], omega) > config.max_side_chi2) {
+      double chi2 = mean_chi2(top, ft.normal, c_top, omega);
+      for (size_t k = 0; k < 4; ++k) {
+        if (!used[k]) continue;
+        const double chi2_side = mean_chi2(side[k], fs[k].normal, c_side[k], omega);
+        if (chi2_side > config.max_side_chi2) {
           out.why_not = "a side face's points do not lie on one plane with the face's";
           return out;
         }
+        chi2 = std::max(chi2, chi2_side);
+      }
       // The face's chi-square at the joint tilt over its own best tilt.
       const Vec3 omega_top = (A_top + ridge * Mat3::Identity()).ldlt().solve(g_top);
       const Vec3 dw = omega - omega_top;
@@ -471,6 +496,7 @@ SidePlanesFit fit_side_planes(const OrganizedCloud& cloud, const SensorRays& ray
         out.why_not = "the side faces disagree with the face's tilt";
         return out;
       }
+      out.joint_sigma = tilt_sigma(A, ft, chi2);
     }
     if (omega.norm() > 0.0) R = Eigen::AngleAxisd(omega.norm(), omega.normalized()) * R;
     face_point = c_top;
@@ -514,6 +540,8 @@ void BoxRefineConfig::validate() const {
   if (!(coarse_step_deg > 0.0 && fine_step_deg > 0.0 && fine_step_deg <= coarse_step_deg))
     fail("0 < fine_step_deg <= coarse_step_deg");
   if (!(max_shift_mm >= 0.0) || !(max_normal_deg >= 0.0)) fail("max_shift_mm, max_normal_deg");
+  if (!(max_normal_sigma_deg >= 0.0) || (max_normal_sigma_deg > 0.0 && !side_planes))
+    fail("max_normal_sigma_deg must be >= 0 (and > 0 only with side_planes)");
   if (!(range_sigma_mm > 0.0) || !(flatness_sigma_mm > 0.0))
     fail("range_sigma_mm and flatness_sigma_mm must be > 0");
   if (!(side_tolerance_mm > 0.0) || !(side_trim_sigmas > 0.0) || side_passes < 1)
@@ -585,10 +613,18 @@ BoxRefinement refine_verified_box(const OrganizedCloud& cloud, const SensorRays&
                         std::max(0, c0 - g), std::min(w - 1, c1 + g), box, face, config);
     out.side_points = sp.side_points;
     out.side_planes_reason = sp.why_not;
+    out.normal_sigma_rad = sp.face_sigma;
     if (sp.why_not.empty()) {
       out.side_planes_applied = true;
+      out.normal_sigma_rad = sp.joint_sigma;
       n = f0.sign * sp.R.col(f0.axis);
       plane_point = sp.face_point;
+    }
+    if (config.max_normal_sigma_deg > 0.0 &&
+        out.normal_sigma_rad > deg2rad(config.max_normal_sigma_deg)) {
+      out.normal_not_fixed = true;
+      out.reason = "the grasp normal is not fixed (standard error above max_normal_sigma_deg)";
+      return out;
     }
   }
   out.normal_change_rad = std::acos(std::clamp(n.dot(f0.normal), -1.0, 1.0));

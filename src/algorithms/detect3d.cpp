@@ -19,6 +19,28 @@ double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
+// Refuses the boxes whose refinement found their grasp normal not fixed by the data (after every
+// hypothesis was decided: what they cover was tried by nothing else, and nothing else is tried),
+// recording the refusal on the hypothesis each was verified from.
+void refuse_unfixed_normals(Detect3dResult& out) {
+  size_t kept = 0;
+  for (size_t i = 0; i < out.boxes.size(); ++i) {
+    if (out.refinements[i].normal_not_fixed) {
+      const int record = out.boxes[i].trace_record;
+      if (record >= 0)
+        out.recognition.trace[static_cast<size_t>(record)].rejection = Rejection::kNormalNotFixed;
+      ++out.recognition.rejections[static_cast<size_t>(Rejection::kNormalNotFixed)];
+      ++out.recognition.refused;
+      continue;
+    }
+    out.boxes[kept] = std::move(out.boxes[i]);
+    out.refinements[kept] = std::move(out.refinements[i]);
+    ++kept;
+  }
+  out.boxes.resize(kept);
+  out.refinements.resize(kept);
+}
+
 }  // namespace
 
 Detect3dConfig Detect3dConfig::sweep() {
@@ -37,6 +59,9 @@ Detect3dConfig Detect3dConfig::sweep() {
   // sides from 12 points (20: the default): 0.94 -> 0.47 (5001), 0.80 -> 0.57 deg (9001).
   c.refinement.side_planes = true;
   c.refinement.min_side_points = 12;
+  // A box whose grasp normal the data fix only to a standard error above 0.4 deg is refused
+  // (the 1 deg bar at 2.5 of them): D's 250 x 100 mm faces alone, 0.45-0.6 deg (docs/detect3d.md).
+  c.refinement.max_normal_sigma_deg = 0.4;
   return c;
 }
 
@@ -238,6 +263,7 @@ Detect3dResult detect_boxes(const OrganizedCloud& cloud, const ModelDatabase& db
     const auto t0 = Clock::now();
     out.refinements = refine_detected_boxes(out.cloud_detect, ec.rays, config.refinement, out.boxes,
                                             &cloud, out.T_detect_cloud.linear());
+    refuse_unfixed_normals(out);
     out.timing.refine = ms_since(t0);
   }
   out.chosen = choose_grasp(out.boxes, config.grasp);

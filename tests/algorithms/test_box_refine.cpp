@@ -246,6 +246,7 @@ TEST(BoxRefine, ATrayOnItsSideGetsItsNormalFromTheSideFaceInView) {
   ASSERT_TRUE(config.side_planes);
   BoxRefineConfig face_only = config;
   face_only.side_planes = false;
+  face_only.max_normal_sigma_deg = 0.0;  // (needs the side planes)
   for (const auto& [y, yaw] : {std::pair{200.0, 0.0}, {-230.0, 20.0}, {260.0, -35.0}}) {
     sim::SceneBox tray = box(kTray, Vec3(-60, y, 100), yaw);
     tray.box.T_world_box.linear() =
@@ -271,6 +272,41 @@ TEST(BoxRefine, ATrayOnItsSideGetsItsNormalFromTheSideFaceInView) {
     // Without the side the tilt stays (the face's own points are not fitted again).
     refine(s, face_only, alone);
     EXPECT_GT(normal_error_deg(alone, truth), 1.4) << y;
+  }
+}
+
+// A 250 x 180 x 100 mm box on its side (eval3d --models D.json jumbled seeds 12, 15: normals 1.37
+// and 1.12 deg off): its 250 x 100 mm grasp face alone fixes its tilt across the 100 mm only to
+// ~0.5 deg (1 sigma) in the LMS noise, and under the scanner no ray sees its side faces. The
+// refinement measures that standard error and refuses the box (its pose unchanged); a carton's
+// 400 x 300 mm top, and the same box lying flat (250 x 180), are fixed far better and kept.
+TEST(BoxRefine, ANormalThatTheDataDoNotFixIsRefused) {
+  const BoxRefineConfig config = Detect3dConfig::sweep().refinement;
+  ASSERT_GT(config.max_normal_sigma_deg, 0.0);
+  const Vec3 small(250, 180, 100);
+  for (const double yaw : {0.0, 30.0, 123.0}) {
+    sim::SceneBox on_side = box(small, Vec3(40, 0, 90), yaw);
+    on_side.box.T_world_box.linear() =
+        on_side.box.T_world_box.linear() * Eigen::AngleAxisd(kPi / 2, Vec3::UnitX());
+    const Sweep s = sweep_of({on_side}, false);
+    OrientedBox b = s.scene.boxes[0].box;
+    const OrientedBox start = b;
+    const BoxRefinement r = refine(s, config, b);
+    EXPECT_FALSE(r.side_planes_applied) << yaw << ": no side face in view";
+    EXPECT_GT(r.normal_sigma_rad, deg2rad(config.max_normal_sigma_deg)) << yaw;
+    EXPECT_LT(r.normal_sigma_rad, deg2rad(0.8)) << yaw;
+    EXPECT_TRUE(r.normal_not_fixed) << yaw;
+    EXPECT_FALSE(r.applied) << yaw;
+    EXPECT_EQ(b.T_world_box.matrix(), start.T_world_box.matrix()) << yaw;
+  }
+  for (const Vec3& size : {kCarton, small}) {
+    const Sweep s = sweep_of({box(size, Vec3(40, 0, size.z() / 2), 30.0)}, false);
+    OrientedBox b = s.scene.boxes[0].box;
+    const BoxRefinement r = refine(s, config, b);
+    EXPECT_FALSE(r.normal_not_fixed) << size.transpose();
+    EXPECT_GT(r.normal_sigma_rad, 0.0) << size.transpose();
+    EXPECT_LT(r.normal_sigma_rad, deg2rad(size.x() > 300 ? 0.15 : 0.3)) << size.transpose();
+    EXPECT_TRUE(r.applied) << r.reason;
   }
 }
 
@@ -396,6 +432,13 @@ TEST(BoxRefine, ABadConfigIsRefusedByName) {
   EXPECT_THROW(c.validate(), std::invalid_argument);
   c = {};
   c.drop_mm = c.face_tolerance_mm;
+  EXPECT_THROW(c.validate(), std::invalid_argument);
+  c = {};
+  c.max_normal_sigma_deg = 0.4;  // measured by the side-plane fit, which is off by default
+  EXPECT_THROW(c.validate(), std::invalid_argument);
+  c.side_planes = true;
+  EXPECT_NO_THROW(c.validate());
+  c.max_normal_sigma_deg = -1.0;
   EXPECT_THROW(c.validate(), std::invalid_argument);
   EXPECT_NO_THROW(BoxRefineConfig{}.validate());
 }

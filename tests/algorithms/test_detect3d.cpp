@@ -719,6 +719,41 @@ TEST(Detect3d, ACartonLayerOnTraysIsNotTiledOrSplitByTheWallsInItsGaps) {
   }
 }
 
+// eval3d --models D.json jumbled seed 12: a 250 x 180 x 100 box on its side, its grasp normal
+// 1.37 deg off (its 250 x 100 face alone fixes the tilt to ~0.5 deg, 1 sigma). It is refused
+// after the refinement, the refusal counted and traced on the hypothesis it came from; without
+// the refusal it is reported with that normal.
+TEST(Detect3d, ABoxWhoseGraspNormalTheDataDoNotFixIsRefused) {
+  sim::Scenario3dConfig sc;
+  sc.scene.models = {{"s1", Vec3(250, 180, 100)}, {"s2", Vec3(350, 250, 200)}};
+  const sim::Scenario3d s =
+      sim::simulate_scenario(sim::SceneKind::jumbled, sim::SensorKind::sweep, 12, sc);
+  const auto db = build_model_database(s.models);
+  const Vec3 at(155.2, -135.2, 190.0);
+  const auto truth = std::find_if(s.truth.begin(), s.truth.end(), [&](const sim::BoxTruth& t) {
+    return (t.box.centre() - at).norm() < 1.0;
+  });
+  ASSERT_NE(truth, s.truth.end()) << "not the scene measured";
+  auto near = [&](const DetectedBox& d) { return (d.box.centre() - at).norm() < 20.0; };
+  Detect3dConfig config = sim::detection_config_for(s);
+  const Detect3dResult r = detect_boxes(s.cloud, db, config);
+  EXPECT_TRUE(std::none_of(r.boxes.begin(), r.boxes.end(), near));
+  const auto refused = static_cast<size_t>(Rejection::kNormalNotFixed);
+  EXPECT_GE(r.recognition.rejections[refused], 1);
+  EXPECT_EQ(r.refinements.size(), r.boxes.size());
+  int traced = 0;
+  for (const HypothesisRecord& h : r.recognition.trace)
+    traced += h.rejection == Rejection::kNormalNotFixed && (h.box.centre() - at).norm() < 20.0;
+  EXPECT_EQ(traced, 1);
+  config.refinement.max_normal_sigma_deg = 0.0;
+  const Detect3dResult all = detect_boxes(s.cloud, db, config);
+  EXPECT_EQ(all.boxes.size(),
+            r.boxes.size() + static_cast<size_t>(r.recognition.rejections[refused]));
+  const auto kept = std::find_if(all.boxes.begin(), all.boxes.end(), near);
+  ASSERT_NE(kept, all.boxes.end());
+  EXPECT_GT(sim::detection_error(*kept, *truth).grasp_normal_deg, 1.0);
+}
+
 TEST(Detect3d, AnEmptyPalletGivesNoBox) {
   sim::Scene s;
   s.pallet.size_mm = Vec2(1500, 700);

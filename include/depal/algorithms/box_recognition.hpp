@@ -50,6 +50,9 @@ enum class Rejection {
   kSplitEndNotFixed,    ///< a split row's end faces a level face across a gap holding one scan
                         ///< line at most: the end lies next to that line, up to half a line step
                         ///< from where the row places it
+  kNormalNotFixed,      ///< after verification: the grasp face and the side faces in view fix
+                        ///< the grasp normal only to a standard error above the bar's share
+                        ///< (BoxRefineConfig::max_normal_sigma_deg; refused by detect_boxes)
   kCount
 };
 const char* to_string(Rejection r);
@@ -225,6 +228,8 @@ struct DetectedBox {
   int hidden_sides = 0;
   /// Image window (rows, columns) of the verified evidence region, for the final refinement.
   int row_min = 0, row_max = -1, col_min = 0, col_max = -1;
+  /// Index into RecognitionResult::trace of the hypothesis it was verified from (-1: none).
+  int trace_record = -1;
 };
 
 /// One hypothesis that reached the image tests, and how far it got (diagnostics: which test

@@ -152,6 +152,14 @@ struct BoxRefineConfig {
   /// the rise of the grasp face's chi-square over its own best tilt (2 degrees of freedom).
   double max_side_chi2 = 4.0;
   double max_face_chi2_rise = 16.0;
+  /// The grasp normal's standard error (the largest over the tilt directions, from the
+  /// information of the fit that gave it: the face's points alone, or the face and the sides in
+  /// view; scaled up by the points' mean chi-square when their noise exceeds range_sigma_mm) above
+  /// this refuses the box (BoxRefinement::normal_not_fixed), deg; 0 = never. Needs side_planes.
+  /// 0.4 puts the 1 deg pose bar at 2.5 standard errors (1.2 % of a Gaussian beyond it on one
+  /// axis): a 250 x 100 mm face alone has 0.45-0.6 deg across its 100 mm (measured normal errors
+  /// up to 1.37 deg), a 300 x 120 mm one 0.33-0.41.
+  double max_normal_sigma_deg = 0.0;
   /// Throws std::invalid_argument naming the first bad field.
   void validate() const;
 };
@@ -195,6 +203,12 @@ struct BoxRefinement {
   std::array<int, 4> side_points{};
   bool side_planes_applied = false;
   std::string side_planes_reason;
+  /// side_planes: the standard error of the grasp normal that the box keeps (the joint fit's when
+  /// applied, else the face's own), rad (largest over the tilt directions); 0 = not measured.
+  double normal_sigma_rad = 0.0;
+  /// normal_sigma_rad exceeds max_normal_sigma_deg: the data do not fix the grasp normal to the
+  /// pose bar (detect_boxes refuses the box, Rejection::kNormalNotFixed); the pose is unchanged.
+  bool normal_not_fixed = false;
 };
 
 /// refine_verified_box for every box (its image window from the verification), updating the
