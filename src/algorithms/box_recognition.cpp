@@ -39,6 +39,35 @@ double median(std::vector<double>& x) {
   return x[x.size() / 2];
 }
 
+// The gap that two boxes `part` long across axis k (0 = u) of the grasp face need between them
+// to make its two sides across k. The side points on each side lie on one box's top, at or inside
+// its edge: the first box reaches at most `part` in from the -k side's points, the second at most
+// `part` in from the +k side's, and the band between them is no top (a gap). Each side is taken
+// at the quartile of its points farthest inside (range noise moves a point a few mm along an
+// oblique ray; a box turned a little in the face). nullopt when a side has fewer than
+// min_points points or the sides leave no gap.
+struct RequiredSeam {
+  double offset_mm;  ///< middle of the gap, across axis k from the face centre
+  double joint_mm;   ///< its width at least
+};
+std::optional<RequiredSeam> required_seam(const BoxEvidence& ev, int k, double part,
+                                          size_t min_points) {
+  std::array<double, 2> inner{};
+  std::vector<double> vals;
+  for (size_t end = 0; end < 2; ++end) {
+    const auto& pts = ev.side_points[2 * static_cast<size_t>(k) + end];
+    if (pts.size() < min_points) return std::nullopt;
+    vals.clear();
+    for (const Vec2& p : pts) vals.push_back(p[k]);
+    const size_t q = end == 0 ? vals.size() * 3 / 4 : vals.size() / 4;
+    std::nth_element(vals.begin(), vals.begin() + static_cast<long>(q), vals.end());
+    inner[end] = vals[q];
+  }
+  const double joint = inner[1] - inner[0] - 2.0 * part;
+  if (!(joint > 0.0)) return std::nullopt;
+  return RequiredSeam{0.5 * (inner[0] + inner[1]), joint};
+}
+
 // Where each side of the grasp face lies (face coordinate across it, mm from the face centre),
 // from the median of its side points in face axes turned by theta; side points lie bias_mm inside
 // the true side on average. nullopt for sides with too few points.
@@ -681,10 +710,12 @@ class Recogniser {
   // meet (scan lines crossing it dip or break) supports them (refused); every seam line crossed
   // cleanly by scan lines that would have shown a narrow joint there (seam_evidence) while no
   // neighbour stands level with the face (a narrow joint that hides itself would hide the
-  // neighbours' joints too) refutes them (accepted); so does a side wall seen continuing below
-  // the tiling boxes' height and ending before a flush box under them could (walls_refute);
-  // otherwise a surface one tiling-box height below some side supports them (refused), and the
-  // surface one box height below some side (what the box stands on) refutes them (accepted).
+  // neighbours' joints too) refutes them (accepted), and so do two boxes whose gap the face's
+  // sides require (required_seam) crossed cleanly where a gap that wide would have shown; so does a
+  // side wall seen continuing below the tiling boxes' height and ending before a flush box under
+  // them could (walls_refute); otherwise a surface one tiling-box height below some side supports
+  // them (refused), and the surface one box height below some side (what the box stands on) refutes
+  // them (accepted).
   bool ambiguous_tiling(const OrientedBox& box, const BoxEvidence& ev) const {
     const FaceFrame ff = face_frame(box, ev.grasp_face);
     const Vec2 size = 2.0 * ff.half;
@@ -729,12 +760,26 @@ class Recogniser {
           if (parts[0] * parts[1] < 2) continue;
           const double tile_height = s[3 - i - j];
           if (std::abs(tile_height - height) <= 2.0 * config_.support_tolerance_mm) return true;
-          bool seams_clean = true;
+          bool seams_clean = true, gaps_required = true;
           for (int k = 0; k < 2; ++k)
             for (int cut = 1; cut < parts[static_cast<size_t>(k)]; ++cut) {
-              const double offset = size[k] * (cut / double(parts[static_cast<size_t>(k)]) - 0.5);
+              double offset = size[k] * (cut / double(parts[static_cast<size_t>(k)]) - 0.5);
+              // Two boxes side by side that the face's sides hold apart: the scan lines across
+              // their gap must show a joint that wide (where it lies: between the sides).
+              SeamConfig seam = config_.seam;
+              const auto gap =
+                  parts[static_cast<size_t>(k)] == 2 && parts[1 - static_cast<size_t>(k)] == 1
+                      ? required_seam(ev, k, k == 0 ? s[i] : s[j],
+                                      static_cast<size_t>(config_.seam_side_points))
+                      : std::nullopt;
+              if (gap && gap->joint_mm > seam.min_joint_mm) {
+                offset = gap->offset_mm;
+                seam.min_joint_mm = gap->joint_mm;
+              } else {
+                gaps_required = false;
+              }
               const SeamEvidence se =
-                  seam_evidence(cloud_, ff, ev, k, offset, rays_, tile_height, config_.seam);
+                  seam_evidence(cloud_, ff, ev, k, offset, rays_, tile_height, seam);
               if (se.gaps >= config_.seam_min_gaps &&
                   se.gaps >= config_.seam_gap_fraction * se.crossings)
                 return true;
@@ -744,7 +789,8 @@ class Recogniser {
             }
           // Scan lines crossing every seam line cleanly outweigh a surface at the tiling boxes'
           // height nearby (in a pile, any height shows somewhere around a box).
-          if (seams_clean && !level_neighbour()) continue;
+          // A neighbour level with the face matters only for joints too narrow to show.
+          if (seams_clean && (gaps_required || !level_neighbour())) continue;
           if (walls_refute(box, ev, tile_height)) continue;
           if (stands_on(tile_height, config_.alternative_support_pixels,
                         config_.alternative_support_fraction))

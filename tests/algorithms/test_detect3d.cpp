@@ -479,6 +479,93 @@ TEST(Detect3d, TwoTiltedTraysMakingACartonTopAreNeverOneCarton) {
     }
 }
 
+// Model set A of the other-sizes checks (/work/gen/A.json): a small box's top (320 x 240) is
+// two small boxes on end (150 x 240 tops, 320 tall) 20 mm apart.
+const std::vector<BoxModel>& models_a() {
+  static const std::vector<BoxModel> m{{"big", Vec3(500, 350, 250)},
+                                       {"small", Vec3(320, 240, 150)}};
+  return m;
+}
+
+// A small box of set A standing on its 240 x 150 end (320 tall), centre of its top at `top`,
+// its 150 side turned yaw_deg from x.
+sim::SceneBox small_on_end(const Vec3& top, double yaw_deg) {
+  sim::SceneBox b;
+  b.model = "small";
+  b.box.size_mm = models_a()[1].size_mm;
+  const Quat q(Eigen::AngleAxisd(deg2rad(yaw_deg), Vec3::UnitZ()) *
+               Eigen::AngleAxisd(deg2rad(90.0), Vec3::UnitY()));
+  b.box.T_world_box = make_pose(top - Vec3(0, 0, 160), q);
+  return b;
+}
+
+TEST(Detect3d, TwoBoxesWhoseGapMakesABiggerFacesOutlineAreNeverOneBox) {
+  // Two small boxes on end, 15-25 mm apart: their tops' outline is a small box's top lying flat
+  // (320 x 240 within 5 mm), the pallet 320 mm below (no small box's height) or, on a big box
+  // lying flat, 570 mm. The scan lines across the gap show it, and a gap as wide as the sides
+  // require is never taken for an unseen joint, across or along the sweep and beside its path.
+  const auto db = build_model_database(models_a());
+  for (double gap : {15.0, 25.0})
+    for (double yaw : {0.0, 70.0, 90.0})
+      for (double y : {0.0, 160.0})
+        for (bool on_big : {false, true}) {
+          sim::Scene s;
+          s.pallet.size_mm = Vec2(1500, 700);
+          const Vec3 c(41, y, on_big ? 570.0 : 320.0);
+          const Vec3 across(std::cos(deg2rad(yaw)), std::sin(deg2rad(yaw)), 0.0);
+          if (on_big) {
+            sim::SceneBox big;
+            big.model = "big";
+            big.box.size_mm = models_a()[0].size_mm;
+            big.box.T_world_box =
+                make_pose(Vec3(41, y, 125), Quat(Eigen::AngleAxisd(deg2rad(yaw), Vec3::UnitZ())));
+            s.boxes.push_back(big);
+          }
+          for (double side : {-1.0, 1.0})
+            s.boxes.push_back(small_on_end(c + side * (75.0 + 0.5 * gap) * across, yaw));
+          const auto r = detect_boxes(sweep(s), db, sweep_config());
+          for (const DetectedBox& d : r.boxes) {
+            bool true_box = false;
+            for (const sim::SceneBox& b : s.boxes) true_box = true_box || find(r, db, b) == &d;
+            EXPECT_TRUE(true_box) << gap << " " << yaw << " " << y << " " << on_big << " at "
+                                  << d.box.centre().transpose();
+          }
+        }
+}
+
+TEST(Detect3d, ABoxTopThatTwoBoxesCouldOnlyMakeWithAGapSeenNowhereIsOneBox) {
+  // The top of a stack of three small boxes lying flat (450 mm up): the pallet lies 450 mm below,
+  // the boxes under it are hidden, and nothing shows what the top box stands on. Two small boxes
+  // on end making its top would need a 20 mm gap between them; scan lines crossing the middle
+  // cleanly refute that, where a 1 mm joint could not have been seen (refused without the rule:
+  // seam_side_points beyond any side's points).
+  const auto db = build_model_database(models_a());
+  for (double yaw : {90.0, 60.0, 45.0}) {
+    sim::Scene s;
+    s.pallet.size_mm = Vec2(1500, 700);
+    for (int level = 0; level < 3; ++level) {
+      sim::SceneBox b;
+      b.model = "small";
+      b.box.size_mm = models_a()[1].size_mm;
+      b.box.T_world_box = make_pose(Vec3(41, 0, 75 + 150 * level),
+                                    Quat(Eigen::AngleAxisd(deg2rad(yaw), Vec3::UnitZ())));
+      s.boxes.push_back(b);
+    }
+    const OrganizedCloud cloud = sweep(s);
+    const auto r = detect_boxes(cloud, db, sweep_config());
+    const DetectedBox* d = find(r, db, s.boxes[2]);
+    ASSERT_NE(d, nullptr) << yaw;
+    EXPECT_LT((d->grasp_position - Vec3(41, 0, 450)).norm(), 5.0) << yaw;
+    EXPECT_LT(yaw_error_deg(d->box, s.boxes[2].box), 1.0) << yaw;
+    EXPECT_EQ(r.boxes.size(), 1u) << yaw;
+    Detect3dConfig without = sweep_config();
+    without.recognition.seam_side_points = 100000;
+    const auto w = detect_boxes(cloud, db, without);
+    EXPECT_EQ(find(w, db, s.boxes[2]), nullptr) << yaw;
+    EXPECT_GT(w.recognition.rejections[static_cast<size_t>(Rejection::kAmbiguousTiling)], 0) << yaw;
+  }
+}
+
 // A tray lying on the pallet with its near side (toward the sweep path, 250 mm off the pallet's
 // axis) in the occlusion shadow of a carton on its side 5 mm away (300 mm tall, longer than the
 // tray along that side): the top face is seen up to the shadow, about 40 mm short of that side.

@@ -137,6 +137,11 @@ struct RecognitionConfig {
   /// decides (sensors whose neighbouring pixels' footprints do not touch, e.g. cameras).
   int seam_min_decisive = 2;
   int seam_max_clean_gaps = 2;
+  /// Two boxes tiling the face across one axis whose sides' points (at least this many on each
+  /// of the two sides) lie farther apart than the boxes' two lengths need a gap between them
+  /// (required_seam in the source): its seam line is placed mid-way and a clean crossing is
+  /// decisive where a joint of that width would have shown, whatever stands level beside.
+  int seam_side_points = 5;
   /// A box side wall seen (wall_extent) on wall_min_bins bins of one side continuing at least
   /// wall_margin_mm below the tiling boxes' height and ending (a look past the wall) before that
   /// height plus the smallest model size refutes the tiling boxes: under them a flush box shorter
