@@ -123,6 +123,9 @@ std::optional<Vec3> crossing_of_face_plane(const Vec3& origin, const Vec3& p,
 // Where a pixel's ray crosses the face plane near a side, and what it met there.
 enum class Crossing { kFace, kOccluder, kBehind };
 
+// Margin of each_side_crossing's strip along a sweep's motion, mm.
+constexpr double kStripMarginMm = 1.0;
+
 // Length of a side (along it) without its ends (config.corner_margin_mm each).
 double side_length(const FaceFrame& face, int side, const HiddenSideConfig& config) {
   return 2.0 * ((side < 2 ? face.half.y() : face.half.x()) - config.corner_margin_mm);
@@ -147,10 +150,29 @@ void each_side_crossing(const OrganizedCloud& cloud, const FaceFrame& face,
   const int r1 = std::min(cloud.height - 1, evidence.row_max + config.window_px);
   const int c0 = std::max(0, evidence.col_min - config.window_px);
   const int c1 = std::min(cloud.width - 1, evidence.col_max + config.window_px);
+  // A swept ray lies in its scan plane (perpendicular to the motion): where it crosses the face
+  // plane is as far along the motion as its point (to ~1e-9 mm). Pixels whose point lies
+  // outside the strip's extent along the motion (its corners', with a 1 mm margin far above
+  // that rounding) cannot cross within it: they are passed over without the crossing.
+  const bool swept = rays.kind == SensorRays::Kind::kSwept;
+  double m_lo = std::numeric_limits<double>::infinity(), m_hi = -m_lo;
+  if (swept) {
+    for (const double o : {-inside_mm, reach_mm})
+      for (const double a : {0.0, along_len}) {
+        const Vec3 q = face.centre + (sign * (half + o)) * across + (a - 0.5 * along_len) * along;
+        const double m = rays.direction.dot(q);
+        m_lo = std::min(m_lo, m), m_hi = std::max(m_hi, m);
+      }
+    m_lo -= kStripMarginMm, m_hi += kStripMarginMm;
+  }
   for (int r = r0; r <= r1; ++r)
     for (int col = c0; col <= c1; ++col) {
       const Vec3& p = cloud.at(r, col);
       if (!OrganizedCloud::valid(p)) continue;
+      if (swept) {
+        const double m = rays.direction.dot(p);
+        if (m < m_lo || m > m_hi) continue;
+      }
       const Vec3 origin = rays.origin_for(p);
       const auto at = crossing_of_face_plane(origin, p, face);
       if (!at) continue;

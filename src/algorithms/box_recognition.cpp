@@ -948,12 +948,17 @@ class Recogniser {
       }
       for (int sd = 0; sd < 4; ++sd)
         if (ev.side_support[static_cast<size_t>(sd)] < min_side_support) hidden |= 1 << sd;
+      // Both sides of an axis unbacked: refused whatever the occluders show (the other side
+      // places the box), so no side is searched for them.
+      if ((hidden & 3) == 3 || (hidden & 12) == 12) {
+        hidden = 0;
+        return Rejection::kSideSupport;
+      }
       for (int sd = 0; sd < 4; ++sd) {
         if (!(hidden & (1 << sd))) continue;
         const HiddenSide hs = hidden_side(cloud_, ff, ev, sd, rays_, hc);
         const double extent = 2.0 * (sd < 2 ? ff.half.x() : ff.half.y());
-        if ((hidden & (1 << (sd ^ 1))) || !hs.hidden ||
-            hs.face_end_mm < -(1.0 - config_.hidden_min_seen) * extent) {
+        if (!hs.hidden || hs.face_end_mm < -(1.0 - config_.hidden_min_seen) * extent) {
           hidden = 0;
           return Rejection::kSideSupport;
         }

@@ -685,3 +685,66 @@ TEST(BoxEvidence, CameraRaysAreClassifiedWithoutDivisionsAsByTheSlabTests) {
 
 }  // namespace
 }  // namespace depal::algo
+
+namespace depal::algo {
+namespace {
+
+TEST(BoxEvidence, ASweepsSideCrossingsAreCountedWhereverTheirPointsLie) {
+  // The crossings near a side are searched only among the pixels whose point lies within the
+  // side's strip along the sweep's motion (a swept ray stays in its scan plane): every crossing
+  // of the strip is still counted. Against every pixel of the window, crossed with the face
+  // plane here: the same face, occluder and look-past counts on every side of boxes turned,
+  // tilted and shifted off their true pose (the hypotheses' case), and of a wall.
+  const Vec3 tray(300, 200, 120);
+  const HiddenSideConfig config;
+  int counted = 0;
+  for (const auto& [centre, rotation] : {std::pair{Vec3(100, -40, 540), yaw_tilt(20, 8)},
+                                         std::pair{Vec3(-200, 230, 540), yaw_tilt(63, 0)},
+                                         std::pair{Vec3(250, 180, 300), yaw_tilt(-35, 6)}}) {
+    const SweptBox s = sweep_of(tray, centre, rotation);
+    EvidenceWorkspace ws;
+    const BoxEvidence ev = measure_box(s.cloud, s.box, s.seed_pixel, s.rays, EvidenceConfig{}, ws);
+    for (const Vec3& off : {Vec3(0, 0, 0), Vec3(60, -35, 10), Vec3(-45, 50, -5)}) {
+      OrientedBox box = s.box;
+      box.T_world_box.translation() += off;
+      const FaceFrame ff = face_frame(box, ev.grasp_face);
+      for (int sd = 0; sd < 4; ++sd) {
+        const HiddenSide hs = hidden_side(s.cloud, ff, ev, sd, s.rays, config);
+        // Every pixel of the window, its ray crossed with the face plane.
+        int face = 0, occluder = 0, behind = 0;
+        const bool across_u = sd < 2;
+        const double sign = (sd & 1) ? 1.0 : -1.0;
+        const double half = across_u ? ff.half.x() : ff.half.y();
+        const double along_len =
+            2.0 * ((across_u ? ff.half.y() : ff.half.x()) - config.corner_margin_mm);
+        for (int r = std::max(0, ev.row_min - config.window_px);
+             r <= std::min(s.cloud.height - 1, ev.row_max + config.window_px); ++r)
+          for (int col = std::max(0, ev.col_min - config.window_px);
+               col <= std::min(s.cloud.width - 1, ev.col_max + config.window_px); ++col) {
+            const Vec3& p = s.cloud.at(r, col);
+            if (!OrganizedCloud::valid(p)) continue;
+            const Vec3 o = s.rays.origin_for(p);
+            const Vec3 d = p - o;
+            const Vec3 at = o + d * ((ff.centre - o).dot(ff.normal) / d.dot(ff.normal));
+            const double off_side = sign * (at - ff.centre).dot(across_u ? ff.u : ff.v) - half;
+            const double a = (at - ff.centre).dot(across_u ? ff.v : ff.u) + 0.5 * along_len;
+            if (off_side < -config.inside_mm || off_side > config.reach_mm || a < 0.0 ||
+                a >= along_len)
+              continue;
+            const double depth = -(p - ff.centre).dot(ff.normal);
+            face += std::abs(depth) <= config.face_tolerance_mm;
+            occluder += depth <= -config.occluder_mm;
+            behind += depth >= config.behind_mm;
+          }
+        EXPECT_EQ(hs.face_samples, face) << centre.transpose() << " " << sd;
+        EXPECT_EQ(hs.occluder_samples, occluder) << centre.transpose() << " " << sd;
+        EXPECT_EQ(hs.behind_samples, behind) << centre.transpose() << " " << sd;
+        counted += face + occluder + behind;
+      }
+    }
+  }
+  EXPECT_GT(counted, 10000);
+}
+
+}  // namespace
+}  // namespace depal::algo
