@@ -109,6 +109,158 @@ FrontFaces front_faces(const Vec3& O, const Vec3& H, int first_axis) {
   return unsure ? -2 : -1;
 }
 
+// What measure_box found along a pixel's ray (EvidenceWorkspace::codes, below the measurement's
+// tag): nothing to classify (no valid point), PixelClass's classes, the entry face's being the
+// grasp face or not.
+enum PixelCode : uint32_t {
+  kCodeNone,
+  kCodeOutside,
+  kCodeRegion,
+  kCodeInFrontGrasp,
+  kCodeInFrontOther,
+  kCodeSupportGrasp,
+  kCodeSupportOther,
+  kCodeThrough,
+};
+uint32_t code_of(const Classified& k, int grasp_face) {
+  switch (k.cls) {
+    case PixelClass::kOutside:
+      return kCodeOutside;
+    case PixelClass::kInFront:
+      return k.face == grasp_face ? kCodeInFrontGrasp : kCodeInFrontOther;
+    case PixelClass::kSupport:
+      return k.face == grasp_face ? kCodeSupportGrasp : kCodeSupportOther;
+    case PixelClass::kThrough:
+      return kCodeThrough;
+    case PixelClass::kRegion:
+    case PixelClass::kUnsure:
+      break;
+  }
+  return kCodeRegion;
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#define DEPAL_EVIDENCE_AVX 1
+using D4 = double __attribute__((vector_size(32)));
+using M4 = std::int64_t __attribute__((vector_size(32)));
+
+[[gnu::target("avx"), gnu::always_inline]] inline D4 all4(double v) {
+  return D4{v, v, v, v};
+}
+[[gnu::target("avx"), gnu::always_inline]] inline D4 abs4(D4 x) {
+  return (D4)((M4)x & M4{INT64_MAX, INT64_MAX, INT64_MAX, INT64_MAX});
+}
+
+[[gnu::target("avx"), gnu::always_inline]] inline M4 code4(uint32_t c) {
+  return M4{c, c, c, c};
+}
+[[gnu::target("avx"), gnu::always_inline]] inline bool any4(M4 m) {
+  return __builtin_ia32_movmskpd256((D4)m) != 0;
+}
+
+// What the four-pixel slab tests need of one measurement (swept or parallel rays).
+struct SlabBatch {
+  Mat3 Rt;                   // box axes (rows)
+  Vec3 c;                    // box centre
+  std::array<Vec3, 3> half;  // grown, own, shrunk half sizes
+  double tol = 0.0;          // surface tolerance along the ray
+  int grasp_face = 0;
+  bool swept = false;     // else parallel
+  Vec3 point, direction;  // SensorRays'
+  Vec3 back;              // parallel: 1e5 * direction
+};
+
+// slab() of four rays at once: lane j as slab(o_box_j, inv_j, slab_box(h, o_box_j)), with its
+// operations in the same order (IEEE, no FMA): t_in, the entry face and a hit mask.
+struct Slab4 {
+  D4 t_in, face;
+  M4 hit;
+};
+[[gnu::target("avx"), gnu::always_inline]] inline Slab4 slab4(const D4 (&o)[3], const D4 (&inv)[3],
+                                                              const Vec3& h) {
+  D4 t_in = all4(-1e300), t_out = all4(1e300), face = all4(0.0);
+  M4 miss = M4{0, 0, 0, 0};
+  for (int i = 0; i < 3; ++i) {
+    const D4 lo = all4(-h[i]) - o[i], hi = all4(h[i]) - o[i];
+    const M4 parallel = inv[i] == 0.0;
+    miss |= parallel & (abs4(o[i]) > all4(h[i]));
+    const M4 neg = inv[i] < 0.0;
+    const D4 t0 = (neg ? hi : lo) * inv[i];
+    const D4 t1 = (neg ? lo : hi) * inv[i];
+    const M4 entry = ~parallel & (t0 > t_in);
+    t_in = entry ? t0 : t_in;
+    face = entry ? (neg ? all4(2 * i + 1) : all4(2 * i)) : face;
+    t_out = parallel ? t_out : (t1 < t_out ? t1 : t_out);  // std::min(t_out, t1)
+  }
+  miss |= (t_in > t_out) | (t_out < 0.0);
+  return {t_in, face, ~miss};
+}
+
+// Row i of R v, summed as Eigen's 3 x 3 product does.
+[[gnu::target("avx"), gnu::always_inline]] inline D4 row4(const Mat3& R, int i, const D4 (&v)[3]) {
+  const D4 a0 = all4(R(i, 0)) * v[0], a1 = all4(R(i, 1)) * v[1], a2 = all4(R(i, 2)) * v[2];
+  return i < 2 ? (a0 + a1) + a2 : a0 + (a1 + a2);
+}
+
+// The codes of pixels i0 .. i0 + 3 (points p, ray lengths s) as measure_box's scalar slab tests
+// give them (classify_by_slabs after rays.origin_for), four lanes per operation: Eigen's
+// 3 x 3 product sums rows 0 and 1 as (a0 + a1) + a2 and row 2 as a0 + (a1 + a2), its 3-vector
+// dot product as (a0 + a1) + a2 (BoxEvidence.FourPixelsAtOnceAreClassifiedAsOneByOne checks
+// the codes against the scalar tests bit for bit).
+[[gnu::target("avx")]] void classify4_avx(const SlabBatch& b, const Vec3* p, const double* len,
+                                          uint32_t* codes) {
+  D4 pp[3];
+  for (int k = 0; k < 3; ++k) pp[k] = D4{p[0][k], p[1][k], p[2][k], p[3][k]};
+  const D4 s = D4{len[0], len[1], len[2], len[3]};
+  D4 o[3];
+  if (b.swept) {
+    D4 q[3];
+    for (int k = 0; k < 3; ++k) q[k] = pp[k] - all4(b.point[k]);
+    const D4 lambda =
+        (all4(b.direction[0]) * q[0] + all4(b.direction[1]) * q[1]) + all4(b.direction[2]) * q[2];
+    for (int k = 0; k < 3; ++k) o[k] = all4(b.point[k]) + lambda * all4(b.direction[k]);
+  } else {
+    for (int k = 0; k < 3; ++k) o[k] = pp[k] - all4(b.back[k]);
+  }
+  D4 oc[3], d[3];
+  for (int k = 0; k < 3; ++k) oc[k] = o[k] - all4(b.c[k]), d[k] = pp[k] - o[k];
+  const D4 o_box[3] = {row4(b.Rt, 0, oc), row4(b.Rt, 1, oc), row4(b.Rt, 2, oc)};
+  const D4 d_box[3] = {row4(b.Rt, 0, d), row4(b.Rt, 1, d), row4(b.Rt, 2, d)};
+  D4 inv[3];
+  for (int k = 0; k < 3; ++k) inv[k] = abs4(d_box[k]) >= all4(1e-12) * s ? s / d_box[k] : all4(0.0);
+  const M4 valid = (pp[2] - pp[2]) == 0.0;  // finite z
+  const M4 seen = valid & (s >= 1e-9);
+  // The own box only where some lane meets the grown one, the shrunk one only where some lane
+  // lies beyond the own box's surface (the other lanes' codes do not read them).
+  const Slab4 grown = slab4(o_box, inv, b.half[0]);
+  Slab4 own{all4(0.0), all4(0.0), M4{0, 0, 0, 0}};
+  M4 front = M4{0, 0, 0, 0}, on = front, through = front;
+  if (any4(seen & grown.hit)) {
+    own = slab4(o_box, inv, b.half[1]);
+    front = s < own.t_in - all4(b.tol);
+    on = s <= own.t_in + all4(b.tol);
+    if (any4(seen & grown.hit & own.hit & ~front & ~on)) {
+      const Slab4 shrunk = slab4(o_box, inv, b.half[2]);
+      through = shrunk.hit & (s > shrunk.t_in + all4(b.tol));
+    }
+  }
+  // measure_box's order of the tests, last first.
+  const M4 grasp = own.face == all4(b.grasp_face);
+  M4 k = through ? code4(kCodeThrough) : code4(kCodeRegion);
+  k = on ? (grasp ? code4(kCodeSupportGrasp) : code4(kCodeSupportOther)) : k;
+  k = front ? (grasp ? code4(kCodeInFrontGrasp) : code4(kCodeInFrontOther)) : k;
+  k = own.hit ? k : code4(kCodeRegion);
+  k = grown.hit ? k : code4(kCodeOutside);
+  k = seen ? k : code4(kCodeNone);
+  for (int j = 0; j < 4; ++j) codes[j] = static_cast<uint32_t>(k[j]);
+}
+
+bool cpu_has_avx() {
+  static const bool has = __builtin_cpu_supports("avx");
+  return has;
+}
+#endif
+
 // Where the ray from `origin` through p crosses the face's plane (nullopt: parallel to it).
 std::optional<Vec3> crossing_of_face_plane(const Vec3& origin, const Vec3& p,
                                            const FaceFrame& face) {
@@ -248,6 +400,7 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
   // A fresh id per measurement marks the pixels it visited; on overflow every pixel is reset.
   if (ws.state.size() != n || ws.id >= kMaxId) {
     ws.state.assign(n, 0);
+    ws.codes.clear();
     ws.id = 0;
   }
   const uint32_t tag = ++ws.id << kMarkBits;
@@ -331,48 +484,98 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
     return {PixelClass::kUnsure};
   };
   const bool divide_free = central && !config.exact_classification;
-  auto classify = [&](size_t i) __attribute__((always_inline))->uint32_t {
+  // The pixel's code (PixelCode); `slabs`: the slab tests decided it.
+  auto classify = [&](size_t i, bool& slabs) __attribute__((always_inline))->uint32_t {
     const Vec3& p = points[i];
-    if (!OrganizedCloud::valid(p)) return 0;
+    if (!OrganizedCloud::valid(p)) return kCodeNone;
     const Vec3 o = central ? rays.point : rays.origin_for(p);
     const Vec3 d = p - o;
     const double s = length ? length[i] : d.norm();  // the point's distance along the ray
-    if (s < 1e-9) return 0;
+    if (s < 1e-9) return kCodeNone;
     Classified k{PixelClass::kUnsure};
     if (divide_free) k = classify_central(d, s);
     if (k.cls == PixelClass::kUnsure) {
       k = classify_by_slabs(o, d, s);
-      ++slab_pixels;
+      slabs = true;
     }
-    switch (k.cls) {
-      case PixelClass::kOutside:
+    return code_of(k, ev.grasp_face);
+  };
+  // A pixel visited for the first time in this measurement: counted by its code; its mark bits.
+  auto count = [&](size_t i, uint32_t code, bool slabs) __attribute__((always_inline))->uint32_t {
+    slab_pixels += slabs;
+    switch (code) {
+      case kCodeNone:
+      case kCodeOutside:
         return 0;
-      case PixelClass::kInFront:
-        on_top += k.face == ev.grasp_face;
+      case kCodeInFrontGrasp:
+        ++on_top;
         break;
-      case PixelClass::kSupport:
+      case kCodeSupportGrasp:
         ++support;
-        if (k.face == ev.grasp_face) {
-          ++region;
-          ws.face_pixels.push_back(static_cast<int>(i));
-          return kFaceMark;
-        }
+        ++region;
+        ws.face_pixels.push_back(static_cast<int>(i));
+        return kFaceMark;
+      case kCodeSupportOther:
+        ++support;
         break;
-      case PixelClass::kThrough:
+      case kCodeThrough:
         ++contradictions;
         break;
-      case PixelClass::kRegion:
-      case PixelClass::kUnsure:
+      default:
         break;
     }
     ++region;
     return kRegionMark;
   };
-  // The pixel's mark bits in this measurement (0: not in the region); each pixel is classified
+#ifdef DEPAL_EVIDENCE_AVX
+  // Swept and parallel rays with their lengths (EvidenceConfig::exact_classification false, a
+  // CPU with AVX): the codes of four neighbouring pixels at once, kept until they are visited
+  // (the flood fill visits a pixel's row neighbours soon; those it never visits are not counted).
+  const bool four = !central && length && !config.exact_classification && cpu_has_avx();
+  SlabBatch batch;
+  if (four) {
+    if (ws.codes.size() != n) ws.codes.assign(n, 0);
+    batch.Rt = Rt;
+    batch.c = c;
+    batch.half = {grown, half, shrunk};
+    batch.tol = tol;
+    batch.grasp_face = ev.grasp_face;
+    batch.swept = rays.kind == SensorRays::Kind::kSwept;
+    batch.point = rays.point;
+    batch.direction = rays.direction;
+    batch.back = 1e5 * rays.direction;
+  }
+  uint32_t* const codes = four ? ws.codes.data() : nullptr;
+#else
+  constexpr bool four = false;
+  uint32_t* const codes = nullptr;
+#endif
+  auto first_visit = [&](size_t i) __attribute__((always_inline))->uint32_t {
+    bool slabs = false;
+    if (!four) {
+      const uint32_t code = classify(i, slabs);
+      return count(i, code, slabs);
+    }
+#ifdef DEPAL_EVIDENCE_AVX
+    if ((codes[i] & ~kMarkMask) != tag) {
+      const size_t i0 = i & ~size_t{3};
+      if (i0 + 4 <= n) {
+        uint32_t four_codes[4];
+        classify4_avx(batch, points + i0, length + i0, four_codes);
+        for (size_t j = 0; j < 4; ++j) codes[i0 + j] = tag | four_codes[j];
+      } else {
+        codes[i] = tag | classify(i, slabs);
+      }
+    }
+#endif
+    const uint32_t code = codes[i] & kMarkMask;
+    return count(i, code, code != kCodeNone);
+  };
+  // The pixel's mark bits in this measurement (0: not in the region); each pixel is counted
   // once per measurement.
   auto mark = [&](int i) __attribute__((always_inline)) {
     uint32_t v = state[i];
-    if ((v & ~kMarkMask) != tag) state[i] = v = tag | classify(static_cast<size_t>(i));
+    if ((v & ~kMarkMask) != tag) state[i] = v = tag | first_visit(static_cast<size_t>(i));
     return v & kMarkMask;
   };
   auto in_region = [&](int row, int col) __attribute__((always_inline)) {

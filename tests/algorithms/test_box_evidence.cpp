@@ -633,61 +633,123 @@ Vec2 nearest_pixel(const OrganizedCloud& cloud, const Vec3& q) {
   return px;
 }
 
-TEST(BoxEvidence, CameraRaysAreClassifiedWithoutDivisionsAsByTheSlabTests) {
-  // Central rays: the division-free classification (EvidenceConfig::exact_classification false)
-  // against the slab tests alone, on simulated camera clouds of a jumbled pile and a neat layer:
-  // every true box and poses around it (shifted up to 40 mm, turned up to 10 deg about each
-  // axis), measured in full and with limits: the same evidence bit for bit, and all but a few
-  // pixels decided without the slab tests.
-  int poses = 0;
-  long pixels = 0, by_slabs = 0;
-  for (const auto kind : {sim::SceneKind::jumbled, sim::SceneKind::neat}) {
-    const sim::Scenario3d s = sim::simulate_scenario(kind, sim::SensorKind::camera, 4);
-    const SensorRays rays = SensorRays::central(s.T_world_sensor.at(0).translation());
-    const std::vector<double> lengths = ray_lengths(s.cloud, rays);
-    EvidenceConfig fast, exact;
-    exact.exact_classification = true;
-    EvidenceLimits limits;
-    limits.max_contradiction_fraction = 0.02;
-    limits.min_coverage = 0.6;
-    std::mt19937 rng(7);
-    std::uniform_real_distribution<double> shift(-40.0, 40.0), turn(-10.0, 10.0);
-    EvidenceWorkspace ws_fast, ws_exact;
-    for (const sim::BoxTruth& t : s.truth)
-      for (int k = 0; k < 4; ++k) {
-        OrientedBox box = t.box;
-        if (k > 0) {
-          box.T_world_box.translation() += Vec3(shift(rng), shift(rng), shift(rng) / 4.0);
-          box.T_world_box.linear() = (Eigen::AngleAxisd(deg2rad(turn(rng)), Vec3::UnitZ()) *
-                                      Eigen::AngleAxisd(deg2rad(turn(rng)), Vec3::UnitX()) *
-                                      Eigen::AngleAxisd(deg2rad(turn(rng)), Vec3::UnitY()))
-                                         .toRotationMatrix() *
-                                     box.T_world_box.linear();
-        }
-        const Vec2 seed = nearest_pixel(s.cloud, face_frame(box, grasp_face_of(box)).centre);
-        for (const EvidenceLimits* l :
-             std::initializer_list<const EvidenceLimits*>{nullptr, &limits}) {
-          const BoxEvidence a = measure_box(s.cloud, box, seed, rays, fast, ws_fast, lengths, l);
-          const BoxEvidence b = measure_box(s.cloud, box, seed, rays, exact, ws_exact, lengths, l);
-          expect_same_evidence(a, b);
-          EXPECT_EQ(a.complete, b.complete);
-          EXPECT_GE(b.slab_pixels, b.region_pixels);
-          pixels += a.region_pixels;
-          by_slabs += a.slab_pixels;
-        }
-        ++poses;
-      }
-  }
-  EXPECT_GT(poses, 40);
-  EXPECT_GT(pixels, 1000000);
-  EXPECT_LT(by_slabs, pixels / 1000);
-}
-
 }  // namespace
 }  // namespace depal::algo
 
 namespace depal::algo {
 namespace {
+
+// The fast classification paths (EvidenceConfig::exact_classification false) against the slab
+// tests one pixel at a time, in one reused workspace each: every true box and poses around it
+// (shifted up to 40 mm, turned up to 10 deg about each axis), with `larger` also the
+// 600 x 400 x 250 box of another model at its -x -y +z corner, measured in full and with limits:
+// the same evidence bit for bit. The fast workspace's ids run over at pose `overflow_at`.
+struct FastAndExact {
+  int poses = 0;
+  long pixels = 0;       // region pixels
+  long by_slabs = 0;     // pixels classified by the slab tests, fast paths
+  long exact_slabs = 0;  // ... one pixel at a time
+};
+void expect_fast_as_exact(const sim::Scenario3d& s, const SensorRays& rays, unsigned seed,
+                          bool larger, int overflow_at, FastAndExact& out) {
+  const std::vector<double> lengths = ray_lengths(s.cloud, rays);
+  EvidenceConfig fast, exact;
+  exact.exact_classification = true;
+  EvidenceLimits limits;
+  limits.max_contradiction_fraction = 0.02;
+  limits.min_coverage = 0.6;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> shift(-40.0, 40.0), turn(-10.0, 10.0);
+  EvidenceWorkspace ws_fast, ws_exact;
+  for (const sim::BoxTruth& t : s.truth)
+    for (int k = 0; k < (larger ? 5 : 4); ++k) {
+      OrientedBox box = t.box;
+      if (k == 4) {
+        box.size_mm = Vec3(600, 400, 250);
+        box.T_world_box.translation() +=
+            box.T_world_box.linear() *
+            (0.5 * (Vec3(600, 400, -250) - t.box.size_mm.cwiseProduct(Vec3(1, 1, -1))));
+      } else if (k > 0) {
+        box.T_world_box.translation() += Vec3(shift(rng), shift(rng), shift(rng) / 4.0);
+        box.T_world_box.linear() = (Eigen::AngleAxisd(deg2rad(turn(rng)), Vec3::UnitZ()) *
+                                    Eigen::AngleAxisd(deg2rad(turn(rng)), Vec3::UnitX()) *
+                                    Eigen::AngleAxisd(deg2rad(turn(rng)), Vec3::UnitY()))
+                                       .toRotationMatrix() *
+                                   box.T_world_box.linear();
+      }
+      if (out.poses == overflow_at) ws_fast.id = std::numeric_limits<uint32_t>::max() >> 3;
+      const Vec2 seed_px = nearest_pixel(s.cloud, face_frame(box, grasp_face_of(box)).centre);
+      for (const EvidenceLimits* l :
+           std::initializer_list<const EvidenceLimits*>{nullptr, &limits}) {
+        const BoxEvidence a = measure_box(s.cloud, box, seed_px, rays, fast, ws_fast, lengths, l);
+        const BoxEvidence b = measure_box(s.cloud, box, seed_px, rays, exact, ws_exact, lengths, l);
+        expect_same_evidence(a, b);
+        EXPECT_EQ(a.complete, b.complete);
+        EXPECT_GE(b.slab_pixels, b.region_pixels);
+        out.pixels += a.region_pixels;
+        out.by_slabs += a.slab_pixels;
+        out.exact_slabs += b.slab_pixels;
+      }
+      ++out.poses;
+    }
+}
+
+TEST(BoxEvidence, CameraRaysAreClassifiedWithoutDivisionsAsByTheSlabTests) {
+  // Central rays: the division-free classification against the slab tests alone, on simulated
+  // camera clouds of a jumbled pile and a neat layer (expect_fast_as_exact), and all but a few
+  // pixels decided without the slab tests.
+  FastAndExact n;
+  for (const auto kind : {sim::SceneKind::jumbled, sim::SceneKind::neat}) {
+    const sim::Scenario3d s = sim::simulate_scenario(kind, sim::SensorKind::camera, 4);
+    expect_fast_as_exact(s, SensorRays::central(s.T_world_sensor.at(0).translation()), 7, false, -1,
+                         n);
+  }
+  EXPECT_GT(n.poses, 40);
+  EXPECT_GT(n.pixels, 1000000);
+  EXPECT_LT(n.by_slabs, n.pixels / 1000);
+}
+
+TEST(BoxEvidence, FourPixelsAtOnceAreClassifiedAsOneByOne) {
+  // Swept and parallel rays: the slab tests of four pixels at once against one pixel at a time,
+  // on simulated sweeps of a jumbled pile and a neat layer (expect_fast_as_exact, with the
+  // larger box of another model at each true box's corner; the ids run over once).
+  FastAndExact n;
+  for (const auto kind : {sim::SceneKind::jumbled, sim::SceneKind::neat}) {
+    const sim::Scenario3d s = sim::simulate_scenario(kind, sim::SensorKind::sweep, 4);
+    const Vec3 first = s.T_world_sensor.front().translation();
+    for (const SensorRays& rays :
+         {SensorRays::swept(first, s.T_world_sensor.back().translation() - first),
+          SensorRays::parallel(-Vec3::UnitZ())})
+      expect_fast_as_exact(s, rays, 11, true, 40, n);
+  }
+  EXPECT_GT(n.poses, 100);
+  EXPECT_GT(n.pixels, 1000000);
+  EXPECT_EQ(n.by_slabs, n.exact_slabs);
+}
+
+TEST(BoxEvidence, EigenSumsAsTheFourPixelTestsAssume) {
+  // classify4_avx repeats the scalar code's arithmetic lane by lane, so it must sum as Eigen
+  // does: Mat3 * Vec3 rows 0 and 1 as (a0 + a1) + a2, row 2 as a0 + (a1 + a2); Vec3.dot as
+  // (a0 + a1) + a2. Either order differs from the other in ~10 % of random cases.
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-2000.0, 2000.0);
+  int product_off = 0, dot_off = 0, other_order = 0;
+  for (int n = 0; n < 100000; ++n) {
+    Mat3 R;
+    for (int i = 0; i < 9; ++i) R.data()[i] = u(rng) / 2000.0;
+    const Vec3 v(u(rng), u(rng), u(rng)), w(u(rng), u(rng), u(rng));
+    const Vec3 Rv = R * v;
+    for (int i = 0; i < 3; ++i) {
+      const double a0 = R(i, 0) * v[0], a1 = R(i, 1) * v[1], a2 = R(i, 2) * v[2];
+      product_off += Rv[i] != (i < 2 ? (a0 + a1) + a2 : a0 + (a1 + a2));
+      other_order += Rv[i] != (i < 2 ? a0 + (a1 + a2) : (a0 + a1) + a2);
+    }
+    dot_off += v.dot(w) != (v[0] * w[0] + v[1] * w[1]) + v[2] * w[2];
+  }
+  EXPECT_EQ(product_off, 0);
+  EXPECT_EQ(dot_off, 0);
+  EXPECT_GT(other_order, 10000);
+}
 
 TEST(BoxEvidence, ASweepsSideCrossingsAreCountedWhereverTheirPointsLie) {
   // The crossings near a side are searched only among the pixels whose point lies within the

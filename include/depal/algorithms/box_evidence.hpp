@@ -45,9 +45,11 @@ struct EvidenceConfig {
   double side_bin_mm = 20.0;       ///< bin length for the side support fraction
   int max_region_pixels = 400000;  ///< flood fill bound
   int seed_window_px = 6;          ///< seeds searched within this of the seed pixel
-  /// Central rays (a camera): false = each pixel's ray is classified without divisions where it
-  /// is clearly inside or outside each box face and depth band (the slab tests decide the rest:
-  /// the same result); true = by the slab tests alone (to test the fast path against).
+  /// false = the fast paths, with the same result: central rays (a camera) classify each pixel's
+  /// ray without divisions where it is clearly inside or outside each box face and depth band
+  /// (the slab tests decide the rest); swept and parallel rays, given the ray lengths, run the
+  /// slab tests on four pixels at once (AVX, where the CPU has it). true = the slab tests one
+  /// pixel at a time (to test the fast paths against).
   bool exact_classification = false;
 };
 
@@ -57,6 +59,10 @@ struct EvidenceWorkspace {
   /// it found there (bits 1 = in the region, 2 = grasp-face support, 4 = reached by the flood
   /// fill).
   std::vector<uint32_t> state;
+  /// Swept and parallel rays: per pixel, the id of the last measurement that classified it
+  /// (above the low 3 bits) and what its ray met (below), classified four at a time ahead of
+  /// the flood fill's visit.
+  std::vector<uint32_t> codes;
   std::vector<int> queue;  ///< flood fill seeds
   std::vector<int> face_pixels;
   std::vector<Vec3> points;
