@@ -1087,9 +1087,9 @@ SeamEvidence seam_evidence(const OrganizedCloud& cloud, const FaceFrame& face,
   return out;
 }
 
-std::array<std::optional<double>, 4> face_edges(std::span<const std::vector<Vec2>> profiles,
-                                                double bin_mm, double height_tolerance_mm) {
-  std::array<std::optional<double>, 4> out;
+std::array<std::optional<FaceEdge>, 4> face_edges(std::span<const std::vector<Vec2>> profiles,
+                                                  double bin_mm, double height_tolerance_mm) {
+  std::array<std::optional<FaceEdge>, 4> out;
   for (size_t sd = 0; sd < profiles.size() && sd < 4; ++sd) {
     const auto& prof = profiles[sd];
     if (prof.empty()) continue;
@@ -1097,15 +1097,20 @@ std::array<std::optional<double>, 4> face_edges(std::span<const std::vector<Vec2
     for (const Vec2& q : prof) lo = std::min(lo, q.x()), hi = std::max(hi, q.x());
     const int bins = static_cast<int>(std::floor((hi - lo) / bin_mm)) + 1;
     std::vector<int> at(static_cast<size_t>(bins), 0), below(static_cast<size_t>(bins), 0);
-    for (const Vec2& q : prof) {
-      const auto b = static_cast<size_t>((q.x() - lo) / bin_mm);
-      (std::abs(q.y()) > height_tolerance_mm ? below : at)[b] += 1;
+    auto bin_of = [&](const Vec2& q) { return static_cast<size_t>((q.x() - lo) / bin_mm); };
+    auto off = [&](const Vec2& q) { return std::abs(q.y()) > height_tolerance_mm; };
+    for (const Vec2& q : prof) (off(q) ? below : at)[bin_of(q)] += 1;
+    for (int b = 0; b < bins; ++b) {
+      if (below[static_cast<size_t>(b)] <= at[static_cast<size_t>(b)]) continue;
+      double outer = 1e300;
+      for (const Vec2& q : prof)
+        if (off(q) && bin_of(q) == static_cast<size_t>(b)) outer = std::min(outer, q.x());
+      double inner = -1e300;
+      for (const Vec2& q : prof)
+        if (!off(q) && q.x() < outer) inner = std::max(inner, q.x());
+      out[sd] = FaceEdge{inner > -1e300 ? inner : outer, outer};
+      break;
     }
-    for (int b = 0; b < bins; ++b)
-      if (below[static_cast<size_t>(b)] > at[static_cast<size_t>(b)]) {
-        out[sd] = lo + b * bin_mm;
-        break;
-      }
   }
   return out;
 }

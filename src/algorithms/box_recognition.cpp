@@ -821,10 +821,11 @@ class Recogniser {
   }
 
   // True when another model face of nearly the same size (within the tiling tolerance) fits the
-  // measured extent of the grasp face (between opposite sides) as well as this one, or when the
-  // extent along an axis where they differ is not measured. A split row's end (open_side >= 0,
-  // as examine) has no edge across its open side: a face of a length along the row more than
-  // split_tolerance_mm off is one of the row's split_explanations, which split_decided must
+  // measured extent of the grasp face (between opposite sides): along every axis where they
+  // differ the extent does not tell them apart (unmeasured, or another model's size within what
+  // the edges leave open). One axis that tells refutes that face. A split row's end (open_side
+  // >= 0, as examine) has no edge across its open side: a face of a length along the row more
+  // than split_tolerance_mm off is one of the row's split_explanations, which split_decided must
   // refute by the surroundings' height, so that axis is left to it (a tray's 300 x 200 top vs a
   // carton's 300 x 180 end, 20 mm apart along the row); a nearer length would agree with the
   // row there, so it must still be told apart by the extent.
@@ -841,36 +842,72 @@ class Recogniser {
           const Vec2 other(s[i], s[j]);
           const Vec2 diff = (other - own).cwiseAbs();
           if (diff.maxCoeff() > tol || diff.maxCoeff() < 2.0) continue;
+          bool untold = false, told = false;
           for (int k = 0; k < 2; ++k) {
             const bool left_to_row =
                 open_side >= 0 && open_side / 2 == k && diff[k] > config_.split_tolerance_mm;
-            if (diff[k] >= 2.0 && !left_to_row && !extent_tells(edges, k, own[k], other[k]))
-              return true;
+            if (diff[k] < 2.0 || left_to_row) continue;
+            (extent_tells(edges, k, own[k], other[k]) ? told : untold) = true;
           }
+          if (untold && !told) return true;
         }
     }
     return false;
   }
 
-  // Where the face's real edges are across its sides (face_edges of the profiles along the rays).
-  std::array<std::optional<double>, 4> measured_edges(const FaceFrame& ff,
-                                                      const BoxEvidence& ev) const {
+  // Where the face's real edges may lie across its sides: face_edges of the profiles along the
+  // rays, each interval widened by what may put a sample beyond the edge: size_margin_mm
+  // outward, edge_inner_margin_mm plus wall_reach inward. nullopt where unmeasured, or "ending"
+  // well inside a side that the side test found backed by drops: the profiles do not measure
+  // this face there.
+  std::array<std::optional<FaceEdge>, 4> measured_edges(const FaceFrame& ff,
+                                                        const BoxEvidence& ev) const {
     const double tol = config_.tiling_tolerance_mm;
     const auto profiles =
         side_profiles(cloud_, ff, ev, tol, tol, config_.support_window_px, &rays_);
-    return face_edges(profiles, config_.edge_bin_mm, config_.evidence.side_step_mm);
+    auto edges = face_edges(profiles, config_.edge_bin_mm, config_.evidence.side_step_mm);
+    for (int sd = 0; sd < 4; ++sd) {
+      auto& e = edges[static_cast<size_t>(sd)];
+      if (!e) continue;
+      if (e->outer < -config_.max_edge_inside_mm) {
+        e.reset();
+        continue;
+      }
+      e->inner -= config_.edge_inner_margin_mm + wall_reach(ff, sd);
+      e->outer += config_.size_margin_mm;
+    }
+    return edges;
   }
 
-  // Whether the extent measured between the face's edges across axis k (0 = u) is size_margin_mm
-  // nearer `own` than `other`. Unmeasured, or "ending" well inside sides that the side test found
-  // backed by drops: the profiles do not measure this face.
-  bool extent_tells(const std::array<std::optional<double>, 4>& edges, int k, double own,
+  // How far beyond side `side` a sample of the wall under it, less than side_step_mm below the
+  // face (on the face plane for face_edges), crosses the face plane along its ray: where the
+  // wall faces the sensor, side_step_mm times the tangent of the rays' angle to the face normal
+  // across the side (the largest at the side's ends and middle); 0 where it faces away.
+  double wall_reach(const FaceFrame& ff, int side) const {
+    const Vec3 out = (side & 1 ? 1.0 : -1.0) * (side < 2 ? ff.u : ff.v);
+    const Vec3 along = side < 2 ? ff.v : ff.u;
+    const double half_out = side < 2 ? ff.half.x() : ff.half.y();
+    const double half_along = side < 2 ? ff.half.y() : ff.half.x();
+    double reach = 0.0;
+    for (const double t : {-1.0, 0.0, 1.0}) {
+      const Vec3 p = ff.centre + half_out * out + t * half_along * along;
+      const Vec3 d = p - rays_.origin_for(p);
+      const double down = -d.dot(ff.normal);
+      if (d.dot(out) < 0.0 && down > 0.0)
+        reach = std::max(reach, config_.evidence.side_step_mm * -d.dot(out) / down);
+    }
+    return reach;
+  }
+
+  // Whether the extent measured between the face's edges across axis k (0 = u) rules `other`
+  // out: the face's extent lies between the sums of where its edges may lie (measured_edges);
+  // it tells when other lies outside. Unmeasured edges tell nothing.
+  bool extent_tells(const std::array<std::optional<FaceEdge>, 4>& edges, int k, double own,
                     double other) const {
     const auto& lo = edges[static_cast<size_t>(2 * k)];
     const auto& hi = edges[static_cast<size_t>(2 * k + 1)];
-    if (!lo || !hi || std::min(*lo, *hi) < -config_.max_edge_inside_mm) return false;
-    const double extent = own + *hi + *lo;
-    return std::abs(extent - own) + config_.size_margin_mm <= std::abs(extent - other);
+    if (!lo || !hi) return false;
+    return other < own + lo->inner + hi->inner || other > own + lo->outer + hi->outer;
   }
 
   // The box moved across side `side` so that the side lies at the face's edge there
@@ -904,7 +941,7 @@ class Recogniser {
       lo[static_cast<size_t>(k)] = own[k] + hs.face_end_mm - slack;
       hi[static_cast<size_t>(k)] = hs.open_until_mm ? own[k] + *hs.open_until_mm + slack : 1e300;
     }
-    std::optional<std::array<std::optional<double>, 4>> edges;
+    std::optional<std::array<std::optional<FaceEdge>, 4>> edges;
     auto fits = [&](const Vec2& other, int k) {
       const auto kk = static_cast<size_t>(k);
       if (open[kk]) return other[k] >= lo[kk] && other[k] <= hi[kk];

@@ -145,13 +145,31 @@ TEST(BoxEvidence, FaceEdgesFindWhereTheFaceEnds) {
   const auto prof = side_profiles(face_on_floor(), ff, region_of_face(), 30.0, 30.0, 30);
   const auto e = face_edges(prof, 2.0, 15.0);
   for (int sd = 0; sd < 4; ++sd) ASSERT_TRUE(e[static_cast<size_t>(sd)].has_value()) << sd;
-  EXPECT_NEAR(*e[0], 10.0, 2.0);
-  EXPECT_NEAR(*e[1], 10.0, 2.0);
-  EXPECT_NEAR(*e[2], -6.0, 2.0);
-  EXPECT_NEAR(*e[3], -6.0, 2.0);
+  // Samples every 2 mm (x, y = 2k + 0.5 - 150 / -120): the edges (10, -6) lie between the last
+  // face sample and the first floor sample.
+  const std::array<std::pair<double, double>, 4> between{
+      std::pair{9.5, 11.5}, std::pair{8.5, 10.5}, std::pair{-6.5, -4.5}, std::pair{-7.5, -5.5}};
+  for (size_t sd = 0; sd < 4; ++sd) {
+    EXPECT_DOUBLE_EQ(e[sd]->inner, between[sd].first) << sd;
+    EXPECT_DOUBLE_EQ(e[sd]->outer, between[sd].second) << sd;
+  }
   // A face that never ends within the profile has no edge.
   const std::vector<std::vector<Vec2>> flat{{Vec2(-5, 0.5), Vec2(0, -1), Vec2(5, 2)}};
   EXPECT_FALSE(face_edges(flat, 2.0, 15.0)[0].has_value());
+  // Sampled every 10 mm (a side along the sweep's lines), with a mixed pixel 30 mm down nearer
+  // than the first floor sample: the edge lies between -5 and +1; the face sample beyond the
+  // mixed one (a noisy one, or a neighbour's) is no edge; a profile starting off the face has
+  // no face sample, so both ends are its first sample.
+  const std::vector<std::vector<Vec2>> lines{
+      {Vec2(-25, 1), Vec2(-15, -2), Vec2(-5, 0.5), Vec2(1, 30), Vec2(3, 2), Vec2(5, 120),
+       Vec2(6, 120), Vec2(15, 120)},
+      {Vec2(-3, 120), Vec2(7, 120)}};
+  const auto l = face_edges(lines, 3.0, 15.0);
+  ASSERT_TRUE(l[0] && l[1]);
+  EXPECT_DOUBLE_EQ(l[0]->inner, -5.0);
+  EXPECT_DOUBLE_EQ(l[0]->outer, 1.0);
+  EXPECT_DOUBLE_EQ(l[1]->inner, -3.0);
+  EXPECT_DOUBLE_EQ(l[1]->outer, -3.0);
 }
 
 OrientedBox box_at(const Vec3& size, const Vec3& centre) {
@@ -414,9 +432,14 @@ TEST(BoxEvidence, FaceEdgesAlongTheRaysAreWhereTheFaceEnds) {
     const FaceFrame ff = face_frame(s.box, ev.grasp_face);
     const auto e = face_edges(side_profiles(s.cloud, ff, ev, 35.0, 35.0, 14, &s.rays), 3.0, 20.0);
     for (int sd = 0; sd < 4; ++sd) {
-      ASSERT_TRUE(e[static_cast<size_t>(sd)].has_value()) << centre.transpose() << " " << sd;
-      EXPECT_GE(*e[static_cast<size_t>(sd)], -1.0) << centre.transpose() << " " << sd;
-      EXPECT_LE(*e[static_cast<size_t>(sd)], 7.0) << centre.transpose() << " " << sd;
+      const auto& edge = e[static_cast<size_t>(sd)];
+      ASSERT_TRUE(edge.has_value()) << centre.transpose() << " " << sd;
+      // The true side (offset 0) lies between the samples within RecognitionConfig's
+      // size_margin_mm (4): a mixed pixel's footprint, a tilted face's wall seen just below it.
+      EXPECT_LE(edge->inner, edge->outer) << centre.transpose() << " " << sd;
+      EXPECT_LE(edge->inner, 4.0) << centre.transpose() << " " << sd;
+      EXPECT_GE(edge->outer, -4.0) << centre.transpose() << " " << sd;
+      EXPECT_LE(edge->outer, 10.0) << centre.transpose() << " " << sd;
     }
   }
 }

@@ -841,6 +841,56 @@ TEST(Detect3d, ABoxWhoseGraspNormalTheDataDoNotFixIsRefused) {
   EXPECT_GT(sim::detection_error(*kept, *truth).grasp_normal_deg, 1.0);
 }
 
+// A row of three boxes of `model` along the sweep, `gap_mm` apart, their faces' `along`-wide
+// axis along x; `rotation` turns the model box so that this face is up.
+sim::Scene row_of(const BoxModel& model, const Quat& rotation, double along, double gap_mm) {
+  sim::Scene s;
+  s.pallet.size_mm = Vec2(1500, 700);
+  const double height = (rotation * model.size_mm).cwiseAbs().z();
+  for (int i = -1; i <= 1; ++i) {
+    sim::SceneBox b;
+    b.model = model.name;
+    b.box.size_mm = model.size_mm;
+    // Centres 5 mm off the scan lines' 10 mm grid: every side across x lies between two lines.
+    b.box.T_world_box = make_pose(Vec3(5.0 + i * (along + gap_mm), 40, 0.5 * height), rotation);
+    s.boxes.push_back(b);
+  }
+  return s;
+}
+
+// Rows of the first model's faces are found, each as itself, and rows of the second model's
+// face of nearly that size (on end) are never taken for the first.
+void expect_rows_told_apart(const std::vector<BoxModel>& two, double along_first,
+                            double along_second) {
+  const auto db = build_model_database(two);
+  const Quat flat(Eigen::AngleAxisd(deg2rad(90), Vec3::UnitZ()));
+  const Quat on_end(Eigen::AngleAxisd(deg2rad(90), Vec3::UnitY()));
+  for (const auto& [model, rotation, along] :
+       {std::tuple{two[0], flat, along_first}, std::tuple{two[1], on_end, along_second}}) {
+    const sim::Scene s = row_of(model, rotation, along, 20.0);
+    const auto r = detect_boxes(sweep(s), db, sweep_config());
+    for (const DetectedBox& d : r.boxes) {
+      EXPECT_EQ(db.models[static_cast<size_t>(d.model)].model.name, model.name);
+      EXPECT_TRUE(find(r, db, s.boxes[0]) == &d || find(r, db, s.boxes[1]) == &d ||
+                  find(r, db, s.boxes[2]) == &d);
+    }
+    if (&model != &two[0]) continue;
+    for (const sim::SceneBox& b : s.boxes)
+      EXPECT_NE(find(r, db, b), nullptr) << model.name << " " << b.box.centre().transpose();
+  }
+}
+
+TEST(Detect3d, ARowsFacesAreToldFromAnotherModelsByEdgesBetweenScanLines) {
+  // D's models: s1's 250 x 180 top vs s2's 250 x 200 end. The sides across the sweep are seen
+  // only every 10 mm, so each edge lies somewhere between its last sample on the face and the
+  // first one off it: a row of s1 (the face's extent 170-190 mm) is no row of s2 ends, and a row
+  // of s2 on end (190-210 mm) is never taken for s1.
+  expect_rows_told_apart({{"s1", Vec3(250, 180, 100)}, {"s2", Vec3(350, 250, 200)}}, 180, 200);
+  // A's models: the small top 320 x 240 vs the big end 350 x 250. 240 vs 250 is within what
+  // the grid leaves open, 320 vs 350 is not: one axis refutes the other face.
+  expect_rows_told_apart({{"small", Vec3(320, 240, 150)}, {"big", Vec3(500, 350, 250)}}, 240, 250);
+}
+
 TEST(Detect3d, AnEmptyPalletGivesNoBox) {
   sim::Scene s;
   s.pallet.size_mm = Vec2(1500, 700);

@@ -148,11 +148,21 @@ std::array<std::vector<Vec2>, 4> side_profiles(const OrganizedCloud& cloud, cons
                                                const SensorRays* rays = nullptr,
                                                double level_step_mm = 0.0);
 
-/// Where the face really ends across each side (offset, mm, > 0 outside): scanning a side's
-/// profile outward in bins of bin_mm, the start of the first bin whose pixels are mostly more
-/// than height_tolerance_mm off the face plane; nullopt when no bin qualifies.
-std::array<std::optional<double>, 4> face_edges(std::span<const std::vector<Vec2>> profiles,
-                                                double bin_mm, double height_tolerance_mm);
+/// Where a face ends across one side (offsets, mm, > 0 outside the side): between the last
+/// sample on the face plane and the first one off it. The samples lie a beam or scan-line
+/// spacing apart (a side parallel to the sweep's lines is sampled every line step, 10 mm), so
+/// the edge is known only within that interval.
+struct FaceEdge {
+  double inner;  ///< offset of the farthest face-plane sample before `outer` (= outer if none)
+  double outer;  ///< offset of the first sample off the face plane (the edge bin's nearest)
+};
+
+/// Where the face really ends across each side: scanning a side's profile outward in bins of
+/// bin_mm, the first bin whose pixels are mostly more than height_tolerance_mm off the face
+/// plane holds `outer` (its nearest such pixel); `inner` is the farthest pixel within the
+/// tolerance nearer than that. nullopt when no bin qualifies.
+std::array<std::optional<FaceEdge>, 4> face_edges(std::span<const std::vector<Vec2>> profiles,
+                                                  double bin_mm, double height_tolerance_mm);
 
 /// What the scan lines show along a line across a face where two smaller boxes would meet (a
 /// seam): the line at `offset_mm` across the face's axis `axis` (0: u = offset, running along v;

@@ -154,8 +154,17 @@ struct RecognitionConfig {
   double wall_margin_mm = 15.0;
   int wall_min_bins = 2;
   /// A face whose size is near another model face's (within tiling_tolerance_mm) is accepted
-  /// only when its measured extent is this much nearer its own size.
+  /// only when, along some axis where they differ, the other size lies outside the extent that
+  /// the face's edges leave open: each edge lies between its last sample on the face and its
+  /// first one off it (face_edges; samples lie a line step or a beam spacing apart), widened by
+  /// these. Outward: an off-face sample's beam centre lies up to half its footprint inside the
+  /// edge (LMS 0.25 deg at 1.4 m: 3 mm), and the pose.
   double size_margin_mm = 4.0;
+  /// Inward: a face-plane sample's footprint lies mostly on the face (within side_step_mm of
+  /// it: 3 of 5 sub-rays off over a drop under 33 mm), its centre at most a quarter footprint
+  /// beyond the edge; plus, where the wall under the side faces the sensor, how far beyond the
+  /// side its samples less than side_step_mm down cross the face plane (from the rays).
+  double edge_inner_margin_mm = 1.5;
   double edge_bin_mm = 3.0;  ///< bins of the profiles across the sides that locate the face's edges
   /// A located edge farther than this inside its side contradicts the side test: the extent is
   /// not measured (the face is refused when another model's face is that near in size).
