@@ -85,6 +85,79 @@ double outside_reach(const OutsideSample& s, const Vec2& d) {
   return s.crossing.dot(d) + (s.mixed ? 1.0 : -1.0) * out_sign * std::abs(s.footprint.dot(d));
 }
 
+// Where an edge point located the edge (face coordinates) and the side it lies on.
+struct EdgePoint {
+  Vec2 at;
+  int side;
+};
+
+// The yaw (radians from the face axes, u toward v) of one least-squares line direction through
+// the edge points of every side with at least min_points of them (each side its own offset),
+// trimmed once at trim_sigmas robust sigmas, and its standard error from the residuals; nullopt
+// without such a side or spread along them.
+struct EdgeYaw {
+  double yaw = 0.0, sigma = 0.0;
+};
+std::optional<EdgeYaw> edge_yaw(const std::vector<EdgePoint>& edges, int min_points,
+                                double trim_sigmas) {
+  // Side sd's edge near yaw t: offset = c + t * along (axis u: u = c - t v; axis v: v = c + t u).
+  auto along = [](const EdgePoint& e) { return e.side < 2 ? -e.at.y() : e.at.x(); };
+  auto offset = [](const EdgePoint& e) { return e.side < 2 ? e.at.x() : e.at.y(); };
+  std::vector<char> keep(edges.size(), 1);
+  std::optional<EdgeYaw> out;
+  for (int pass = 0; pass < 2; ++pass) {
+    std::array<double, 4> n{}, sa{}, so{};
+    for (size_t i = 0; i < edges.size(); ++i)
+      if (keep[i]) {
+        const auto sd = static_cast<size_t>(edges[i].side);
+        n[sd] += 1, sa[sd] += along(edges[i]), so[sd] += offset(edges[i]);
+      }
+    std::array<double, 4> side_aa{}, side_ao{};  // per side, about its centroid
+    int used = 0;
+    for (size_t i = 0; i < edges.size(); ++i) {
+      const auto sd = static_cast<size_t>(edges[i].side);
+      if (!keep[i] || n[sd] < min_points) continue;
+      const double a = along(edges[i]) - sa[sd] / n[sd], o = offset(edges[i]) - so[sd] / n[sd];
+      side_aa[sd] += a * a, side_ao[sd] += a * o, ++used;
+    }
+    const double saa = side_aa[0] + side_aa[1] + side_aa[2] + side_aa[3],
+                 sao = side_ao[0] + side_ao[1] + side_ao[2] + side_ao[3];
+    if (saa <= 0.0) return std::nullopt;
+    const double t = sao / saa;
+    std::vector<double> res(edges.size(), 0.0), abs_res;
+    for (size_t i = 0; i < edges.size(); ++i) {
+      const auto sd = static_cast<size_t>(edges[i].side);
+      if (!keep[i] || n[sd] < min_points) continue;
+      res[i] = offset(edges[i]) - so[sd] / n[sd] - t * (along(edges[i]) - sa[sd] / n[sd]);
+      abs_res.push_back(std::abs(res[i]));
+    }
+    double ss = 0.0;
+    for (const double r : abs_res) ss += r * r;
+    const int sides = static_cast<int>(
+        std::count_if(n.begin(), n.end(), [&](double c) { return c >= min_points; }));
+    const double dof = std::max(1.0, static_cast<double>(used - sides - 1));
+    const double rms = std::sqrt(ss / dof);
+    out = EdgeYaw{t, rms / std::sqrt(saa)};
+    if (pass == 1) {
+      // The model's sides are parallel: two sides at least, each side's own direction within
+      // 3 of its standard errors of the common one (an edge biased along a side, e.g. over two
+      // surfaces beyond, turns its side's line).
+      if (sides < 2) return std::nullopt;
+      for (size_t sd = 0; sd < 4; ++sd)
+        if (n[sd] >= min_points && (side_aa[sd] <= 0.0 || std::abs(side_ao[sd] / side_aa[sd] - t) >
+                                                              3.0 * rms / std::sqrt(side_aa[sd])))
+          return std::nullopt;
+      break;
+    }
+    std::nth_element(abs_res.begin(), abs_res.begin() + static_cast<long>(abs_res.size() / 2),
+                     abs_res.end());
+    const double lim = trim_sigmas * 1.4826 * abs_res[abs_res.size() / 2];
+    for (size_t i = 0; i < edges.size(); ++i)
+      if (std::abs(res[i]) > lim) keep[i] = 0;
+  }
+  return out;
+}
+
 // The rectangle of the model's face size against the samples, at a yaw theta (radians, about
 // the face normal from the verified yaw).
 class RectangleFit {
@@ -540,6 +613,8 @@ void BoxRefineConfig::validate() const {
   if (!(coarse_step_deg > 0.0 && fine_step_deg > 0.0 && fine_step_deg <= coarse_step_deg))
     fail("0 < fine_step_deg <= coarse_step_deg");
   if (!(max_shift_mm >= 0.0) || !(max_normal_deg >= 0.0)) fail("max_shift_mm, max_normal_deg");
+  if (!(edge_yaw_max_sigma_deg >= 0.0) || edge_yaw_min_points < 3)
+    fail("edge_yaw_max_sigma_deg must be >= 0, edge_yaw_min_points >= 3");
   if (!(max_normal_sigma_deg >= 0.0) || (max_normal_sigma_deg > 0.0 && !side_planes))
     fail("max_normal_sigma_deg must be >= 0 (and > 0 only with side_planes)");
   if (!(range_sigma_mm > 0.0) || !(flatness_sigma_mm > 0.0))
@@ -760,6 +835,7 @@ BoxRefinement refine_verified_box(const OrganizedCloud& cloud, const SensorRays&
   };
   std::vector<InsideSample> inside;
   std::vector<OutsideSample> outside;
+  std::vector<EdgePoint> edges;
   // The side (0..3) a sample off the face bounds: the one it lies beyond most, within the band
   // and away from the corners; -1 = none.
   auto side_of = [&](const Vec2& x) {
@@ -829,6 +905,7 @@ BoxRefinement refine_verified_box(const OrganizedCloud& cloud, const SensorRays&
     const Vec2 spread = config.edge_point_spread * fp_out;
     add_outside(e, spread, true);
     add_inside({e, e, spread, 0});
+    if (const int se = side_of(e); se >= 0) edges.push_back({e, se});
     ++out.edge_points;
   };
   // A swept scanner's beams spread within the scan plane only. A pixel on the next scan line
@@ -985,6 +1062,17 @@ BoxRefinement refine_verified_box(const OrganizedCloud& cloud, const SensorRays&
       centre = sc / sw;
       out.yaw_min_rad = tmin;
       out.yaw_max_rad = tmax;
+      // Edge points locate the sides to a fraction of a footprint: where they fix the yaw
+      // better than the feasible region is wide, their line's direction is the yaw (if
+      // feasible), the offsets the middle of their intervals there.
+      if (config.edge_yaw_max_sigma_deg > 0.0)
+        if (const auto ey = edge_yaw(edges, config.edge_yaw_min_points, 2.5);
+            ey && ey->sigma <= deg2rad(config.edge_yaw_max_sigma_deg))
+          if (const Interval it = fit.at(ey->yaw); it.weight > 0.0) {
+            theta = ey->yaw;
+            centre = it.centre;
+            out.edge_yaw = true;
+          }
     }
     out.violations_before = fit.violations(Vec2::Zero(), 0.0);
     out.violations_after = fit.violations(centre, theta);

@@ -62,6 +62,7 @@ Detect3dConfig Detect3dConfig::sweep() {
   // A box whose grasp normal the data fix only to a standard error above 0.4 deg is refused
   // (the 1 deg bar at 2.5 of them): D's 250 x 100 mm faces alone, 0.45-0.6 deg (docs/detect3d.md).
   c.refinement.max_normal_sigma_deg = 0.4;
+  c.refinement.edge_yaw_max_sigma_deg = 0.3;
   return c;
 }
 

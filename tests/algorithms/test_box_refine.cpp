@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <stdexcept>
 
 #include "depal/algorithms/box_refine.hpp"
@@ -376,6 +377,55 @@ TEST(BoxRefine, ABeamBesideAHigherBoxIsNotTakenAsTheFaceBeyondTheSide) {
   EXPECT_EQ(found, 1);
 }
 
+// eval3d --models A.json jumbled seed 6: a 320 x 240 x 150 box on its side, tilted 4 deg, its 320
+// mm sides within 2 deg of the scan lines: each lies between the same two scan lines over its
+// whole length, so those sides leave 3.6 deg of yaw open, and the 150 mm sides' bounds another
+// ~4 deg. The feasible region's centroid was 1.2 deg off (refined from the truth itself too).
+// The edge points along the short sides (located to a fraction of a footprint) fix the yaw:
+// one least-squares direction through them.
+TEST(BoxRefine, EdgePointsFixTheYawWhereTheFeasibleRegionIsWide) {
+  sim::Scenario3dConfig sc;
+  sc.scene.models = {{"big", Vec3(500, 350, 250)}, {"small", Vec3(320, 240, 150)}};
+  const sim::Scenario3d s =
+      sim::simulate_scenario(sim::SceneKind::jumbled, sim::SensorKind::sweep, 6, sc);
+  const ModelDatabase db = build_model_database(s.models);
+  Detect3dConfig config = sim::detection_config_for(s);
+  ASSERT_GT(config.refinement.edge_yaw_max_sigma_deg, 0.0);
+  config.refine = false;
+  const Detect3dResult r = detect_boxes(s.cloud, db, config);
+  const SensorRays rays = config.rays_cloud.transformed(r.T_detect_cloud);
+  const auto truth = std::find_if(s.truth.begin(), s.truth.end(), [](const sim::BoxTruth& t) {
+    return (t.box.centre() - Vec3(598, 59, 132)).norm() < 1.0;
+  });
+  ASSERT_NE(truth, s.truth.end()) << "not the scene measured";
+  auto in_detection = [&](OrientedBox b) {
+    b.T_world_box = r.T_detect_cloud * b.T_world_box;
+    return b;
+  };
+  const OrientedBox truth_detect = in_detection(truth->box);
+  BoxRefineConfig centroid = config.refinement;
+  centroid.edge_yaw_max_sigma_deg = 0.0;
+  int found = 0;
+  for (const DetectedBox& d : r.boxes) {
+    if ((d.box.centre() - truth->box.centre()).norm() > 20.0) continue;
+    ++found;
+    for (const OrientedBox& start : {in_detection(d.box), truth_detect}) {
+      OrientedBox b = start, c = start;
+      const BoxRefinement ref =
+          refine_verified_box(r.cloud_detect, rays, d.row_min, d.row_max, d.col_min, d.col_max,
+                              config.refinement, b, &s.cloud, r.T_detect_cloud.linear());
+      ASSERT_TRUE(ref.applied && ref.in_plane) << ref.reason;
+      EXPECT_TRUE(ref.edge_yaw);
+      EXPECT_LT(yaw_error_deg(b, truth_detect), 0.5);
+      EXPECT_LT(grasp_error_mm(b, truth_detect), 2.0);
+      refine_verified_box(r.cloud_detect, rays, d.row_min, d.row_max, d.col_min, d.col_max,
+                          centroid, c, &s.cloud, r.T_detect_cloud.linear());
+      EXPECT_GT(yaw_error_deg(c, truth_detect), 1.0);  // the centroid: 1.21 and 1.16
+    }
+  }
+  EXPECT_EQ(found, 1);
+}
+
 // Pruning the samples per yaw window is exact: the same pose and diagnostics, to the bit, as
 // every sample at every yaw (noisy sweeps, yaws from axis-aligned to diagonal, two models).
 TEST(BoxRefine, PruningTheSamplesPerYawWindowChangesNothing) {
@@ -439,6 +489,9 @@ TEST(BoxRefine, ABadConfigIsRefusedByName) {
   c.side_planes = true;
   EXPECT_NO_THROW(c.validate());
   c.max_normal_sigma_deg = -1.0;
+  EXPECT_THROW(c.validate(), std::invalid_argument);
+  c = {};
+  c.edge_yaw_min_points = 2;  // a line per side needs a spread of residuals
   EXPECT_THROW(c.validate(), std::invalid_argument);
   EXPECT_NO_THROW(BoxRefineConfig{}.validate());
 }

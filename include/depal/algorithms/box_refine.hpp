@@ -107,6 +107,11 @@ struct BoxRefineConfig {
   /// trimming left out: a tilted tray's verified pose 6.5 mm off along the sweep violated none,
   /// its refined pose, 1.5 mm off, one).
   double max_violation_fraction = 0.02;
+  /// The yaw from one least-squares direction through the edge points (each side with at
+  /// least edge_yaw_min_points of them its own offset) when its standard error is at most this
+  /// and the yaw is feasible, deg; 0 = always the feasible region's centroid.
+  double edge_yaw_max_sigma_deg = 0.0;
+  int edge_yaw_min_points = 5;
   double max_yaw_deg = 5.0;      ///< yaw search range about the verified yaw (and bound)
   double coarse_step_deg = 0.1;  ///< yaw grid of the feasibility search ...
   double fine_step_deg = 0.005;  ///< ... and of the centroid over the feasible yaws
@@ -181,6 +186,7 @@ struct BoxRefinement {
   int edge_points = 0;        ///< outside and inside samples at edges located inside a footprint
   int sides_seen = 0;         ///< bit per side with >= min_side_samples outside samples
   bool yaw_measured = false;  ///< the feasible yaws stayed inside the search range
+  bool edge_yaw = false;      ///< the yaw came from the edge points' line (edge_yaw_max_sigma_deg)
   /// Feasible yaw range (radians about the face normal, relative to the verified yaw).
   double yaw_min_rad = 0.0, yaw_max_rad = 0.0;
   /// Samples violating their bound by more than tolerance_mm: at the verified in-plane pose
