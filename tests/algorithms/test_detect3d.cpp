@@ -842,8 +842,11 @@ TEST(Detect3d, ABoxWhoseGraspNormalTheDataDoNotFixIsRefused) {
 }
 
 // A row of three boxes of `model` along the sweep, `gap_mm` apart, their faces' `along`-wide
-// axis along x; `rotation` turns the model box so that this face is up.
-sim::Scene row_of(const BoxModel& model, const Quat& rotation, double along, double gap_mm) {
+// axis along x, the middle one centred at x = x_mm; `rotation` turns the model box so that this
+// face is up. Scan lines lie at x = 10 k: with x_mm = 5 and even gaps (as the neat layers' 5 mm
+// grid) every side across x lies midway between two lines.
+sim::Scene row_of(const BoxModel& model, const Quat& rotation, double along, double gap_mm,
+                  double x_mm = 5.0) {
   sim::Scene s;
   s.pallet.size_mm = Vec2(1500, 700);
   const double height = (rotation * model.size_mm).cwiseAbs().z();
@@ -851,15 +854,26 @@ sim::Scene row_of(const BoxModel& model, const Quat& rotation, double along, dou
     sim::SceneBox b;
     b.model = model.name;
     b.box.size_mm = model.size_mm;
-    // Centres 5 mm off the scan lines' 10 mm grid: every side across x lies between two lines.
-    b.box.T_world_box = make_pose(Vec3(5.0 + i * (along + gap_mm), 40, 0.5 * height), rotation);
+    b.box.T_world_box = make_pose(Vec3(x_mm + i * (along + gap_mm), 40, 0.5 * height), rotation);
     s.boxes.push_back(b);
   }
   return s;
 }
 
+// Every box reported on the row is one of its boxes, as its own model.
+void expect_only_row_boxes(const Detect3dResult& r, const ModelDatabase& db, const sim::Scene& s,
+                           const std::string& what) {
+  for (const DetectedBox& d : r.boxes) {
+    EXPECT_EQ(db.models[static_cast<size_t>(d.model)].model.name, s.boxes[0].model) << what;
+    EXPECT_TRUE(find(r, db, s.boxes[0]) == &d || find(r, db, s.boxes[1]) == &d ||
+                find(r, db, s.boxes[2]) == &d)
+        << what;
+  }
+}
+
 // Rows of the first model's faces are found, each as itself, and rows of the second model's
-// face of nearly that size (on end) are never taken for the first.
+// face of nearly that size (on end) are never taken for the first; nor is either row taken for
+// the other model wherever it lies against the scan lines and whatever its gaps.
 void expect_rows_told_apart(const std::vector<BoxModel>& two, double along_first,
                             double along_second) {
   const auto db = build_model_database(two);
@@ -869,14 +883,16 @@ void expect_rows_told_apart(const std::vector<BoxModel>& two, double along_first
        {std::tuple{two[0], flat, along_first}, std::tuple{two[1], on_end, along_second}}) {
     const sim::Scene s = row_of(model, rotation, along, 20.0);
     const auto r = detect_boxes(sweep(s), db, sweep_config());
-    for (const DetectedBox& d : r.boxes) {
-      EXPECT_EQ(db.models[static_cast<size_t>(d.model)].model.name, model.name);
-      EXPECT_TRUE(find(r, db, s.boxes[0]) == &d || find(r, db, s.boxes[1]) == &d ||
-                  find(r, db, s.boxes[2]) == &d);
+    expect_only_row_boxes(r, db, s, model.name);
+    if (model.name == two[0].name) {
+      for (const sim::SceneBox& b : s.boxes)
+        EXPECT_NE(find(r, db, b), nullptr) << model.name << " " << b.box.centre().transpose();
     }
-    if (&model != &two[0]) continue;
-    for (const sim::SceneBox& b : s.boxes)
-      EXPECT_NE(find(r, db, b), nullptr) << model.name << " " << b.box.centre().transpose();
+    for (const auto& [gap, x] : {std::pair{7.0, 0.0}, std::pair{12.0, 2.5}, std::pair{30.0, 7.5}}) {
+      const sim::Scene moved = row_of(model, rotation, along, gap, x);
+      expect_only_row_boxes(detect_boxes(sweep(moved), db, sweep_config()), db, moved,
+                            model.name + " gap " + std::to_string(gap) + " x " + std::to_string(x));
+    }
   }
 }
 
