@@ -706,7 +706,9 @@ class Recogniser {
   }
 
   // True when the face (A x B) equals an n x k grid (n * k >= 2) of some model face plus gaps and
-  // the data do not show that it is one box. In this order: a seam where the smaller boxes would
+  // the data do not show that it is one box. In this order: n >= 2 boxes side by side across an
+  // axis (k = 1) longer together than the face there are refuted by its measured extent
+  // (extent_tells, as ambiguous_size); a seam where the smaller boxes would
   // meet (scan lines crossing it dip or break) supports them (refused); every seam line crossed
   // cleanly by scan lines that would have shown a narrow joint there (seam_evidence) while no
   // neighbour stands level with the face (a narrow joint that hides itself would hide the
@@ -750,6 +752,7 @@ class Recogniser {
       }
       return false;
     };
+    std::optional<std::array<std::optional<FaceEdge>, 4>> edges;
     const double height = box.size_mm[ff.axis];
     for (const ModelEntry& m : db_.models) {
       const Vec3& s = m.model.size_mm;
@@ -758,6 +761,17 @@ class Recogniser {
           if (i == j) continue;
           const std::array<int, 2> parts{fits(size.x(), s[i]), fits(size.y(), s[j])};
           if (parts[0] * parts[1] < 2) continue;
+          // Boxes side by side across axis k (one across the other: their spans there overlap,
+          // so across k they are disjoint) reach at least their summed length across k.
+          bool too_long = false;
+          for (int k = 0; k < 2 && !too_long; ++k) {
+            const auto kk = static_cast<size_t>(k);
+            const double together = parts[kk] * (k == 0 ? s[i] : s[j]);
+            if (parts[kk] < 2 || parts[1 - kk] != 1 || together < size[k] + 2.0) continue;
+            if (!edges) edges = measured_edges(ff, ev);
+            too_long = extent_tells(*edges, k, size[k], together);
+          }
+          if (too_long) continue;
           const double tile_height = s[3 - i - j];
           if (std::abs(tile_height - height) <= 2.0 * config_.support_tolerance_mm) return true;
           bool seams_clean = true, gaps_required = true;

@@ -566,6 +566,72 @@ TEST(Detect3d, ABoxTopThatTwoBoxesCouldOnlyMakeWithAGapSeenNowhereIsOneBox) {
   }
 }
 
+// Model set D (/work/gen/D.json): the small box's top (250 x 180) is two small boxes on their
+// sides (250 x 100 tops) only if they stuck out 20 mm beyond it together.
+const std::vector<BoxModel>& models_d() {
+  static const std::vector<BoxModel> m{{"s1", Vec3(250, 180, 100)}, {"s2", Vec3(350, 250, 200)}};
+  return m;
+}
+
+// A box of set D lying flat, or on its long side (its 100 axis across, turned yaw_deg from x).
+sim::SceneBox box_d(int model, const Vec3& centre, double yaw_deg, bool on_side = false) {
+  sim::SceneBox b;
+  b.model = models_d()[static_cast<size_t>(model)].name;
+  b.box.size_mm = models_d()[static_cast<size_t>(model)].size_mm;
+  Quat q(Eigen::AngleAxisd(deg2rad(yaw_deg), Vec3::UnitZ()));
+  if (on_side) q = q * Quat(Eigen::AngleAxisd(deg2rad(90.0), Vec3::UnitX()));
+  b.box.T_world_box = make_pose(centre, q);
+  return b;
+}
+
+TEST(Detect3d, ABoxTopThatTwoBoxesCouldOnlyMakeLongerIsOneBox) {
+  // The top of a stack of four small boxes of set D lying flat (400 mm up): nothing shows what
+  // it stands on (the pallet 400 mm below, the boxes under it hidden). Two small boxes on their
+  // sides side by side would make a top 200 mm across, the face's measured extent is 180
+  // (refused before). Not with its sides along or across the sweep (yaw 0 / 90 deg): every scan
+  // line meets the edges at the same place between two beams (or lines), which leaves the extent
+  // open by more than 20 mm (measured_edges).
+  const auto db = build_model_database(models_d());
+  for (double yaw : {60.0, 35.0}) {
+    sim::Scene s;
+    s.pallet.size_mm = Vec2(1500, 700);
+    for (int level = 0; level < 4; ++level)
+      s.boxes.push_back(box_d(0, Vec3(41, -20, 50 + 100 * level), yaw));
+    const auto r = detect_boxes(sweep(s), db, sweep_config());
+    const DetectedBox* d = find(r, db, s.boxes[3]);
+    ASSERT_NE(d, nullptr) << yaw;
+    EXPECT_LT((d->grasp_position - Vec3(41, -20, 400)).norm(), 5.0) << yaw;
+    EXPECT_LT(yaw_error_deg(d->box, s.boxes[3].box), 1.0) << yaw;
+    EXPECT_EQ(r.boxes.size(), 1u) << yaw;
+  }
+}
+
+TEST(Detect3d, TwoBoxesOnTheirSidesAreNeverOneBoxOfEitherModel) {
+  // Two small boxes of set D on their long sides 0.5 / 3 mm apart (tops 250 x 200.5-203 mm
+  // together, 180 tall), on the pallet or on a large box lying flat: neither one small box lying
+  // flat (250 x 180, 20 mm narrower) nor a large box on its end (250 x 200, 350 tall).
+  const auto db = build_model_database(models_d());
+  for (double gap : {0.5, 3.0})
+    for (double yaw : {0.0, 60.0, 90.0})
+      for (bool on_large : {false, true}) {
+        sim::Scene s;
+        s.pallet.size_mm = Vec2(1500, 700);
+        const double base = on_large ? 200.0 : 0.0;
+        if (on_large) s.boxes.push_back(box_d(1, Vec3(41, 100, 100), yaw + 90.0));
+        const Vec3 across(-std::sin(deg2rad(yaw)), std::cos(deg2rad(yaw)), 0.0);
+        for (double side : {-1.0, 1.0})
+          s.boxes.push_back(
+              box_d(0, Vec3(41, 100, base + 90) + side * (50.0 + 0.5 * gap) * across, yaw, true));
+        const auto r = detect_boxes(sweep(s), db, sweep_config());
+        for (const DetectedBox& d : r.boxes) {
+          bool true_box = false;
+          for (const sim::SceneBox& b : s.boxes) true_box = true_box || find(r, db, b) == &d;
+          EXPECT_TRUE(true_box) << gap << " " << yaw << " " << on_large << " at "
+                                << d.box.centre().transpose();
+        }
+      }
+}
+
 // A tray lying on the pallet with its near side (toward the sweep path, 250 mm off the pallet's
 // axis) in the occlusion shadow of a carton on its side 5 mm away (300 mm tall, longer than the
 // tray along that side): the top face is seen up to the shadow, about 40 mm short of that side.
