@@ -171,13 +171,8 @@ std::optional<double> split_outer_offset(double row_span_mm, double length_mm, i
   return 0.5 * (lo + hi);
 }
 
-SplitExplanations split_explanations(double total_mm, double width_mm, double length_mm, int faces,
-                                     const ModelDatabase& db, const RegionHypothesisConfig& config,
-                                     double line_step_mm, double tolerance_mm) {
-  SplitExplanations out;
-  const double gaps = total_mm - faces * length_mm;
-  out.row_fits = gaps >= -tolerance_mm && gaps <= (faces - 1) * line_step_mm + tolerance_mm;
-  // (length along the motion, box height) of every model face whose other side fits the width.
+std::vector<Vec2> row_face_kinds(double width_mm, const ModelDatabase& db,
+                                 const RegionHypothesisConfig& config) {
   std::vector<Vec2> kinds;
   for (const ModelEntry& m : db.models)
     for (int a = 0; a < 3; ++a)
@@ -188,6 +183,16 @@ SplitExplanations split_explanations(double total_mm, double width_mm, double le
     return x.x() != y.x() ? x.x() < y.x() : x.y() < y.y();
   });
   kinds.erase(std::unique(kinds.begin(), kinds.end()), kinds.end());
+  return kinds;
+}
+
+SplitExplanations split_explanations(double total_mm, double width_mm, double length_mm, int faces,
+                                     const ModelDatabase& db, const RegionHypothesisConfig& config,
+                                     double line_step_mm, double tolerance_mm) {
+  SplitExplanations out;
+  const double gaps = total_mm - faces * length_mm;
+  out.row_fits = gaps >= -tolerance_mm && gaps <= (faces - 1) * line_step_mm + tolerance_mm;
+  const std::vector<Vec2> kinds = row_face_kinds(width_mm, db, config);
   // Bound the search (sequences of up to 12 faces); beyond it the split is not decided.
   if (kinds.empty() || total_mm > 12.0 * kinds.front().x()) return out;
   out.searched = true;

@@ -425,6 +425,8 @@ class Recogniser {
       std::array<std::optional<Examined>, 2> e;
       // An end that is a box verified before (from a vertex) is that box: it is not taken twice.
       std::array<bool, 2> known{};
+      // An end refused only by its side tests: its face was seen, level and planar.
+      bool other_face_seen = false;
       for (int i = 0; i < 2; ++i) {
         const OrientedBox& b = h.box[static_cast<size_t>(i)];
         const Vec3 inward = i == 0 ? h.along : Vec3(-h.along);
@@ -433,18 +435,46 @@ class Recogniser {
             pixel_nearest_ray(cloud_, rays_, ff.centre, region.seed_pixel, kSplitSeedWindowPx)
                 .value_or(region.seed_pixel);
         ++out_.region_hypotheses;
+        const size_t record = out_.trace.size();
         e[static_cast<size_t>(i)] = examine(-1, -1, h.model, b, seed, side_toward(b, inward),
                                             &known[static_cast<size_t>(i)]);
         if (!e[static_cast<size_t>(i)])
           e[static_cast<size_t>(i)] =
               verified_end(h, b, inward, region.seed_pixel, known[static_cast<size_t>(i)]);
-        if (!e[static_cast<size_t>(i)]) break;
+        if (!e[static_cast<size_t>(i)]) {
+          other_face_seen =
+              record < out_.trace.size() && out_.trace[record].rejection == Rejection::kSideSupport;
+          break;
+        }
       }
+      const double width =
+          region
+              .size_mm[std::abs(region.u.dot(h.along)) >= std::abs(region.v.dot(h.along)) ? 1 : 0];
       if (!e[0] || !e[1]) {
-        // One end alone is not fixed: the row's other end is its evidence.
-        for (const auto& x : e)
-          if (x) refuse(out_.trace[x->record], Rejection::kAmbiguousSplit);
-        if (out_.budget_exhausted) return true;
+        // One end alone is not fixed by the row (its other end is the evidence), only by what
+        // it stands on (lone_end_decided), and only where the other end's face was seen beyond
+        // its open side (refused by its side tests): a face seen only in parts there (under an
+        // occluder) would let the grasp refinement take those parts for this face.
+        bool taken = false;
+        for (int i = 0; i < 2; ++i) {
+          auto& x = e[static_cast<size_t>(i)];
+          if (!x) continue;
+          if (!other_face_seen || known[static_cast<size_t>(i)] || x->hidden ||
+              !lone_end_decided(h, *x, width)) {
+            refuse(out_.trace[x->record], Rejection::kAmbiguousSplit);
+            continue;
+          }
+          // Its outer side lies 0 to one line step beyond its last face row: placed mid-way.
+          const Vec3 outward = i == 0 ? Vec3(-h.along) : h.along;
+          x->box.T_world_box.translation() += (0.5 * line_step_ - config_.side_bias_mm) * outward;
+          if (narrow_end(x->box, x->ev, outward, 0.5 * line_step_)) {
+            refuse(out_.trace[x->record], Rejection::kSplitEndNotFixed);
+            continue;
+          }
+          take(-1, -1, h.model, BoxKind::kSurface, *x);
+          taken = true;
+        }
+        if (taken || out_.budget_exhausted) return true;
         continue;
       }
       const FaceFrame f0 = face_frame(e[0]->box, e[0]->ev.grasp_face);
@@ -456,9 +486,6 @@ class Recogniser {
           (f1.centre - f0.centre).dot(h.along) + h.length_mm - 2.0 * config_.side_bias_mm;
       const auto beyond = split_outer_offset(row_span, h.length_mm, h.faces, line_step_);
       const double total = row_span + 2.0 * beyond.value_or(0.0);
-      const double width =
-          region
-              .size_mm[std::abs(region.u.dot(h.along)) >= std::abs(region.v.dot(h.along)) ? 1 : 0];
       const bool level =
           std::abs((f1.centre - f0.centre).dot(f0.normal)) <= config_.split_max_height_mm;
       if (beyond) {
@@ -656,24 +683,49 @@ class Recogniser {
                          config_.min_support_fraction))
         return false;
     }
-    // Heights nearer than two support tolerances are told apart by surfaces within half their
-    // difference (support_resolution_mm at least).
-    auto refuted_at = [&](size_t i, double other_height) {
-      const double tol =
-          std::min(config_.support_tolerance_mm, 0.5 * std::abs(other_height - own[i]));
-      if (tol < config_.support_resolution_mm) return false;
-      return (tol >= config_.support_tolerance_mm ||
-              surface_below(profiles[i], own[i], config_.min_support_pixels,
-                            config_.min_support_fraction, tol)) &&
-             !surface_below(profiles[i], other_height, config_.alternative_support_pixels,
-                            config_.alternative_support_fraction, tol);
-    };
     for (const SplitAlternative& alt : ex.others) {
       bool refuted = false;
       for (size_t i = 0; i < 2 && !refuted; ++i)
         refuted = std::abs(alt.length_mm[i] - h.length_mm) > config_.split_tolerance_mm &&
-                  refuted_at(i, alt.height_mm[i]);
+                  height_refuted(profiles[i], own[i], alt.height_mm[i]);
       if (!refuted) return false;
+    }
+    return true;
+  }
+
+  // Whether the surroundings of a face (its side profiles) refute a box of other_height under it
+  // where the box's own height is own: no surface at the other height; heights nearer than two
+  // support tolerances are told apart by surfaces within half their difference
+  // (support_resolution_mm at least), the own one seen within it too.
+  bool height_refuted(const std::array<std::vector<Vec2>, 4>& profiles, double own,
+                      double other_height) const {
+    const double tol = std::min(config_.support_tolerance_mm, 0.5 * std::abs(other_height - own));
+    if (tol < config_.support_resolution_mm) return false;
+    return (tol >= config_.support_tolerance_mm ||
+            surface_below(profiles, own, config_.min_support_pixels, config_.min_support_fraction,
+                          tol)) &&
+           !surface_below(profiles, other_height, config_.alternative_support_pixels,
+                          config_.alternative_support_fraction, tol);
+  }
+
+  // Whether a split row's end verified while its other end was not is fixed by what it stands on
+  // alone: its own box height below two of its sides (a surface beside one side only may be a
+  // neighbour's top, the face part of a taller box), and every other model face of its width
+  // (row_face_kinds: a longer or shorter face of another height, or of its height but another
+  // length, across its open side) refuted by the heights below it (height_refuted). A face of
+  // another length at the end's own height is never refuted: such ends are not decided.
+  bool lone_end_decided(const SplitPairHypothesis& h, const Examined& x, double width) const {
+    const FaceFrame ff = face_frame(x.box, x.ev.grasp_face);
+    const double own = x.box.size_mm[ff.axis];
+    const auto profiles =
+        side_profiles(cloud_, ff, x.ev, 0.0, config_.support_band_outer_mm,
+                      config_.support_window_px, nullptr, config_.support_level_mm);
+    if (sides_below(profiles, own, config_.min_support_pixels, config_.min_support_fraction) < 2)
+      return false;
+    for (const Vec2& kind : row_face_kinds(width, db_, config_.regions)) {
+      const bool itself =
+          std::abs(kind.x() - h.length_mm) <= config_.split_tolerance_mm && kind.y() == own;
+      if (!itself && !height_refuted(profiles, own, kind.y())) return false;
     }
     return true;
   }
@@ -684,7 +736,13 @@ class Recogniser {
   // support_tolerance_mm).
   bool surface_below(const std::array<std::vector<Vec2>, 4>& profiles, double height,
                      int min_pixels, double min_fraction, double tolerance = 0.0) const {
+    return sides_below(profiles, height, min_pixels, min_fraction, tolerance) > 0;
+  }
+  // How many sides show it (surface_below).
+  int sides_below(const std::array<std::vector<Vec2>, 4>& profiles, double height, int min_pixels,
+                  double min_fraction, double tolerance = 0.0) const {
     if (tolerance <= 0.0) tolerance = config_.support_tolerance_mm;
+    int sides = 0;
     for (const auto& side : profiles) {
       int lower = 0, at = 0;
       for (const Vec2& q : side) {
@@ -693,9 +751,9 @@ class Recogniser {
         ++lower;
         if (std::abs(d - height) <= tolerance) ++at;
       }
-      if (at >= min_pixels && at >= min_fraction * lower) return true;
+      sides += at >= min_pixels && at >= min_fraction * lower;
     }
-    return false;
+    return sides;
   }
 
   bool refuse(HypothesisRecord& rec, Rejection why) {

@@ -848,6 +848,42 @@ TEST(Detect3d, ASplitRowEndWhoseOwnHypothesisMissedTheVerifiedBoxThereIsThatBox)
   expect_split_with_vertex_end(9057, "tray", Vec3(0, 0, 240), Vec3(208, 0, 240), 60.0);
 }
 
+TEST(Detect3d, ASplitRowEndWhoseOtherEndFailsIsDecidedByTheHeightItStandsOnAlone) {
+  // Neat scene (eval3d seed 7060): a carton (300 along the sweep, top at 300) on a tray layer,
+  // its top one flat region with the next carton's across a gap between scan lines; that one's
+  // far side faces another hidden gap, so the row's far end is refused by its side tests (main
+  // c9dd12c: both refused, may_be_another_split). The near end alone: the tray layer 180 below
+  // two of its sides, and every other face of its width refuted by the heights there (a tray on
+  // its side, 200 tall, 20 mm from a carton's: told apart within half that difference). Placed
+  // from its own outer side, within the grasp bars.
+  const auto db = build_model_database(models());
+  const sim::Scenario3d s =
+      sim::simulate_scenario(sim::SceneKind::neat, sim::SensorKind::sweep, 7060);
+  const sim::SceneBox* end = nullptr;
+  for (const sim::SceneBox& b : s.scene.boxes)
+    if (b.model == "carton" && (b.box.centre() - Vec3(-311, 0, 210)).norm() < 10.0) end = &b;
+  ASSERT_NE(end, nullptr);
+  const auto r = detect_boxes(s.cloud, db, sim::detection_config_for(s));
+  const DetectedBox* d = find(r, db, *end);
+  ASSERT_NE(d, nullptr);
+  EXPECT_EQ(d->vertex, -1);
+  EXPECT_LT((d->grasp_position - (end->box.centre() + Vec3(0, 0, 90))).norm(), 5.0);
+  EXPECT_LT(yaw_error_deg(d->box, end->box), 1.0);
+  EXPECT_EQ(sim::score_detections(s, r, db).false_boxes, 0);
+  // With a model whose top has the carton top's width (400) and its height but is 500 long
+  // along the row, the height the end stands on no longer tells the faces apart: the end is not
+  // decided alone (nothing is reported from the region there).
+  std::vector<BoxModel> more = models();
+  more.push_back({"long", Vec3(500, 400, 180)});
+  const auto db_more = build_model_database(more);
+  const auto r_more = detect_boxes(s.cloud, db_more, sim::detection_config_for(s));
+  for (const DetectedBox& x : r_more.boxes)
+    EXPECT_FALSE(x.vertex == -1 && (x.box.centre() - end->box.centre()).norm() < 60.0)
+        << db_more.models[static_cast<size_t>(x.model)].model.name << " at "
+        << x.box.centre().transpose();
+  EXPECT_GT(r_more.recognition.rejections[static_cast<size_t>(Rejection::kAmbiguousSplit)], 0);
+}
+
 TEST(Detect3d, ACartonLayerOnTraysIsNotTiledOrSplitByTheWallsInItsGaps) {
   // Neat scenes (eval3d seeds 2023, 9042): 2 x 2 cartons 400 x 300 (400 along the sweep) on a
   // tray layer, gaps of 5-30 mm. Each top could be two trays' 300 x 200 tops, their joint

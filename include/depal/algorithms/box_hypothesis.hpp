@@ -88,6 +88,11 @@ std::vector<SplitPairHypothesis> split_pair_hypotheses(
 std::optional<double> split_outer_offset(double row_span_mm, double length_mm, int faces,
                                          double line_step_mm);
 
+/// (length along the motion, box height) of every model face whose other side fits width_mm
+/// (within the region tolerances), sorted, each once.
+std::vector<Vec2> row_face_kinds(double width_mm, const ModelDatabase& db,
+                                 const RegionHypothesisConfig& config);
+
 /// The ways model faces fit a flat region total_mm long along the motion and width_mm wide (its
 /// width within the region tolerances): sequences of faces whose other side matches the width,
 /// n faces spanning [sum, sum + (n - 1) line_step_mm] (gaps hidden between scan lines), within

@@ -198,7 +198,10 @@ struct RecognitionConfig {
   // distance (split_explanations) must be refuted at an end where its face differs: the
   // surroundings of that end's face show no surface at the other box's height (heights nearer
   // than 2 support tolerances within half their difference: support_resolution_mm); else both
-  // are refused (kAmbiguousSplit).
+  // are refused (kAmbiguousSplit). One end verified while the other is refused by its side tests
+  // only (its face seen) is decided alone: its own box height below two of its sides, and every
+  // other model face of its width refuted by the heights there (a face of another length at its
+  // own height never is); it is placed from its own outer side.
   bool split_pairs = true;
   double split_tolerance_mm = 15.0;   ///< outer sides' distance vs the faces (+ gap), mm
   double split_axis_deg = 10.0;       ///< region axis vs the motion
