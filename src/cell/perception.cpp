@@ -53,6 +53,9 @@ std::vector<Vec3> joint_probes(const algo::DetectedBox& b, const std::vector<Vec
   return out;
 }
 
+// See make_sweep_detector: the cell's limit on the grasp normal's standard error (deg).
+constexpr double kCellMaxNormalSigmaDeg = 2.0;
+
 }  // namespace
 
 SweepDetector make_sweep_detector(const std::vector<algo::BoxModel>& models,
@@ -70,6 +73,13 @@ SweepDetector make_sweep_detector(const std::vector<algo::BoxModel>& models,
     // the parallel default, which puts every viewpoint straight above and so misjudges what the
     // sensor could see beside tall boxes and which joints its scan lines cross).
     algo::Detect3dConfig config = algo::Detect3dConfig::sweep();
+    // The grasp normal matters to the cell only through the cup's seal, which the vacuum reading
+    // checks at every grasp, and the bellows cup seals on faces a few degrees off its axis: the
+    // detector's refusal at 0.4 deg (eval3d's 1 deg bar at 2.5 standard errors) would leave
+    // boxes whose small grasp face alone fixes the normal (a 250 x 100 mm face: 0.45-0.6 deg) to
+    // a human (eval-cell --models D.json: 3 of 228 boxes, 2 interventions). Refused here only
+    // when the standard error exceeds this.
+    config.refinement.max_normal_sigma_deg = kCellMaxNormalSigmaDeg;
     config.rays_cloud =
         algo::SensorRays::swept(view.T_pallet_sensor_start.translation(), view.motion());
     const algo::Detect3dResult r = algo::detect_boxes(cloud, *db, config);

@@ -400,21 +400,27 @@ Quat yaw_tilt(double yaw_deg, double tilt_deg) {
               Eigen::AngleAxisd(deg2rad(yaw_deg), Vec3::UnitZ()));
 }
 
+// Sweeps of a 300 x 200 x 120 tray tilted 8 deg off the centre line, turned 63 deg far to the
+// side, and tilted 6 deg lower down: oblique rays, tilted faces, turned sides.
+std::vector<SweptBox> three_swept_trays() {
+  const Vec3 tray(300, 200, 120);
+  return {sweep_of(tray, Vec3(100, -40, 540), yaw_tilt(20, 8)),
+          sweep_of(tray, Vec3(-200, 230, 540), yaw_tilt(63, 0)),
+          sweep_of(tray, Vec3(250, 180, 300), yaw_tilt(-35, 6))};
+}
+
 TEST(BoxEvidence, SidesAreBackedWhereTheRaysPassBeyondThemNotWhereTheyLand) {
   // The pallet seen past a side lies where the ray lands: 0.6 m below a face tilted by 8 deg that
   // is ~80 mm "inside" the side along the face's axis, and along the fan's oblique rays up to
   // ~100 mm sideways. Where the ray crosses the face plane it is beyond the side: the true boxes
   // (tilted, off the sweep's centre line, turned) have every side backed.
-  const Vec3 tray(300, 200, 120);
-  for (const auto& [centre, rotation] : {std::pair{Vec3(100, -40, 540), yaw_tilt(20, 8)},
-                                         std::pair{Vec3(-200, 230, 540), yaw_tilt(63, 0)},
-                                         std::pair{Vec3(250, 180, 300), yaw_tilt(-35, 6)}}) {
-    const SweptBox s = sweep_of(tray, centre, rotation);
+  for (const SweptBox& s : three_swept_trays()) {
     EvidenceWorkspace ws;
     const BoxEvidence ev = measure_box(s.cloud, s.box, s.seed_pixel, s.rays, EvidenceConfig{}, ws);
-    EXPECT_GT(ev.coverage, 0.9) << centre.transpose();
+    EXPECT_GT(ev.coverage, 0.9) << s.box.centre().transpose();
     for (int sd = 0; sd < 4; ++sd)
-      EXPECT_GE(ev.side_support[static_cast<size_t>(sd)], 0.8) << centre.transpose() << " " << sd;
+      EXPECT_GE(ev.side_support[static_cast<size_t>(sd)], 0.8)
+          << s.box.centre().transpose() << " " << sd;
   }
 }
 
@@ -433,13 +439,13 @@ TEST(BoxEvidence, FaceEdgesAlongTheRaysAreWhereTheFaceEnds) {
     const auto e = face_edges(side_profiles(s.cloud, ff, ev, 35.0, 35.0, 14, &s.rays), 3.0, 20.0);
     for (int sd = 0; sd < 4; ++sd) {
       const auto& edge = e[static_cast<size_t>(sd)];
-      ASSERT_TRUE(edge.has_value()) << centre.transpose() << " " << sd;
+      ASSERT_TRUE(edge.has_value()) << s.box.centre().transpose() << " " << sd;
       // The true side (offset 0) lies between the samples within RecognitionConfig's
       // size_margin_mm (4): a mixed pixel's footprint, a tilted face's wall seen just below it.
-      EXPECT_LE(edge->inner, edge->outer) << centre.transpose() << " " << sd;
-      EXPECT_LE(edge->inner, 4.0) << centre.transpose() << " " << sd;
-      EXPECT_GE(edge->outer, -4.0) << centre.transpose() << " " << sd;
-      EXPECT_LE(edge->outer, 10.0) << centre.transpose() << " " << sd;
+      EXPECT_LE(edge->inner, edge->outer) << s.box.centre().transpose() << " " << sd;
+      EXPECT_LE(edge->inner, 4.0) << s.box.centre().transpose() << " " << sd;
+      EXPECT_GE(edge->outer, -4.0) << s.box.centre().transpose() << " " << sd;
+      EXPECT_LE(edge->outer, 10.0) << s.box.centre().transpose() << " " << sd;
     }
   }
 }
@@ -780,13 +786,9 @@ TEST(BoxEvidence, ASweepsSideCrossingsAreCountedWhereverTheirPointsLie) {
   // of the strip is still counted. Against every pixel of the window, crossed with the face
   // plane here: the same face, occluder and look-past counts on every side of boxes turned,
   // tilted and shifted off their true pose (the hypotheses' case), and of a wall.
-  const Vec3 tray(300, 200, 120);
   const HiddenSideConfig config;
   int counted = 0;
-  for (const auto& [centre, rotation] : {std::pair{Vec3(100, -40, 540), yaw_tilt(20, 8)},
-                                         std::pair{Vec3(-200, 230, 540), yaw_tilt(63, 0)},
-                                         std::pair{Vec3(250, 180, 300), yaw_tilt(-35, 6)}}) {
-    const SweptBox s = sweep_of(tray, centre, rotation);
+  for (const SweptBox& s : three_swept_trays()) {
     EvidenceWorkspace ws;
     const BoxEvidence ev = measure_box(s.cloud, s.box, s.seed_pixel, s.rays, EvidenceConfig{}, ws);
     for (const Vec3& off : {Vec3(0, 0, 0), Vec3(60, -35, 10), Vec3(-45, 50, -5)}) {
@@ -821,9 +823,9 @@ TEST(BoxEvidence, ASweepsSideCrossingsAreCountedWhereverTheirPointsLie) {
             occluder += depth <= -config.occluder_mm;
             behind += depth >= config.behind_mm;
           }
-        EXPECT_EQ(hs.face_samples, face) << centre.transpose() << " " << sd;
-        EXPECT_EQ(hs.occluder_samples, occluder) << centre.transpose() << " " << sd;
-        EXPECT_EQ(hs.behind_samples, behind) << centre.transpose() << " " << sd;
+        EXPECT_EQ(hs.face_samples, face) << s.box.centre().transpose() << " " << sd;
+        EXPECT_EQ(hs.occluder_samples, occluder) << s.box.centre().transpose() << " " << sd;
+        EXPECT_EQ(hs.behind_samples, behind) << s.box.centre().transpose() << " " << sd;
         counted += face + occluder + behind;
       }
     }

@@ -109,6 +109,19 @@ TEST(CliRun, SweepModeUnloadsAPileOfOtherModels) {
   EXPECT_GT(cell.at("picked").get<int>(), 3);
   EXPECT_EQ(cell.at("failed").get<int>(), 0);
   EXPECT_LT(cell.at("yaw_error_max_deg").get<double>(), 2.0);
+  // Boxes on their side whose 250 x 100 mm grasp face alone fixes the normal to ~0.5 deg (the
+  // detector's own limit refuses them) are still unloaded by the cell, whose cup takes that.
+  const std::string small = (d / "SMALL.json").string();
+  std::ofstream(small) << R"({"models": [{"name": "s1", "size_mm": [250, 180, 100]},
+                                         {"name": "s2", "size_mm": [350, 250, 200]}]})";
+  for (const char* seed : {"11", "23"}) {
+    ASSERT_EQ(run_shell(cli_path() + " eval-cell --mode sweep3d --count 1 --json --seed " + seed +
+                        " --models " + small + " > " + (d / "cell.json").string()),
+              0);
+    const auto j = nlohmann::json::parse(read_text(d / "cell.json"));
+    EXPECT_EQ(j.at("picked").get<int>(), j.at("boxes").get<int>()) << seed;
+    EXPECT_EQ(j.at("failed").get<int>(), 0) << seed;
+  }
   EXPECT_EQ(run_shell(cli_path() + " simulate-pallet --mode layer2d --models " + models +
                       " --out " + scene + " 2> " + (d / "err.txt").string()),
             2);
