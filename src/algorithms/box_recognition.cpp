@@ -827,7 +827,7 @@ class Recogniser {
             const double together = parts[kk] * (k == 0 ? s[i] : s[j]);
             if (parts[kk] < 2 || parts[1 - kk] != 1 || together < size[k] + 2.0) continue;
             if (!edges) edges = measured_edges(ff, ev);
-            too_long = extent_tells(*edges, k, size[k], together);
+            too_long = extent_tells(*edges, k, size[k], together, parts[kk]);
           }
           if (too_long) continue;
           const double tile_height = s[3 - i - j];
@@ -973,13 +973,16 @@ class Recogniser {
 
   // Whether the extent measured between the face's edges across axis k (0 = u) rules `other`
   // out: the face's extent lies between the sums of where its edges may lie (measured_edges);
-  // it tells when other lies outside. Unmeasured edges tell nothing.
+  // it tells when other, made of `boxes` real boxes each up to model_size_tolerance_mm off its
+  // model, lies outside. Unmeasured edges tell nothing.
   bool extent_tells(const std::array<std::optional<FaceEdge>, 4>& edges, int k, double own,
-                    double other) const {
+                    double other, int boxes = 1) const {
     const auto& lo = edges[static_cast<size_t>(2 * k)];
     const auto& hi = edges[static_cast<size_t>(2 * k + 1)];
     if (!lo || !hi) return false;
-    return other < own + lo->inner + hi->inner || other > own + lo->outer + hi->outer;
+    const double slack = boxes * config_.model_size_tolerance_mm;
+    return other + slack < own + lo->inner + hi->inner ||
+           other - slack > own + lo->outer + hi->outer;
   }
 
   // The box moved across side `side` so that the side lies at the face's edge there

@@ -975,14 +975,16 @@ void expect_only_row_boxes(const Detect3dResult& r, const ModelDatabase& db, con
 
 // Rows of the first model's faces are found, each as itself, and rows of the second model's
 // face of nearly that size (on end) are never taken for the first; nor is either row taken for
-// the other model wherever it lies against the scan lines and whatever its gaps.
+// the other model wherever it lies against the scan lines and whatever its gaps. `real`: the
+// boxes' true sizes when they are off their models (default: the models').
 void expect_rows_told_apart(const std::vector<BoxModel>& two, double along_first,
-                            double along_second) {
+                            double along_second, std::vector<BoxModel> real = {}) {
   const auto db = build_model_database(two);
+  if (real.empty()) real = two;
   const Quat flat(Eigen::AngleAxisd(deg2rad(90), Vec3::UnitZ()));
   const Quat on_end(Eigen::AngleAxisd(deg2rad(90), Vec3::UnitY()));
   for (const auto& [model, rotation, along] :
-       {std::tuple{two[0], flat, along_first}, std::tuple{two[1], on_end, along_second}}) {
+       {std::tuple{real[0], flat, along_first}, std::tuple{real[1], on_end, along_second}}) {
     const sim::Scene s = row_of(model, rotation, along, 20.0);
     const auto r = detect_boxes(sweep(s), db, sweep_config());
     expect_only_row_boxes(r, db, s, model.name);
@@ -1007,6 +1009,13 @@ TEST(Detect3d, ARowsFacesAreToldFromAnotherModelsByEdgesBetweenScanLines) {
   // A's models: the small top 320 x 240 vs the big end 350 x 250. 240 vs 250 is within what
   // the grid leaves open, 320 vs 350 is not: one axis refutes the other face.
   expect_rows_told_apart({{"small", Vec3(320, 240, 150)}, {"big", Vec3(500, 350, 250)}}, 240, 250);
+}
+
+// Real boxes are up to RecognitionConfig::model_size_tolerance_mm off their models: s1 tops 2 mm
+// long (182) and s2 ends 2 mm short (198) along the row are still never taken for each other.
+TEST(Detect3d, BoxesAFewMillimetresOffTheirModelsAreNotTakenForAnother) {
+  expect_rows_told_apart({{"s1", Vec3(250, 180, 100)}, {"s2", Vec3(350, 250, 200)}}, 182, 198,
+                         {{"s1", Vec3(250, 182, 100)}, {"s2", Vec3(350, 250, 198)}});
 }
 
 TEST(Detect3d, AnEmptyPalletGivesNoBox) {

@@ -160,6 +160,11 @@ struct RecognitionConfig {
   /// these. Outward: an off-face sample's beam centre lies up to half its footprint inside the
   /// edge (LMS 0.25 deg at 1.4 m: 3 mm), and the pose.
   double size_margin_mm = 4.0;
+  /// A real box may be up to this much longer or shorter than its model along each side
+  /// (manufacturing, bulging). The size tests give the other models' boxes this slack: another
+  /// model face is told apart only when it lies this far (n boxes: n times) outside the measured
+  /// extent, and two boxes that the face's sides hold apart need a gap this much narrower per box.
+  double model_size_tolerance_mm = 2.0;
   /// Inward: a face-plane sample's footprint lies mostly on the face (within side_step_mm of
   /// it: 3 of 5 sub-rays off over a drop under 33 mm), its centre at most a quarter footprint
   /// beyond the edge; plus, where the wall under the side faces the sensor, how far beyond the
