@@ -98,13 +98,17 @@ SweepDetector make_sweep_detector(const std::vector<algo::BoxModel>& models,
         algo::recognise_boxes(r.cloud_detect, r.vertices, *db, rays_detect, deferred, r.regions);
     // The grasp pose refinement of detect_boxes, for these too (without it a tilted carton's
     // grasp lay 7.2 mm off: eval-cell sweep3d pallet 190).
+    std::vector<algo::BoxRefinement> refined;
     if (config.refine)
-      algo::refine_detected_boxes(r.cloud_detect, rays_detect, config.refinement, again.boxes,
-                                  &cloud, r.T_detect_cloud.linear());
+      refined = algo::refine_detected_boxes(r.cloud_detect, rays_detect, config.refinement,
+                                            again.boxes, &cloud, r.T_detect_cloud.linear());
     algo::choose_grasp(again.boxes, config.grasp);  // what lies on which (DetectedBox::free)
     const Iso3 T_cloud_detect = r.T_detect_cloud.inverse();
-    for (algo::DetectedBox b : again.boxes) {
+    for (size_t i = 0; i < again.boxes.size(); ++i) {
+      algo::DetectedBox b = again.boxes[i];
       if (!b.may_be_touching_boxes) continue;
+      // detect_boxes' refusal of a grasp normal the data do not fix, for these too.
+      if (i < refined.size() && refined[i].normal_not_fixed) continue;
       b.box.T_world_box = T_cloud_detect * b.box.T_world_box;
       if (std::any_of(r.boxes.begin(), r.boxes.end(), [&](const algo::DetectedBox& v) {
             return boxes_overlap(v.box, b.box, config.recognition.overlap_margin_mm);
