@@ -521,13 +521,20 @@ ColaDecodeResult decode_stream(std::span<const std::uint8_t> bytes, Find find, P
 }
 
 nlohmann::json channel_json(const LmdChannel& c) {
-  return {{"content", c.content},
-          {"bits", c.bits},
-          {"scale_factor", c.scale_factor},
-          {"scale_offset", c.scale_offset},
-          {"start_angle_deg", c.start_angle_deg()},
-          {"angular_step_deg", c.step_deg()},
-          {"count", c.values.size()}};
+  nlohmann::json j = {{"content", c.content},
+                      {"bits", c.bits},
+                      {"scale_factor", c.scale_factor},
+                      {"scale_offset", c.scale_offset},
+                      {"start_angle_deg", c.start_angle_deg()},
+                      {"angular_step_deg", c.step_deg()},
+                      {"count", c.values.size()}};
+  if (c.is_distance()) {
+    std::map<std::string, int> codes;  // e.g. {"0": 210, "2": 35}
+    for (std::uint16_t v : c.values)
+      if (v < kFirstRangeRaw) ++codes[std::to_string(v)];
+    j["status_codes"] = codes;
+  }
+  return j;
 }
 
 }  // namespace
@@ -663,7 +670,7 @@ PolarScan to_polar_scan(const LmdScanData& scan) {
   for (std::size_t i = 0; i < d->values.size(); ++i) {
     Beam& b = out.beams[i];
     b.angle_rad = deg2rad(start + static_cast<double>(i) * step);
-    if (d->values[i] != 0)
+    if (d->values[i] >= kFirstRangeRaw)
       b.range_mm = static_cast<double>(d->values[i]) * static_cast<double>(d->scale_factor) +
                    static_cast<double>(d->scale_offset);
   }

@@ -134,6 +134,63 @@ TEST_F(CliConvert, Lms2xxSerialCaptureToScanFiles) {
       2);
 }
 
+// An MRS1104 streams its four layers as separate telegrams (layer angle 250, 0, -250, -500 in
+// 1/100 deg, as in sick_scan_xd's MRS1104 capture): convert says so, and --layer keeps one.
+TEST_F(CliConvert, MultiLayerTelegramsAreReportedAndOneLayerCanBeKept) {
+  io::sick::LmdScanData s;
+  io::sick::LmdChannel d;
+  d.content = "DIST1";
+  d.start_angle = -475000;
+  d.angular_step = 2500;
+  s.channels16.push_back(d);
+  std::string bytes;
+  for (int cycle = 0; cycle < 2; ++cycle) {
+    for (const std::int16_t layer : {250, 0, -250, -500}) {
+      s.layer_angle = layer;
+      // raw 2: a status code of the distance channel (no return), not 2 mm
+      s.channels16[0].values = {static_cast<std::uint16_t>(1000 + layer), 2, 3000};
+      ++s.scan_counter;
+      const auto f = io::sick::frame_cola_b(io::sick::encode_lmd_payload_b(s));
+      bytes.append(f.begin(), f.end());
+    }
+  }
+  const fs::path in = dir_ / "mrs1104.cola";
+  io::write_file_atomic(in.string(), bytes);
+  ASSERT_EQ(convert("cola-b", in.string(), dir_ / "all"), 0) << stderr_text();
+  const std::string all_err = stderr_text();
+  EXPECT_NE(all_err.find("4 scan layers interleaved"), std::string::npos) << all_err;
+  EXPECT_NE(all_err.find("-500: 2 scans"), std::string::npos) << all_err;
+  EXPECT_NE(all_err.find("DIST1, 3 beams, -47.5 .. -47 deg in 0.25 deg steps"), std::string::npos)
+      << all_err;
+  EXPECT_NE(all_err.find("2: 8"), std::string::npos) << all_err;  // status code 2 on 8 beams
+  auto doc = nlohmann::json::parse(io::read_file((dir_ / "all" / "scans.json").string()));
+  EXPECT_EQ(doc.at("scan_count"), 8);
+  EXPECT_EQ(doc.at("summary").at("layers"),
+            (nlohmann::json{{"-250", 2}, {"-500", 2}, {"0", 2}, {"250", 2}}));
+  EXPECT_EQ(doc.at("scans")[1].at("layer_angle_raw"), 0);
+  EXPECT_FALSE(io::read_scan_csv((dir_ / "all" / "scan_0000.csv").string()).beams[1].valid());
+
+  const auto keep = [&](int layer, const fs::path& out) {
+    return run_shell(cli_path() + " convert --format cola-b --in '" + in.string() +
+                     "' --out-dir '" + out.string() + "' --layer " + std::to_string(layer) +
+                     " 2>'" + (dir_ / "stderr.txt").string() + "'");
+  };
+  ASSERT_EQ(keep(0, dir_ / "flat"), 0) << stderr_text();
+  EXPECT_EQ(stderr_text().find("interleaved"), std::string::npos) << stderr_text();
+  doc = nlohmann::json::parse(io::read_file((dir_ / "flat" / "scans.json").string()));
+  EXPECT_EQ(doc.at("scan_count"), 2);
+  EXPECT_EQ(doc.at("summary").at("layer_kept"), 0);
+  for (const auto& h : doc.at("scans")) EXPECT_EQ(h.at("layer_angle_raw"), 0);
+  EXPECT_DOUBLE_EQ(io::read_scan_csv((dir_ / "flat" / "scan_0001.csv").string()).beams[0].range_mm,
+                   1000.0);
+  EXPECT_EQ(keep(7, dir_ / "none"), 2);
+  EXPECT_NE(stderr_text().find("no LMDscandata telegram of layer_angle_raw 7 (layers in the file: "
+                               "-500: 2 scans, -250: 2 scans, 0: 2 scans, 250: 2 scans)"),
+            std::string::npos)
+      << stderr_text();
+  EXPECT_FALSE(fs::exists(dir_ / "none" / "scans.json"));
+}
+
 TEST_F(CliConvert, TelegramsWithoutAUsableDistanceChannelAreSkipped) {
   io::sick::LmdScanData s;
   io::sick::LmdChannel rssi;

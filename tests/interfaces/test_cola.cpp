@@ -241,6 +241,119 @@ TEST(ColaA, TimStyleTelegramWith8BitRssiAndDeviceName) {
   EXPECT_DOUBLE_EQ(p.beams[3].range_mm, 0x1BD);
 }
 
+// ------------------------------------------------------------------------------------------
+// Layouts confirmed on real captures of other devices (sick_scan_xd's emulator captures
+// 20210302_lms511, 20210125-tim781s, 20210113_tim871s_elephant, 20210722_143600_ros2_mrs1104:
+// every frame checked decoded to its last byte with a good checksum). The telegrams here are
+// written from those layouts with a few values each, not copied.
+
+// Header up to the channel lists, as these devices send it: no encoder.
+Builder device_header(std::uint16_t version, std::uint16_t device, std::uint32_t serial,
+                      std::uint8_t output0, std::int16_t layer, std::uint32_t scan_freq,
+                      std::uint32_t meas_freq) {
+  Builder b;
+  b.text("sSN LMDscandata ");
+  b.u16(version).u16(device).u32(serial).u8(0).u8(0).u16(0x556F).u16(0x556F);
+  b.u32(0x0AB068CB).u32(0x0AB16720).u8(0).u8(0).u8(output0).u8(0);
+  b.u16(static_cast<std::uint16_t>(layer)).u32(scan_freq).u32(meas_freq).u16(0);
+  return b;
+}
+
+void channel_head(Builder& b, const char* name, std::int32_t start, std::uint16_t step,
+                  std::size_t n) {
+  b.text(name).f32(1.0f).f32(0.0f).u32(static_cast<std::uint32_t>(start)).u16(step);
+  b.u16(static_cast<std::uint16_t>(n));
+}
+
+// No position, name or comment; the time block (1970 clock); no event.
+void device_trailer(Builder& b) {
+  b.u16(0).u16(0).u16(0).u16(1).u16(1970).u8(1).u8(1).u8(3).u8(0x1F).u8(0x22).u32(0x059D80);
+  b.u16(0);
+}
+
+TEST(ColaB, Tim871sDistanceStatusCodesAreNoReturn) {
+  // TiM871S layout: version 1, 16-bit DIST1 and 16-bit RSSI1 from -45 deg in 0.3333 deg, 15 Hz.
+  // The real capture sends raw 2 (RSSI 0) on dark or distant beams: a status code, not 2 mm.
+  const std::vector<std::uint16_t> dist{0x0308, 2, 1, 0, 15, 16};
+  const std::vector<std::uint16_t> rssi{0x1F06, 0, 0xFFFF, 0, 0, 0x2000};
+  Builder b = device_header(1, 1, 0x0119FD06, 0, 0, 1500, 162);
+  b.u16(2);
+  channel_head(b, "DIST1", -450000, 3333, dist.size());
+  for (auto v : dist) b.u16(v);
+  channel_head(b, "RSSI1", -450000, 3333, rssi.size());
+  for (auto v : rssi) b.u16(v);
+  b.u16(0);  // no 8-bit channel
+  device_trailer(b);
+  const ColaDecodeResult r = decode_cola_b(frame_cola_b(b.b));
+  ASSERT_EQ(r.scans.size(), 1u) << (r.skipped.empty() ? "" : r.skipped[0].reason);
+  const LmdScanData& s = r.scans[0];
+  ASSERT_EQ(s.channels16.size(), 2u);
+  EXPECT_EQ(s.channels16[1].content, "RSSI1");
+  EXPECT_EQ(s.channels16[1].bits, 16);  // TiM7xx/8xx: 16-bit remission (TiM5xx: 8-bit)
+  EXPECT_EQ(s.channels16[1].values, rssi);
+  const PolarScan p = to_polar_scan(s);
+  ASSERT_EQ(p.beams.size(), dist.size());
+  EXPECT_DOUBLE_EQ(p.beams[0].range_mm, 0x308);
+  for (std::size_t i = 1; i <= 4; ++i) EXPECT_FALSE(p.beams[i].valid()) << "raw " << dist[i];
+  EXPECT_DOUBLE_EQ(p.beams[5].range_mm, 16.0);  // the first raw value that is a range
+  EXPECT_NEAR(rad2deg(p.beams[5].angle_rad), -45.0 + 5 * 0.3333, 1e-12);
+  const nlohmann::json codes = lmd_header_json(s).at("channels")[0].at("status_codes");
+  EXPECT_EQ(codes, (nlohmann::json{{"0", 1}, {"1", 1}, {"15", 1}, {"2", 1}}));
+  EXPECT_FALSE(lmd_header_json(s).at("channels")[1].contains("status_codes"));  // not a DIST
+}
+
+TEST(ColaB, Mrs1104LayerAngleOfEachLayer) {
+  // MRS1104 layout: version 1, device 0, the formerly reserved word is the layer angle in
+  // 1/100 deg (the capture cycles 250, -500, ... through 250, 0, -250, -500), DIST1 only from
+  // -47.5 deg in 0.25 deg, 50 Hz telegrams, an empty 8-bit channel list before the trailer.
+  for (const std::int16_t layer : {250, 0, -250, -500}) {
+    Builder b = device_header(1, 0, 0x0104ECE1, 0, layer, 5000, 180);
+    b.u16(1);
+    channel_head(b, "DIST1", -475000, 2500, 3);
+    b.u16(0xCC).u16(0).u16(0x0D4B);
+    b.u16(0);
+    device_trailer(b);
+    const ColaDecodeResult r = decode_cola_b(frame_cola_b(b.b));
+    ASSERT_EQ(r.scans.size(), 1u) << (r.skipped.empty() ? "" : r.skipped[0].reason);
+    const LmdScanData& s = r.scans[0];
+    EXPECT_EQ(s.layer_angle, layer);
+    EXPECT_EQ(lmd_header_json(s).at("layer_angle_raw"), layer);
+    EXPECT_EQ(s.scan_frequency, 5000u);
+    EXPECT_EQ(s.device_number, 0);
+    const PolarScan p = to_polar_scan(s);
+    ASSERT_EQ(p.beams.size(), 3u);
+    EXPECT_NEAR(rad2deg(p.beams[2].angle_rad), -47.0, 1e-12);
+    EXPECT_DOUBLE_EQ(p.beams[2].range_mm, 0xD4B);
+  }
+}
+
+TEST(ColaB, Lms511Version0HeaderWith8BitRssi) {
+  // LMS511 layout: version 0 (the LMS111 capture sends 1), device 1, output status 3C 00,
+  // 25 Hz, 16-bit DIST1 and 8-bit RSSI1 from -5 deg in 0.1667 deg (1141 values on the device).
+  Builder b = device_header(0, 1, 0x01145856, 0x3C, 0, 2500, 540);
+  b.u16(1);
+  channel_head(b, "DIST1", -50000, 1667, 3);
+  b.u16(0x051A).u16(0x0517).u16(0x0277);
+  b.u16(1);
+  channel_head(b, "RSSI1", -50000, 1667, 3);
+  b.u8(0xFE).u8(0xFD).u8(0xD1);
+  device_trailer(b);
+  const ColaDecodeResult r = decode_cola_b(frame_cola_b(b.b));
+  ASSERT_EQ(r.scans.size(), 1u) << (r.skipped.empty() ? "" : r.skipped[0].reason);
+  const LmdScanData& s = r.scans[0];
+  EXPECT_EQ(s.version, 0);
+  EXPECT_EQ(s.serial_number, 18110550u);
+  EXPECT_EQ(s.output_status[0], 0x3C);
+  EXPECT_EQ(s.measurement_frequency, 540u);
+  ASSERT_EQ(s.channels8.size(), 1u);
+  EXPECT_EQ(s.channels8[0].values, (std::vector<std::uint16_t>{0xFE, 0xFD, 0xD1}));
+  ASSERT_TRUE(s.time.has_value());
+  EXPECT_EQ(s.time->microsecond, 0x059D80u);
+  const PolarScan p = to_polar_scan(s);
+  EXPECT_NEAR(rad2deg(p.beams[2].angle_rad), -5.0 + 2 * 0.1667, 1e-12);
+  EXPECT_DOUBLE_EQ(p.beams[2].range_mm, 0x277);
+}
+
 // An LMS5xx/MRS-style CoLa-B telegram: encoder, three echoes, scale factor 2 and an offset,
 // 16-bit RSSI1, 8-bit RSSI2, layer angle, and every optional block present.
 Bytes multi_echo_telegram(bool position_name_byte, int name_length_bytes) {

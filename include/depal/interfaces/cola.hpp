@@ -160,12 +160,21 @@ std::string encode_lmd_payload_a(const LmdScanData& scan);
 std::vector<std::uint8_t> frame_cola_b(std::span<const std::uint8_t> payload);
 std::string frame_cola_a(std::string_view payload);
 
+/// Distance values below this are status codes, not ranges (telegram listing, "LMDscandata -
+/// reserved values"): 0 = no echo, out of range or filtered, 1 = dazzled (e.g. by a reflector),
+/// up to 15 reserved; measured values start at 16. Real devices send them: the TiM871S capture of
+/// sick_scan_xd has raw 2 on dark or distant beams, which read as ranges would put returns 2 mm
+/// in front of the sensor. 16 raw units (16 mm at scale 1) lie far inside every SICK scanner's
+/// minimum range, so no measurement is lost.
+constexpr std::uint16_t kFirstRangeRaw = 16;
+
 /// The scan of the first distance channel: angle = start + i * step as the telegram states
-/// (degrees -> radians), range = raw * scale + offset (mm), raw 0 = no return. Empty scan when
-/// the telegram has no distance channel.
+/// (degrees -> radians), range = raw * scale + offset (mm); a raw value below kFirstRangeRaw is
+/// no return. Empty scan when the telegram has no distance channel.
 PolarScan to_polar_scan(const LmdScanData& scan);
 
-/// Header fields (everything but the channel values) as JSON for scans.json.
+/// Header fields (everything but the channel values) as JSON for scans.json; a distance
+/// channel also lists how often each status code (raw < kFirstRangeRaw) occurs.
 nlohmann::json lmd_header_json(const LmdScanData& scan);
 
 }  // namespace depal::io::sick
