@@ -520,17 +520,21 @@ class Recogniser {
 
   // Whether a face level with a split row's end face lies beyond its outer side within two scan
   // lines (RecognitionConfig::split_narrow_fraction): the gap there holds one line at most, so
-  // the side lies next to that line rather than anywhere within the line step.
+  // the side lies next to that line rather than anywhere within the line step. The side was
+  // placed `beyond` outside its last face row: the gap's line lies a step further, a level face
+  // past it from half a step beyond that line on. Level pixels nearer are the end's own face (its
+  // last row, a degree of yaw or a row the refinement left out put it a few mm past the side).
   bool narrow_end(const OrientedBox& box, const BoxEvidence& ev, const Vec3& outward,
                   double beyond) const {
     const FaceFrame ff = face_frame(box, ev.grasp_face);
     const auto profiles =
         side_profiles(cloud_, ff, ev, 0.0, 2.5 * line_step_ - beyond, config_.support_window_px);
+    const double past_gap_line = 1.5 * line_step_ - beyond;
     int band = 0, level = 0;
     for (const Vec2& q : profiles[static_cast<size_t>(side_toward(box, outward))]) {
       if (q.x() <= 0.0) continue;
       ++band;
-      if (std::abs(q.y()) <= config_.support_tolerance_mm) ++level;
+      if (q.x() >= past_gap_line && std::abs(q.y()) <= config_.support_tolerance_mm) ++level;
     }
     return level >= config_.split_narrow_min_pixels &&
            level >= config_.split_narrow_fraction * band;

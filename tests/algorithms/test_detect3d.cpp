@@ -754,6 +754,42 @@ TEST(Detect3d, ASplitRowEndBesideANarrowGapIsRefused) {
   EXPECT_NE(find(r0, db, s.boxes[1]), nullptr);
 }
 
+// The carton of scenario s centred at `centre` (10 mm): detected from a face region (no vertex)
+// within the grasp bars (5 mm, 1 deg of yaw), and no false box; nullptr (a failure) otherwise.
+const sim::SceneBox* expect_carton_from_region(const sim::Scenario3d& s, const Vec3& centre) {
+  const auto db = build_model_database(models());
+  const sim::SceneBox* box = nullptr;
+  for (const sim::SceneBox& b : s.scene.boxes)
+    if (b.model == "carton" && (b.box.centre() - centre).norm() < 10.0) box = &b;
+  if (box == nullptr) {
+    ADD_FAILURE() << "no carton at " << centre.transpose();
+    return nullptr;
+  }
+  const auto r = detect_boxes(s.cloud, db, sim::detection_config_for(s));
+  const DetectedBox* d = find(r, db, *box);
+  if (d == nullptr) {
+    ADD_FAILURE() << "carton at " << centre.transpose() << " not detected";
+    return nullptr;
+  }
+  EXPECT_EQ(d->vertex, -1);
+  EXPECT_LT((d->grasp_position - (box->box.centre() + Vec3(0, 0, 90))).norm(), 5.0);
+  EXPECT_LT(yaw_error_deg(d->box, box->box), 1.0);
+  EXPECT_EQ(sim::score_detections(s, r, db).false_boxes, 0);
+  return box;
+}
+
+TEST(Detect3d, ASplitRowEndsOwnFacePastItsPlacedSideIsNoNarrowGap) {
+  // Neat scene (eval3d seed 45): two cartons along the sweep (top at 300), their gap between two
+  // scan lines; the far one (yaw 1 deg) has no neighbour beyond its outer side, the tray layer
+  // lies 180 below. Placed mid-way in the line step, that side came out 3.5 mm short of the
+  // carton's: its own last face row (the yaw spreads it over 5 mm along the sweep) lay 0-4 mm
+  // past the placed side, level, and was taken for a neighbour across a narrow gap (main dc43da7:
+  // refused, split_end_not_fixed). A level face past a gap's line starts half a step beyond it.
+  const sim::Scenario3d s =
+      sim::simulate_scenario(sim::SceneKind::neat, sim::SensorKind::sweep, 45);
+  EXPECT_NE(expect_carton_from_region(s, Vec3(411, 162, 210)), nullptr);
+}
+
 TEST(Detect3d, ASplitRowIsNotDecidedByANeighboursTopBesideOneEnd) {
   // A carton (400 x 300, 400 along the sweep, top at 300) flush on two trays it hides, a carton
   // on the pallet 6 mm beyond one end (top at 180: one tray height below; the gap falls between
@@ -856,20 +892,10 @@ TEST(Detect3d, ASplitRowEndWhoseOtherEndFailsIsDecidedByTheHeightItStandsOnAlone
   // two of its sides, and every other face of its width refuted by the heights there (a tray on
   // its side, 200 tall, 20 mm from a carton's: told apart within half that difference). Placed
   // from its own outer side, within the grasp bars.
-  const auto db = build_model_database(models());
   const sim::Scenario3d s =
       sim::simulate_scenario(sim::SceneKind::neat, sim::SensorKind::sweep, 7060);
-  const sim::SceneBox* end = nullptr;
-  for (const sim::SceneBox& b : s.scene.boxes)
-    if (b.model == "carton" && (b.box.centre() - Vec3(-311, 0, 210)).norm() < 10.0) end = &b;
+  const sim::SceneBox* end = expect_carton_from_region(s, Vec3(-311, 0, 210));
   ASSERT_NE(end, nullptr);
-  const auto r = detect_boxes(s.cloud, db, sim::detection_config_for(s));
-  const DetectedBox* d = find(r, db, *end);
-  ASSERT_NE(d, nullptr);
-  EXPECT_EQ(d->vertex, -1);
-  EXPECT_LT((d->grasp_position - (end->box.centre() + Vec3(0, 0, 90))).norm(), 5.0);
-  EXPECT_LT(yaw_error_deg(d->box, end->box), 1.0);
-  EXPECT_EQ(sim::score_detections(s, r, db).false_boxes, 0);
   // With a model whose top has the carton top's width (400) and its height but is 500 long
   // along the row, the height the end stands on no longer tells the faces apart: the end is not
   // decided alone (nothing is reported from the region there).
