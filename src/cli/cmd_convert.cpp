@@ -97,10 +97,17 @@ ScanSet convert_cola(const std::string& path, std::span<const std::uint8_t> byte
                              std::to_string(r.skipped.size()) + " damaged frames, " +
                              std::to_string(r.garbage_bytes) + " bytes outside frames)");
   warn_skipped(path, r.skipped);
-  if (r.scans.empty())
-    std::cerr << "depal convert: warning: no LMDscandata telegram in " << path << " (only "
-              << r.other_telegrams.size() << " other kind(s) of telegram, e.g. "
-              << r.other_telegrams.begin()->first << ")\n";
+  if (r.scans.empty()) {
+    // Say what the file holds instead (an RMS radar capture: LMDradardata), most frequent first.
+    std::vector<std::pair<int, std::string>> kinds;
+    for (const auto& [name, n] : r.other_telegrams) kinds.emplace_back(-n, name);
+    std::sort(kinds.begin(), kinds.end());
+    std::cerr << "depal convert: warning: no LMDscandata telegram in " << path << "; it holds";
+    constexpr std::size_t kShown = 6;
+    for (std::size_t i = 0; i < std::min(kinds.size(), kShown); ++i)
+      std::cerr << (i ? ", " : " ") << kinds[i].second << " x " << -kinds[i].first;
+    std::cerr << (kinds.size() > kShown ? ", ...\n" : "\n");
+  }
   ScanSet c;
   std::vector<io::sick::FrameIssue> unusable;  // parsed, but no scan line to write
   std::map<int, int> layers;                   // layer angle (raw) -> scans

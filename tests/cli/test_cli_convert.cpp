@@ -191,6 +191,26 @@ TEST_F(CliConvert, MultiLayerTelegramsAreReportedAndOneLayerCanBeKept) {
   EXPECT_FALSE(fs::exists(dir_ / "none" / "scans.json"));
 }
 
+// An RMS radar capture (sick_scan_xd's 20221018_rms_1xxx_ascii: CoLa-A start-up dialogue, then
+// LMDradardata) has no scan: convert writes none and says what the file holds.
+TEST_F(CliConvert, CaptureWithoutScansSaysWhatItHolds) {
+  std::string bytes;
+  for (const char* t :
+       {"sRN DItype", "sRA DItype F RMS1731C-636111", "sEN LMDradardata 1", "sEA LMDradardata 1",
+        "sSN LMDradardata 1 1 1 0 0", "sSN LMDradardata 1 1 2 0 0"})
+    bytes += io::sick::frame_cola_a(t);
+  const fs::path in = dir_ / "rms.cola";
+  io::write_file_atomic(in.string(), bytes);
+  ASSERT_EQ(convert("cola-a", in.string(), dir_ / "out"), 0) << stderr_text();
+  EXPECT_NE(stderr_text().find("no LMDscandata telegram in " + in.string() +
+                               "; it holds sSN LMDradardata x 2, sEA LMDradardata x 1"),
+            std::string::npos)
+      << stderr_text();
+  const auto doc = nlohmann::json::parse(io::read_file((dir_ / "out" / "scans.json").string()));
+  EXPECT_EQ(doc.at("scan_count"), 0);
+  EXPECT_EQ(doc.at("summary").at("other_telegrams").at("sSN LMDradardata"), 2);
+}
+
 TEST_F(CliConvert, TelegramsWithoutAUsableDistanceChannelAreSkipped) {
   io::sick::LmdScanData s;
   io::sick::LmdChannel rssi;

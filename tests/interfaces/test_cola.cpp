@@ -304,8 +304,8 @@ TEST(ColaB, Tim871sDistanceStatusCodesAreNoReturn) {
 
 TEST(ColaB, Mrs1104LayerAngleOfEachLayer) {
   // MRS1104 layout: version 1, device 0, the formerly reserved word is the layer angle in
-  // 1/100 deg (the capture cycles 250, -500, ... through 250, 0, -250, -500), DIST1 only from
-  // -47.5 deg in 0.25 deg, 50 Hz telegrams, an empty 8-bit channel list before the trailer.
+  // 1/100 deg (the capture's telegrams cycle 250, -500, 0, -250), DIST1 only from -47.5 deg in
+  // 0.25 deg, 50 Hz telegrams, an empty 8-bit channel list before the trailer.
   for (const std::int16_t layer : {250, 0, -250, -500}) {
     Builder b = device_header(1, 0, 0x0104ECE1, 0, layer, 5000, 180);
     b.u16(1);
