@@ -444,6 +444,9 @@ class Recogniser {
         if (!e[static_cast<size_t>(i)]) {
           other_face_seen =
               record < out_.trace.size() && out_.trace[record].rejection == Rejection::kSideSupport;
+          // The first end's face was seen (refused by its side tests only: the row's hypothesis
+          // may place it off the box): the second end may still be decided alone.
+          if (i == 0 && other_face_seen) continue;
           break;
         }
       }

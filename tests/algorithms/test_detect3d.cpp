@@ -910,6 +910,17 @@ TEST(Detect3d, ASplitRowEndWhoseOtherEndFailsIsDecidedByTheHeightItStandsOnAlone
   EXPECT_GT(r_more.recognition.rejections[static_cast<size_t>(Rejection::kAmbiguousSplit)], 0);
 }
 
+TEST(Detect3d, ASplitRowsFarEndIsDecidedAloneWhenItsNearEndsHypothesisMissesTheBox) {
+  // Neat scene (eval3d seed 2027): two cartons along the sweep on a tray layer, their gap
+  // between two scan lines: one flat region. The row's hypothesis places its near end 9 mm off
+  // that carton (the region ends a line short there, beside a gap holding a line), so its side
+  // tests refuse it; its face was seen, so the far end is examined too (main 8f88ea1: never) and
+  // decided alone by the tray layer 180 below it: found within the grasp bars.
+  const sim::Scenario3d s =
+      sim::simulate_scenario(sim::SceneKind::neat, sim::SensorKind::sweep, 2027);
+  EXPECT_NE(expect_carton_from_region(s, Vec3(409, 0, 210)), nullptr);
+}
+
 TEST(Detect3d, ACartonLayerOnTraysIsNotTiledOrSplitByTheWallsInItsGaps) {
   // Neat scenes (eval3d seeds 2023, 9042): 2 x 2 cartons 400 x 300 (400 along the sweep) on a
   // tray layer, gaps of 5-30 mm. Each top could be two trays' 300 x 200 tops, their joint
