@@ -784,8 +784,13 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
 std::array<std::vector<Vec2>, 4> side_profiles(const OrganizedCloud& cloud, const FaceFrame& face,
                                                const BoxEvidence& evidence, double inside_mm,
                                                double outside_mm, int window_px,
-                                               const SensorRays* rays, double level_step_mm) {
+                                               const SensorRays* rays, double level_step_mm,
+                                               std::array<std::vector<Vec3>, 4>* points) {
   std::array<std::vector<Vec2>, 4> out;
+  auto add = [&](size_t side, double offset, double depth, const Vec3& p) {
+    out[side].emplace_back(offset, depth);
+    if (points) (*points)[side].push_back(p);
+  };
   if (evidence.row_max < evidence.row_min) return out;
   const int r0 = std::max(0, evidence.row_min - window_px);
   const int r1 = std::min(cloud.height - 1, evidence.row_max + window_px);
@@ -817,10 +822,8 @@ std::array<std::vector<Vec2>, 4> side_profiles(const OrganizedCloud& cloud, cons
       const double u = at.dot(face.u), v = at.dot(face.v);
       const double ou = std::abs(u) - face.half.x(), ov = std::abs(v) - face.half.y();
       // Within the side's extent (pixels near a corner inside the face count for both sides).
-      if (ov <= 0.0 && ou >= -inside_mm && ou <= outside_mm)
-        out[u < 0.0 ? 0 : 1].emplace_back(ou, depth);
-      if (ou <= 0.0 && ov >= -inside_mm && ov <= outside_mm)
-        out[v < 0.0 ? 2 : 3].emplace_back(ov, depth);
+      if (ov <= 0.0 && ou >= -inside_mm && ou <= outside_mm) add(u < 0.0 ? 0 : 1, ou, depth, p);
+      if (ou <= 0.0 && ov >= -inside_mm && ov <= outside_mm) add(v < 0.0 ? 2 : 3, ov, depth, p);
     }
   return out;
 }

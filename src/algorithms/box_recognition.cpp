@@ -745,22 +745,56 @@ class Recogniser {
                      int min_pixels, double min_fraction, double tolerance = 0.0) const {
     return sides_below(profiles, height, min_pixels, min_fraction, tolerance) > 0;
   }
-  // How many sides show it (surface_below).
+  // How many sides show it (surface_below). With `ranges` (support_ranges, one per profile
+  // pixel), a pixel is at `height` when height lies within tolerance of its range.
   int sides_below(const std::array<std::vector<Vec2>, 4>& profiles, double height, int min_pixels,
-                  double min_fraction, double tolerance = 0.0) const {
+                  double min_fraction, double tolerance = 0.0,
+                  const std::array<std::vector<Vec2>, 4>* ranges = nullptr) const {
     if (tolerance <= 0.0) tolerance = config_.support_tolerance_mm;
     int sides = 0;
-    for (const auto& side : profiles) {
+    for (size_t sd = 0; sd < 4; ++sd) {
+      const auto& side = profiles[sd];
       int lower = 0, at = 0;
-      for (const Vec2& q : side) {
-        const double d = q.y();
-        if (q.x() < config_.support_band_inner_mm || d < config_.lower_pixel_depth_mm) continue;
+      for (size_t i = 0; i < side.size(); ++i) {
+        const double d = side[i].y();
+        if (side[i].x() < config_.support_band_inner_mm || d < config_.lower_pixel_depth_mm)
+          continue;
         ++lower;
-        if (std::abs(d - height) <= tolerance) ++at;
+        const Vec2 range = ranges ? (*ranges)[sd][i] : Vec2(d, d);
+        if (height >= range.x() - tolerance && height <= range.y() + tolerance) ++at;
       }
       sides += at >= min_pixels && at >= min_fraction * lower;
     }
     return sides;
+  }
+
+  // Which box heights could stand on each level surface pixel beside a face (points: the pixels
+  // of a side_profiles call, z up): (least, most), mm. A box h tall under a face tilted by theta
+  // has its bottom h cos(theta) below the face in height. Standing on a level surface at the
+  // pixel's height z, the bottom reaches down to z (its lowest point, under the face's lowest
+  // corner, lies at or below z: least = that corner's height above z / cos) and does not pass
+  // into the surface where the surface meets the box (the bottom under the face point nearest
+  // the pixel lies at or above z: most = that point's height above z / cos). A level face: one
+  // height, the pixel's depth below it; a tilted one stands on a surface seen deeper beside its
+  // higher parts.
+  static std::array<std::vector<Vec2>, 4> support_ranges(
+      const FaceFrame& ff, const std::array<std::vector<Vec3>, 4>& points) {
+    double lowest = std::numeric_limits<double>::infinity();
+    for (const double a : {-1.0, 1.0})
+      for (const double b : {-1.0, 1.0})
+        lowest =
+            std::min(lowest, (ff.centre + a * ff.half.x() * ff.u + b * ff.half.y() * ff.v).z());
+    const double c = std::max(ff.normal.z(), 1e-6);
+    std::array<std::vector<Vec2>, 4> out;
+    for (size_t sd = 0; sd < 4; ++sd)
+      for (const Vec3& p : points[sd]) {
+        const Vec3 d = p - ff.centre;
+        const double u = std::clamp(d.dot(ff.u), -ff.half.x(), ff.half.x());
+        const double v = std::clamp(d.dot(ff.v), -ff.half.y(), ff.half.y());
+        const double near = (ff.centre + u * ff.u + v * ff.v).z();
+        out[sd].emplace_back((lowest - p.z()) / c, (near - p.z()) / c);
+      }
+    return out;
   }
 
   bool refuse(HypothesisRecord& rec, Rejection why) {
@@ -798,13 +832,19 @@ class Recogniser {
                                  config_.support_window_px);
       return *profiles;
     };
-    // True when some side shows a surface `height` below the face.
+    // True when some side shows a surface that a box `height` tall could stand on
+    // (support_ranges).
     std::optional<std::array<std::vector<Vec2>, 4>> surfaces;
+    std::array<std::vector<Vec2>, 4> ranges;
     auto stands_on = [&](double height, int min_pixels, double min_fraction) {
-      if (!surfaces)
-        surfaces = side_profiles(cloud_, ff, ev, 0.0, config_.support_band_outer_mm,
-                                 config_.support_window_px, nullptr, config_.support_level_mm);
-      return surface_below(*surfaces, height, min_pixels, min_fraction);
+      if (!surfaces) {
+        std::array<std::vector<Vec3>, 4> points;
+        surfaces =
+            side_profiles(cloud_, ff, ev, 0.0, config_.support_band_outer_mm,
+                          config_.support_window_px, nullptr, config_.support_level_mm, &points);
+        ranges = support_ranges(ff, points);
+      }
+      return sides_below(*surfaces, height, min_pixels, min_fraction, 0.0, &ranges) > 0;
     };
     auto level_neighbour = [&]() {
       for (const auto& side : side_pixels()) {

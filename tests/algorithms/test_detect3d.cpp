@@ -416,6 +416,28 @@ TEST(Detect3d, TwoTouchingTraysOnACartonAreNeverOneCarton) {
       }
 }
 
+// In the jumbled sweep scene of eval3d seed `seed`: every detected box is a true one (same model,
+// centre within 20 mm), and the true box centred at `centre` (within 5 mm) is among them, its
+// grasp within 5 mm.
+void expect_jumbled_box_found(int seed, const Vec3& centre) {
+  const sim::Scenario3d s =
+      sim::simulate_scenario(sim::SceneKind::jumbled, sim::SensorKind::sweep, seed);
+  const auto db = build_model_database(s.models);
+  const auto r = detect_boxes(s.cloud, db, sim::detection_config_for(s));
+  bool found = false;
+  for (const DetectedBox& d : r.boxes) {
+    const std::string& name = db.models[static_cast<size_t>(d.model)].model.name;
+    const sim::BoxTruth* match = nullptr;
+    for (const sim::BoxTruth& t : s.truth)
+      if (t.model == name && (t.box.centre() - d.box.centre()).norm() < 20.0) match = &t;
+    ASSERT_NE(match, nullptr) << seed << " " << d.box.centre().transpose();
+    if ((match->box.centre() - centre).norm() > 5.0) continue;
+    found = true;
+    EXPECT_LT((d.grasp_position - match->grasp_position_world).norm(), 5.0) << seed;
+  }
+  EXPECT_TRUE(found) << seed;
+}
+
 TEST(Detect3d, ATiltedCartonWhoseWallEndsAboveWhereAFlushBoxWouldIsOneBox) {
   // eval3d jumbled sweep seeds 4 and 11: a carton tilted 8 deg on hidden boxes, its top 500 mm
   // up; the surfaces around it lie neither one carton nor one tray height below, no scan line
@@ -425,26 +447,58 @@ TEST(Detect3d, ATiltedCartonWhoseWallEndsAboveWhereAFlushBoxWouldIsOneBox) {
   // (may_be_touching_boxes); now found, with grasp accuracy, and no false box in those scenes.
   // Seed 20: a carton tilted 6 deg on a tray, its wall seen to 142-148 mm and past it at
   // 220-239 mm on 2 bins only (refused at main caf32ce, 3 bins needed).
-  for (const auto& [seed, centre] :
-       {std::pair{4, Vec3(-172, 39, 407)}, std::pair{11, Vec3(-209, 66, 417)},
-        std::pair{20, Vec3(465, 103, 346)}}) {
-    const sim::Scenario3d s =
-        sim::simulate_scenario(sim::SceneKind::jumbled, sim::SensorKind::sweep, seed);
-    const auto db = build_model_database(s.models);
-    const auto r = detect_boxes(s.cloud, db, sim::detection_config_for(s));
-    bool found = false;
-    for (const DetectedBox& d : r.boxes) {
-      const std::string& name = db.models[static_cast<size_t>(d.model)].model.name;
-      const sim::BoxTruth* match = nullptr;
-      for (const sim::BoxTruth& t : s.truth)
-        if (t.model == name && (t.box.centre() - d.box.centre()).norm() < 20.0) match = &t;
-      ASSERT_NE(match, nullptr) << seed << " " << d.box.centre().transpose();
-      if ((match->box.centre() - centre).norm() > 5.0) continue;
-      found = true;
-      EXPECT_LT((d.grasp_position - match->grasp_position_world).norm(), 5.0) << seed;
-    }
-    EXPECT_TRUE(found) << seed;
-  }
+  expect_jumbled_box_found(4, Vec3(-172, 39, 407));
+  expect_jumbled_box_found(11, Vec3(-209, 66, 417));
+  expect_jumbled_box_found(20, Vec3(465, 103, 346));
+}
+
+TEST(Detect3d, ATiltedCartonStandsOnASurfaceSeenDeeperBesideItsHigherSides) {
+  // eval3d jumbled sweep seeds 48 and 50: cartons tilted 4 deg, resting on the corner of a
+  // level box whose top shows beside them 190-220 mm below the tilted top (its plane rises away
+  // from where the carton touches), nothing one tray height (120) below, no joint visible and no
+  // wall deep enough. Refused at main dc43da7 (no surface within 15 mm of 180 mm below the
+  // face); a box tilted by theta stands on a level surface between its lowest corner's height
+  // and the height under its face nearest the surface (divided by cos theta): found now.
+  expect_jumbled_box_found(48, Vec3(398, 56, 461));
+  expect_jumbled_box_found(50, Vec3(220, -46, 287));
+  expect_jumbled_box_found(50, Vec3(-511, 70, 284));
+}
+
+TEST(Detect3d, TwoTraysTiltedTogetherOnALevelBoxAreNeverOneCarton) {
+  // Two trays 1 mm apart tilted together (4-8 deg), their tops a carton's 400 x 300, their low
+  // edge on a carton lying flat whose top shows beyond their high side, 120-160 mm below their
+  // tilted top there: the surface that two trays stand on, at the carton's 180 mm only beside the
+  // higher parts of the face. Never one carton, below the sweep path and beside it.
+  const auto db = build_model_database(models());
+  for (double tilt : {4.0, 6.0, 8.0})
+    for (double yaw : {0.0, 35.0})
+      for (double y : {0.0, -200.0}) {
+        const double t = deg2rad(tilt);
+        const Quat q(Eigen::AngleAxisd(deg2rad(yaw), Vec3::UnitZ()) *
+                     Eigen::AngleAxisd(t, Vec3::UnitX()));
+        const Vec3 up_hill = q * Vec3::UnitY();
+        sim::Scene s;
+        s.pallet.size_mm = Vec2(1500, 700);
+        // The carton's 400 along the trays' slope, reaching 100 mm beyond their high side.
+        sim::SceneBox carton = box_at(0, Vec3(60, y, 90), yaw + 90.0);
+        carton.box.T_world_box.translation() +=
+            50.0 * Vec3(up_hill.x(), up_hill.y(), 0.0).normalized();
+        s.boxes.push_back(carton);
+        // Tray centres: the lowest bottom edge (local y = -150, z = -60) 0.5 mm above the carton.
+        const double centre_z = 180.5 + 60.0 * std::cos(t) + 150.0 * std::sin(t);
+        for (double side : {-1.0, 1.0}) {
+          sim::SceneBox tray = box_at(1, Vec3::Zero(), 0.0);
+          tray.box.T_world_box =
+              make_pose(Vec3(60, y, centre_z) + q * Vec3(side * 100.5, 0, 0),
+                        q * Quat(Eigen::AngleAxisd(deg2rad(90.0), Vec3::UnitZ())));
+          s.boxes.push_back(tray);
+        }
+        const auto r = detect_boxes(sweep(s), db, sweep_config());
+        for (const DetectedBox& d : r.boxes)
+          EXPECT_FALSE(db.models[static_cast<size_t>(d.model)].model.name == "carton" &&
+                       (d.box.centre() - s.boxes[0].box.centre()).norm() > 20.0)
+              << tilt << " " << yaw << " " << y;
+      }
 }
 
 TEST(Detect3d, TwoTiltedTraysMakingACartonTopAreNeverOneCarton) {

@@ -141,12 +141,14 @@ FaceFrame face_frame(const OrientedBox& box, int face);
 /// level_step_mm > 0: only pixels on a surface parallel to the face along their image row (both
 /// row neighbours valid, their depths within level_step_mm of the pixel's): a narrow gap's mixed
 /// pixels and a wall seen by oblique beams (depths stepping by tens of mm per beam) lie at any
-/// height and are no surface something could stand on.
+/// height and are no surface something could stand on. `points`: each profile entry's pixel
+/// (cloud frame), in the same order.
 std::array<std::vector<Vec2>, 4> side_profiles(const OrganizedCloud& cloud, const FaceFrame& face,
                                                const BoxEvidence& evidence, double inside_mm,
                                                double outside_mm, int window_px,
                                                const SensorRays* rays = nullptr,
-                                               double level_step_mm = 0.0);
+                                               double level_step_mm = 0.0,
+                                               std::array<std::vector<Vec3>, 4>* points = nullptr);
 
 /// Where a face ends across one side (offsets, mm, > 0 outside the side): between the last
 /// sample on the face plane and the first one off it. The samples lie a beam or scan-line
