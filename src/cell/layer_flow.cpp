@@ -67,7 +67,7 @@ Iso3 Layer2dFlow::scan_pose(double z_pallet, int view) const {
 }
 
 NextPick Layer2dFlow::intervention(std::string reason) {
-  ++counters_.interventions;
+  ledger_.count_intervention();
   motion_.note(StepKind::kIntervention, reason);
   return HumanIntervention{std::move(reason)};
 }
@@ -198,8 +198,7 @@ std::optional<NextPick> Layer2dFlow::grasp(const Candidate& c) {
     const std::string why = motion_.refusal(T);
     if (!why.empty()) return refuse("grasp " + why);
   }
-  const std::uint64_t id = next_id_++;
-  outstanding_ = id;
+  const std::uint64_t id = ledger_.issue();
   const Iso3 T_base_grasp = motion_.to_base(T_pallet_grasp);
   const Vec3 flange = (T_base_grasp * cell_.T_flange_tool.inverse()).translation();
   FlowStep s;
@@ -241,12 +240,9 @@ std::optional<Iso3> Layer2dFlow::aimed_view(const Vec3& a, const Vec3& b,
 }
 
 NextPick Layer2dFlow::next_pick() {
-  if (outstanding_)
-    throw std::logic_error("next_pick() before report_result() of grasp " +
-                           std::to_string(*outstanding_));
+  ledger_.require_none_outstanding();
   if (empty_) return PalletEmpty{};
-  if (failures_in_a_row_ >= config_.max_failures_per_spot) {
-    failures_in_a_row_ = 0;
+  if (ledger_.take_failure_limit(config_.max_failures_per_spot)) {
     return intervention(std::to_string(config_.max_failures_per_spot) +
                         " grasps in a row failed: check the box and the gripper");
   }
@@ -356,17 +352,7 @@ NextPick Layer2dFlow::next_pick() {
 }
 
 void Layer2dFlow::report_result(std::uint64_t id, bool ok, std::optional<double> vacuum_kpa) {
-  if (!outstanding_ || *outstanding_ != id)
-    throw std::logic_error("report_result() for grasp " + std::to_string(id) +
-                           " that is not outstanding");
-  outstanding_.reset();
-  if (ok) {
-    ++counters_.picked;
-    failures_in_a_row_ = 0;
-  } else {
-    ++counters_.failed;
-    ++failures_in_a_row_;
-  }
+  ledger_.close(id, ok);
   motion_.note(StepKind::kResult,
                "grasp " + std::to_string(id) + (ok ? ": picked" : ": failed") +
                    (vacuum_kpa ? fmt(" (vacuum %.1f kPa)", *vacuum_kpa) : std::string()));

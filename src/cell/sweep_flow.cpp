@@ -90,7 +90,7 @@ double Sweep3dFlow::sweep_length(int view) const {
 }
 
 NextPick Sweep3dFlow::intervention(std::string reason) {
-  ++counters_.interventions;
+  ledger_.count_intervention();
   motion_.note(StepKind::kIntervention, reason);
   return HumanIntervention{std::move(reason)};
 }
@@ -263,12 +263,9 @@ Sweep3dFlow::Choice Sweep3dFlow::choose_or_probe() {
 }
 
 NextPick Sweep3dFlow::next_pick() {
-  if (outstanding_)
-    throw std::logic_error("next_pick() before report_result() of grasp " +
-                           std::to_string(*outstanding_));
+  ledger_.require_none_outstanding();
   if (empty_) return PalletEmpty{};
-  if (failures_in_a_row_ >= config_.max_failures_in_a_row) {
-    failures_in_a_row_ = 0;
+  if (ledger_.take_failure_limit(config_.max_failures_in_a_row)) {
     image_valid_ = false;
     return intervention(std::to_string(config_.max_failures_in_a_row) +
                         " grasps in a row failed: check the boxes and the gripper");
@@ -335,7 +332,7 @@ NextPick Sweep3dFlow::next_pick() {
     c = choose_or_probe();
     if (c.index >= 0 && n < views) first_view_ = (first_view_ + n) % views;
   }
-  outstanding_ = next_id_++;
+  const std::uint64_t id = ledger_.issue();
   outstanding_index_ = c.index;
   FlowStep s;
   s.kind = StepKind::kChoice;
@@ -343,33 +340,26 @@ NextPick Sweep3dFlow::next_pick() {
   s.T_base_tool = motion_.to_base(c.T_pallet_grasp);
   const Vec3 g = c.T_pallet_grasp.translation();
   const BoxDetection& chosen = detections_[static_cast<size_t>(c.index)];
-  s.detail = fmt("grasp %.0f: highest graspable top face at (%.1f, %.1f, ",
-                 static_cast<double>(*outstanding_), g.x(), g.y()) +
+  s.detail = fmt("grasp %.0f: highest graspable top face at (%.1f, %.1f, ", static_cast<double>(id),
+                 g.x(), g.y()) +
              fmt("%.1f) mm, model '", g.z()) + chosen.model + "'" +
              (chosen.verified ? std::string()
                               : " (verified by the detector but for touching boxes, which the "
                                 "joint probe ruled out)");
   s.points_pallet = {g};
   log_.add(std::move(s));
-  return Grasp{*outstanding_, motion_.to_base(c.T_pallet_grasp)};
+  return Grasp{id, motion_.to_base(c.T_pallet_grasp)};
 }
 
 void Sweep3dFlow::report_result(std::uint64_t id, bool ok, std::optional<double> vacuum_kpa) {
-  if (!outstanding_ || *outstanding_ != id)
-    throw std::logic_error("report_result() for grasp " + std::to_string(id) +
-                           " that is not outstanding");
-  outstanding_.reset();
+  ledger_.close(id, ok);
   const BoxDetection picked = detections_[static_cast<size_t>(outstanding_index_)];
   std::string detail = "grasp " + std::to_string(id) + (ok ? ": picked" : ": failed") +
                        (vacuum_kpa ? fmt(" (vacuum %.1f kPa)", *vacuum_kpa) : std::string());
   if (!ok) {
-    ++counters_.failed;
-    ++failures_in_a_row_;
     image_valid_ = false;
     detail += "; re-sweep";
   } else {
-    ++counters_.picked;
-    failures_in_a_row_ = 0;
     leaking_faces_.clear();  // the scene changed: faces that leaked may be probed again
     detections_.erase(detections_.begin() + outstanding_index_);
     // Re-use the image only when the pick cannot have changed what the others look like: the

@@ -76,7 +76,7 @@ class Layer2dFlow : public PickService {
 
   NextPick next_pick() override;
   void report_result(std::uint64_t id, bool ok, std::optional<double> vacuum_kpa) override;
-  PickCounters status() const override { return counters_; }
+  PickCounters status() const override { return ledger_.counters(); }
 
   const FlowLog& log() const { return log_; }
   /// Sensor pose (pallet frame) of the layer scan at scan-plane height z, view 0 = the scan
@@ -111,12 +111,9 @@ class Layer2dFlow : public PickService {
   LayerDetector detector_;
   FlowLog log_;
   CellMotion motion_;
-  PickCounters counters_;
+  GraspLedger ledger_;
   double level_z_;
   bool empty_ = false;
-  std::uint64_t next_id_ = 1;
-  std::optional<std::uint64_t> outstanding_;
-  int failures_in_a_row_ = 0;
 };
 
 }  // namespace depal::cell

@@ -48,6 +48,34 @@ struct PickCounters {
   std::uint64_t interventions = 0;  ///< next_pick() calls that returned HumanIntervention
 };
 
+/// The bookkeeping of the protocol above that every PickService shares: grasp ids, the outstanding
+/// grasp, the counters and the failures in a row. A breach of the protocol (a second next_pick()
+/// before report_result(), a report for a grasp that is not outstanding) throws std::logic_error:
+/// it is a bug of the front end, not a state of the cell.
+class GraspLedger {
+ public:
+  /// Throws when a grasp is outstanding.
+  void require_none_outstanding() const;
+  /// A new grasp id (1, 2, ...), outstanding from now on. Throws when one is outstanding already.
+  std::uint64_t issue();
+  /// Closes the outstanding grasp `id` and counts it as picked (ok) or failed. Throws when `id`
+  /// is not the outstanding grasp.
+  void close(std::uint64_t id, bool ok);
+  /// True when at least `limit` grasps in a row failed; the count then starts again, so the cell
+  /// asks for help once per `limit` failures.
+  bool take_failure_limit(int limit);
+  void count_intervention() { ++counters_.interventions; }
+
+  std::optional<std::uint64_t> outstanding() const { return outstanding_; }
+  const PickCounters& counters() const { return counters_; }
+
+ private:
+  PickCounters counters_;
+  std::uint64_t next_id_ = 1;
+  std::optional<std::uint64_t> outstanding_;
+  int failures_in_a_row_ = 0;
+};
+
 class PickService {
  public:
   virtual ~PickService() = default;

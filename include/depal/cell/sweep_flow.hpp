@@ -106,7 +106,7 @@ class Sweep3dFlow : public PickService {
 
   NextPick next_pick() override;
   void report_result(std::uint64_t id, bool ok, std::optional<double> vacuum_kpa) override;
-  PickCounters status() const override { return counters_; }
+  PickCounters status() const override { return ledger_.counters(); }
   const FlowLog& log() const { return log_; }
   /// Sensor pose (pallet frame) at the start of sweep `view` (index into view_angles_deg):
   /// x_s down, z_s (the motion) at the view's angle, the path over the pallet centre, starting
@@ -145,7 +145,7 @@ class Sweep3dFlow : public PickService {
   SweepDetector detector_;
   FlowLog log_;
   CellMotion motion_;
-  PickCounters counters_;
+  GraspLedger ledger_;
   /// Current image's verified boxes and probe candidates, not yet picked.
   std::vector<BoxDetection> detections_;
   std::vector<BoxDetection> image_boxes_;  ///< all the image's detections, picked ones included
@@ -156,10 +156,7 @@ class Sweep3dFlow : public PickService {
   int load_points_ = 0;  ///< points above the pallet in the current image
   bool image_valid_ = false;
   bool empty_ = false;
-  std::uint64_t next_id_ = 1;
-  std::optional<std::uint64_t> outstanding_;
   int outstanding_index_ = -1;
-  int failures_in_a_row_ = 0;
   int first_view_ = 0;  ///< the view whose sweep last found verified boxes
 };
 
