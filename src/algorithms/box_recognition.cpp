@@ -650,6 +650,7 @@ class Recogniser {
     // With a hidden side, the extent across it is what the data leave open, not measured.
     if (hidden ? hidden_extent_ambiguous(box, ev, hidden) : ambiguous_size(box, ev, open_side))
       return refused(hidden ? Rejection::kHiddenExtent : Rejection::kAmbiguousSize);
+    if (ambiguous_depth(box, ev)) return refused(Rejection::kAmbiguousDepth);
     for (const DetectedBox& d : out_.boxes) {
       if (!overlaps(d.box, box, config_.overlap_margin_mm)) continue;
       if (!known || d.model != model || !same_box(d.box, box, config_.split_tolerance_mm))
@@ -925,15 +926,34 @@ class Recogniser {
   // `tile_height` and ending before tile_height plus the smallest model size, on wall_min_bins
   // bins of one side: tiling boxes that tall would stand flush on a box shorter than any model.
   bool walls_refute(const OrientedBox& box, const BoxEvidence& ev, double tile_height) const {
-    if (config_.wall_min_bins <= 0) return false;
     double smallest = std::numeric_limits<double>::infinity();
     for (const ModelEntry& m : db_.models)
       smallest = std::min(smallest, m.model.size_mm.minCoeff());
+    return walls_show(box, ev, [&](const WallBin& b) {
+      return b.seen_to_mm >= tile_height + config_.wall_margin_mm && b.ends_before_mm &&
+             *b.ends_before_mm < tile_height + smallest;
+    });
+  }
+
+  // True when some side wall of the box is seen down to its own height (within wall_margin_mm)
+  // and ending (a look past the wall) more than wall_margin_mm above `height`, on wall_min_bins
+  // bins of one side: no box that tall stands under the face.
+  bool walls_end_above(const OrientedBox& box, const BoxEvidence& ev, double height) const {
+    const double own = box.size_mm[face_frame(box, ev.grasp_face).axis];
+    return walls_show(box, ev, [&](const WallBin& b) {
+      return b.seen_to_mm >= own - config_.wall_margin_mm && b.ends_before_mm &&
+             *b.ends_before_mm < height - config_.wall_margin_mm;
+    });
+  }
+
+  // True when wall_min_bins bins of some side's wall (wall_extent) satisfy `shows`.
+  template <class Shows>
+  bool walls_show(const OrientedBox& box, const BoxEvidence& ev, Shows shows) const {
+    if (config_.wall_min_bins <= 0) return false;
     for (int side = 0; side < 4; ++side) {
       int bins = 0;
       for (const WallBin& b : wall_extent(cloud_, box, ev, side, rays_, config_.wall))
-        bins += b.seen_to_mm >= tile_height + config_.wall_margin_mm && b.ends_before_mm &&
-                *b.ends_before_mm < tile_height + smallest;
+        bins += shows(b);
       if (bins >= config_.wall_min_bins) return true;
     }
     return false;
@@ -969,6 +989,44 @@ class Recogniser {
             (extent_tells(edges, k, own[k], other[k]) ? told : untold) = true;
           }
           if (untold && !told) return true;
+        }
+    }
+    return false;
+  }
+
+  // True when another model face of the face's size (both sides within 2 mm, as ambiguous_size:
+  // no edge tells them apart) lies over a box of another height (its third size over 2 mm off)
+  // that the data do not refute. A side wall refutes it: a shorter box when the wall is seen
+  // continuing below that height and ending before a box flush under it could (walls_refute, as
+  // for tiling boxes), a taller one when the wall, seen down to the own height, ends above
+  // (walls_end_above). Else what the face stands on: the own box height below two of its sides
+  // (one may be a neighbour's top, as lone_end_decided) and the other height refuted there
+  // (height_refuted). The grasp face is the same, the box is not: its height is what a robot
+  // lifts clear of the pile (a model's end that is another model's top, two models of one
+  // footprint).
+  bool ambiguous_depth(const OrientedBox& box, const BoxEvidence& ev) const {
+    const FaceFrame ff = face_frame(box, ev.grasp_face);
+    const Vec2 own = 2.0 * ff.half;
+    const double depth = box.size_mm[ff.axis];
+    std::optional<std::array<std::vector<Vec2>, 4>> profiles;
+    auto stands_on_own = [&]() {
+      if (!profiles)
+        profiles = side_profiles(cloud_, ff, ev, 0.0, config_.support_band_outer_mm,
+                                 config_.support_window_px, nullptr, config_.support_level_mm);
+      return sides_below(*profiles, depth, config_.min_support_pixels,
+                         config_.min_support_fraction) >= 2;
+    };
+    for (const ModelEntry& m : db_.models) {
+      const Vec3& s = m.model.size_mm;
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) {
+          const double other = s[3 - i - j];
+          if (i == j || (Vec2(s[i], s[j]) - own).cwiseAbs().maxCoeff() >= 2.0 ||
+              std::abs(other - depth) < 2.0)
+            continue;
+          if (other < depth ? walls_refute(box, ev, other) : walls_end_above(box, ev, other))
+            continue;
+          if (!stands_on_own() || !height_refuted(*profiles, depth, other)) return true;
         }
     }
     return false;
@@ -1255,6 +1313,8 @@ const char* to_string(Rejection r) {
       return "may_be_touching_boxes";
     case Rejection::kAmbiguousSize:
       return "may_be_another_model";
+    case Rejection::kAmbiguousDepth:
+      return "may_be_another_height";
     case Rejection::kHiddenExtent:
       return "hidden_side_ambiguous";
     case Rejection::kAmbiguousSplit:

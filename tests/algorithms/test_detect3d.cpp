@@ -1109,6 +1109,42 @@ TEST(Detect3d, BoxesAFewMillimetresOffTheirModelsAreNotTakenForAnother) {
                          {{"s1", Vec3(250, 182, 100)}, {"s2", Vec3(350, 250, 198)}});
 }
 
+// One model's end is the other's top (300 x 200): no edge tells the faces apart, only what the
+// face stands on (the box's height under it). A long box on its end (500 tall) with the top of a
+// short box lying on a long one 150 mm below it and 40 mm beside it (where a short box there
+// could stand) is never taken for a short box, whichever model is tried first (main 042e1bc:
+// with the short model first it was; set J of eval3d --models, 7 false in 30 jumbled sweeps);
+// lone boxes on the pallet, which shows their height, are still found.
+TEST(Detect3d, AModelsEndThatIsAnotherModelsTopIsToldByTheHeightItStandsOn) {
+  const std::vector<BoxModel> m{{"long", Vec3(500, 300, 200)}, {"short", Vec3(300, 200, 150)}};
+  const Mat3 on_end = Eigen::AngleAxisd(deg2rad(90), Vec3::UnitY()).toRotationMatrix();
+  for (const bool long_first : {true, false}) {
+    const auto db = build_model_database(long_first ? m : std::vector<BoxModel>{m[1], m[0]});
+    sim::Scene lone, beside;
+    lone.pallet.size_mm = beside.pallet.size_mm = Vec2(1500, 700);
+    const Mat3 yawed = Eigen::AngleAxisd(deg2rad(35), Vec3::UnitZ()).toRotationMatrix();
+    lone.boxes = {test::scene_box(Vec3(-283, 41, 75), m[1].size_mm, yawed, "short"),
+                  test::scene_box(Vec3(277, -36, 250), m[0].size_mm, yawed * on_end, "long")};
+    // The long box on end spans x -200..0; the short box's top (z 350) spans x 40..340.
+    beside.boxes = {test::scene_box(Vec3(-100, 60, 250), m[0].size_mm, on_end, "long"),
+                    test::scene_box(Vec3(290, 60, 100), m[0].size_mm, Mat3::Identity(), "long"),
+                    test::scene_box(Vec3(190, 60, 275), m[1].size_mm, Mat3::Identity(), "short")};
+    for (const sim::Scene* s : {&lone, &beside}) {
+      const auto r = detect_boxes(sweep(*s), db, sweep_config());
+      for (const DetectedBox& d : r.boxes) {
+        bool true_box = false;
+        for (const sim::SceneBox& b : s->boxes) true_box = true_box || find(r, db, b) == &d;
+        EXPECT_TRUE(true_box) << long_first << " " << s->boxes.size() << ": "
+                              << db.models[static_cast<size_t>(d.model)].model.name << " at "
+                              << d.box.centre().transpose();
+      }
+      if (s != &lone) continue;
+      for (const sim::SceneBox& b : s->boxes)
+        EXPECT_NE(find(r, db, b), nullptr) << long_first << " " << b.model;
+    }
+  }
+}
+
 TEST(Detect3d, AnEmptyPalletGivesNoBox) {
   sim::Scene s;
   s.pallet.size_mm = Vec2(1500, 700);

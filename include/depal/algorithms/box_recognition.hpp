@@ -45,6 +45,8 @@ enum class Rejection {
                         ///< extent of the face as well
   kHiddenExtent,        ///< a side is hidden by an occluder, and another model's face fits the
                         ///< extent that the data leave open under it as well
+  kAmbiguousDepth,      ///< another model has a face of the same size over a box of another
+                        ///< height, and what the face stands on does not tell which
   kAmbiguousSplit,      ///< a flat region split into two faces side by side along the sweep
                         ///< (their gap hidden between scan lines) fits other faces as well
   kSplitEndNotFixed,    ///< a split row's end faces a level face across a gap holding one scan
