@@ -697,6 +697,29 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
     const double d = ev.face_plane->signed_distance(q);
     return ev.face_plane->normal.dot(ff.normal) >= 0.0 ? d : -d;
   };
+  // A band of no-return pixels explained by a gap beyond the side (no_return_incidence_deg):
+  // q is the first pixel past the band, level with the face or lower, k pixels from the face
+  // pixel p.
+  const double graze_cos = config.no_return_incidence_deg > 0.0
+                               ? std::cos(deg2rad(config.no_return_incidence_deg))
+                               : 0.0;
+  const double face_noise = ev.face_plane ? 3.0 * ev.face_plane->rms : 0.0;
+  const double box_height = box.size_mm[ff.axis];
+  auto gap_explains = [&](const Vec3& q, const Vec3& p, const Vec3& outward, double dz, int k) {
+    if (dz > face_noise) return false;  // a riser: the face may continue under it
+    const Vec3 d = (q - (central ? rays.point : rays.origin_for(q))).normalized();
+    const double across = std::abs(d.dot(outward));
+    if (across >= graze_cos) return false;  // the gap's walls would have returned
+    const double tan_across = across / std::max(std::abs(d.dot(ff.normal)), 1e-9);
+    // The walk crosses the band, not along it: within 45 deg of across (one of the four image
+    // directions always is). The face ends within a pixel pitch past p, the neighbour starts
+    // within one before q.
+    const Vec3 pq = q - p;
+    const double in_plane = (pq - pq.dot(ff.normal) * ff.normal).norm();
+    const double width = pq.dot(outward);
+    if (width < in_plane * std::sqrt(0.5)) return false;
+    return width - 2.0 * in_plane / k < box_height * tan_across;
+  };
   const double bin = config.side_bin_mm;
   const int bins_u = std::max(1, static_cast<int>(std::ceil(2.0 * ff.half.x() / bin)));
   const int bins_v = std::max(1, static_cast<int>(std::ceil(2.0 * ff.half.y() / bin)));
@@ -727,6 +750,7 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
       for (const auto& dd : dirs) {
         bool skipped = false;
         int passed = 0;  // pixels passed under side_descent_px (each extends the search by one)
+        int no_return = 0;
         for (int k = 1; k <= config.side_search_px + std::min(passed, config.side_descent_px);
              ++k) {
           const int rr = r + k * dd[0], cc = col + k * dd[1];
@@ -735,6 +759,7 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
           const Vec3& q = cloud.points_mm[static_cast<size_t>(qi)];
           if (!OrganizedCloud::valid(q)) {
             ++passed;
+            ++no_return;
             continue;
           }
           // A face pixel ends the search (checked first: it is the common case, and cheaper).
@@ -750,6 +775,10 @@ BoxEvidence measure_box(const OrganizedCloud& cloud, const OrientedBox& box, con
             if (config.side_descent_px > 0 && dz < 0.0 && q_out <= config.side_outward_mm) {
               ++passed;
               continue;
+            }
+            if (graze_cos > 0.0 && no_return > 0 && gap_explains(q, p, outward, dz, k)) {
+              step = true;
+              break;
             }
             // The face (or its plane) continues beyond the side: farther out than the pose
             // uncertainty, or for more than one (mixed) pixel.

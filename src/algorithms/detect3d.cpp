@@ -103,6 +103,10 @@ Detect3dConfig Detect3dConfig::camera() {
   // Between a face and the surface below it lies the box's own side face, seen obliquely or
   // (grazing) not at all.
   c.recognition.evidence.side_descent_px = 40;
+  // No return beyond 75 deg incidence (sim::CameraConfig::max_incidence_deg): a gap of a few
+  // pixels between two boxes of one height shows as a band of no-return pixels (its walls at
+  // grazing incidence), which backs the sides where such a gap explains it.
+  c.recognition.evidence.no_return_incidence_deg = 75.0;
   c.lines.link_radius_px = 2;
   // Line inliers within 3 noise steps (R + E) at the line's range, not 15 mm: ~8 mm at 0.7 m,
   // where 15 mm let a line take ~11 px of each edge meeting it at a corner; the freed ends of

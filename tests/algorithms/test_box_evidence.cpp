@@ -92,6 +92,41 @@ TEST(BoxEvidence, ASideFaceSeenObliquelyOrNotAtAllLeadsToTheDrop) {
   EXPECT_EQ(measure_face(c, 12).side_support[1], 0.0);
 }
 
+TEST(BoxEvidence, ANoReturnBandBacksASideOnlyWhereAGapBetweenLevelFacesExplainsIt) {
+  // Beyond the +x side (x > 50) a band of no-return pixels, then the face's level again (a
+  // neighbour of one height). Rays from a camera 1.5 m above, 0.1 rad off the vertical across
+  // the side: in a gap they meet its walls at 84 deg incidence (no return beyond 75) and get
+  // 0.1 x 180 mm = 18 mm across within the box's height before reaching the floor.
+  auto measure = [](double band_mm, double tan_across, double neighbour_dz) {
+    OrganizedCloud c = face_on_floor();
+    for (Vec3& p : c.points_mm) {
+      const double out = p.x() - 50.0;
+      if (std::abs(p.y()) > 30.0 || out <= 0.0) continue;
+      p = out <= band_mm ? Vec3::Constant(std::nan("")) : Vec3(p.x(), p.y(), 50.0 + neighbour_dz);
+    }
+    OrientedBox b;
+    b.size_mm = Vec3(100, 60, 180);
+    b.T_world_box.translation() = Vec3(0, 0, -40);
+    EvidenceConfig config;
+    config.side_descent_px = 40;
+    config.no_return_incidence_deg = 75.0;
+    EvidenceWorkspace ws;
+    const SensorRays rays = SensorRays::central(Vec3(50.0 - 1500.0 * tan_across, 0, 1550));
+    return measure_box(c, b, Vec2(75, 60), rays, config, ws);
+  };
+  const BoxEvidence gap = measure(10.0, 0.1, 0.0);
+  EXPECT_EQ(gap.side_support[1], 1.0);
+  EXPECT_EQ(gap.min_side_support(), 1.0);
+  // Wider than the rays get across within the box's height: they would have seen the floor.
+  EXPECT_EQ(measure(30.0, 0.1, 0.0).side_support[1], 0.0);
+  // Rays 0.3 rad off the vertical meet the walls at 73 deg: the far wall would have returned.
+  EXPECT_EQ(measure(10.0, 0.3, 0.0).side_support[1], 0.0);
+  // A riser beyond the band: the face may continue under the neighbour.
+  EXPECT_EQ(measure(10.0, 0.1, 30.0).side_support[1], 0.0);
+  // A lower neighbour (less than the 20 mm step down) ends the face as well.
+  EXPECT_EQ(measure(10.0, 0.1, -15.0).side_support[1], 1.0);
+}
+
 TEST(BoxEvidence, SideProfilesShowTheSupportOneBoxHeightBelow) {
   const FaceFrame ff = face(50, 30, Vec3(0, 0, 50));
   const auto prof = side_profiles(face_on_floor(), ff, region_of_face(), 10.0, 40.0, 30);

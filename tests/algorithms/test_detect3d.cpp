@@ -342,6 +342,34 @@ TEST(Detect3d, AFaceRegionAloneFindsABoxSeenByTheCamera) {
   expect_tray_from_its_face_region_alone(camera.capture(s).cloud, config, s.boxes[0]);
 }
 
+TEST(Detect3d, TwoTraysOfOneHeightAGapApartAreBothFoundByTheCamera) {
+  // Two trays side by side on the pallet, 7 mm apart, the gap 200 mm off the optical axis of the
+  // simulated Kinect 2 m above (1.88 m from the tray tops: ~2 px). Its rays run 6 deg off the
+  // gap's walls, beyond the camera's 75 deg incidence limit, and meet a wall 66 mm down, before
+  // the pallet 120 mm down: the gap is a band of no-return pixels between two faces at one
+  // height, which backs the sides next to it (EvidenceConfig::no_return_incidence_deg). Without
+  // it neither tray has all four sides.
+  const sim::CameraSensor camera{sim::CameraConfig{}};
+  const auto db = build_model_database(models());
+  sim::Scene s;
+  s.pallet.size_mm = Vec2(1500, 700);
+  s.boxes = {box_at(1, Vec3(-353.5, 20, 60), 0.0), box_at(1, Vec3(-46.5, 20, 60), 0.0)};
+  const OrganizedCloud cloud = camera.capture(s).cloud;
+  Detect3dConfig config = Detect3dConfig::camera();
+  config.rays_cloud = SensorRays::central(camera.config().T_world_camera.translation());
+  const Detect3dResult r = detect_boxes(cloud, db, config);
+  EXPECT_EQ(r.boxes.size(), 2u);
+  for (const sim::SceneBox& tray : s.boxes) {
+    const DetectedBox* d = find(r, db, tray);
+    ASSERT_NE(d, nullptr);
+    const Vec3 top = tray.box.T_world_box.translation() + Vec3(0, 0, 60);
+    EXPECT_LT((d->grasp_position - top).norm(), 5.0);
+  }
+  config.recognition.evidence.no_return_incidence_deg = 0.0;
+  const Detect3dResult without = detect_boxes(cloud, db, config);
+  for (const sim::SceneBox& tray : s.boxes) EXPECT_EQ(find(without, db, tray), nullptr);
+}
+
 TEST(Detect3d, ACartonOnAHiddenTrayIsOneBoxWhenItsMiddleIsSeenWhole) {
   // A carton on a tray it hides: the pallet lies 300 mm below (one carton plus one tray, or one
   // tray on a carton), so only the line where two trays would meet can tell, and only where a

@@ -42,6 +42,15 @@ struct EvidenceConfig {
   /// them (a 180 mm side 700 mm off the optical axis at 1.3 m) lie between a face and the
   /// surface below it. 0 = the first side_search_px pixels only (a line scanner).
   int side_descent_px = 0;
+  /// > 0: the sensor returns nothing from a surface its ray meets beyond this incidence (deg
+  /// from the surface normal; a depth camera, sim::CameraConfig::max_incidence_deg). Then a
+  /// band of no-return pixels beyond a side, followed by a surface level with the face or lower,
+  /// backs the side when a gap there explains the band: the rays over it meet the gap's walls
+  /// (planes along the side, normal to the face) beyond that incidence, and the band is no
+  /// wider than such a ray gets across within the box's own height (wider, it would have seen
+  /// the bottom). Two boxes of one height with a gap of a few pixels between them show exactly
+  /// that to a camera looking down. 0 = off (a line scanner: no-return pixels back nothing).
+  double no_return_incidence_deg = 0.0;
   double side_bin_mm = 20.0;       ///< bin length for the side support fraction
   int max_region_pixels = 400000;  ///< flood fill bound
   int seed_window_px = 6;          ///< seeds searched within this of the seed pixel
