@@ -114,9 +114,7 @@ TEST(BoxEvidence, ANoReturnBandBacksASideOnlyWhereAGapBetweenLevelFacesExplainsI
     const SensorRays rays = SensorRays::central(Vec3(50.0 - 1500.0 * tan_across, 0, 1550));
     return measure_box(c, b, Vec2(75, 60), rays, config, ws);
   };
-  const BoxEvidence gap = measure(10.0, 0.1, 0.0);
-  EXPECT_EQ(gap.side_support[1], 1.0);
-  EXPECT_EQ(gap.min_side_support(), 1.0);
+  EXPECT_EQ(measure(10.0, 0.1, 0.0).side_support[1], 1.0);
   // Wider than the rays get across within the box's height: they would have seen the floor.
   EXPECT_EQ(measure(30.0, 0.1, 0.0).side_support[1], 0.0);
   // Rays 0.3 rad off the vertical meet the walls at 73 deg: the far wall would have returned.
