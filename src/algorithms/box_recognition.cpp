@@ -696,6 +696,11 @@ class Recogniser {
       for (size_t i = 0; i < 2 && !refuted; ++i)
         refuted = std::abs(alt.length_mm[i] - h.length_mm) > config_.split_tolerance_mm &&
                   height_refuted(profiles[i], own[i], alt.height_mm[i]);
+      // One face spanning the row is one box under both ends: a surface at its height beside
+      // either end may be what it stands on (a tilted box's top, its support seen beside one end).
+      if (refuted && alt.faces == 1)
+        for (size_t i = 0; i < 2; ++i)
+          refuted = refuted && height_refuted(profiles[i], own[i], alt.height_mm[i]);
       if (!refuted) return false;
     }
     return true;

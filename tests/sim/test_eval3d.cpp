@@ -132,6 +132,21 @@ TEST(Eval3d, OtherBoxTypesGiveNoFalseBox) {
   }
 }
 
+// A tilted box's top (set J's short box, 300 x 200, 4.8 deg) split along the sweep into two of
+// its own ends (150 x 200, 300 tall) side by side: the one box lying flat that the whole top could
+// be stands on a surface seen beside one end only, which refutes nothing for a box under both
+// ends (main db34568: both ends reported, 2 false; jumbled seed 23 of eval3d --models set J).
+TEST(Eval3d, ATiltedTopIsNotSplitIntoTwoEndsWhenItsSupportShowsBesideOneEnd) {
+  Scenario3dConfig config;
+  config.scene.models = {{"p", Vec3(500, 300, 200)}, {"q", Vec3(300, 200, 150)}};
+  const Scenario3d s = simulate_scenario(SceneKind::jumbled, SensorKind::sweep, 23, config);
+  const algo::ModelDatabase d = algo::build_model_database(config.scene.models);
+  const ScenarioScore sc =
+      score_detections(s, algo::detect_boxes(s.cloud, d, detection_config_for(s)), d);
+  EXPECT_EQ(sc.false_boxes, 0);
+  EXPECT_GT(sc.correct, 0);
+}
+
 TEST(Eval3d, RotationErrorIgnoresTheCuboidSymmetries) {
   const Mat3 R = Eigen::AngleAxisd(0.3, Vec3(1, 2, 3).normalized()).toRotationMatrix();
   const Vec3 distinct(400, 300, 180), square_top(300, 300, 180), cube(300, 300, 300);
