@@ -106,8 +106,9 @@ TEST(Eval3d, EveryEligibleBoxIsDetectedOrHasAMissReason) {
   }
 }
 
-// Precision holds for box types the detector was not developed on (docs/models/A..F.json: sizes
-// that nearly tile each other, three models, one model, a cube, two near-equal sizes): no false
+// Precision holds for box types the detector was not developed on (docs/models/A..H.json: sizes
+// that nearly tile each other, three models, one model, a cube, two near-equal sizes, a model's
+// end that is another's top, three models of one footprint): no false
 // box and no wrong pick on sweeps of every scene kind, and some boxes are found.
 TEST(Eval3d, OtherBoxTypesGiveNoFalseBox) {
   const std::vector<std::vector<algo::BoxModel>> sets{
@@ -116,7 +117,11 @@ TEST(Eval3d, OtherBoxTypesGiveNoFalseBox) {
       {{"m1", Vec3(450, 300, 200)}, {"m2", Vec3(300, 225, 150)}, {"m3", Vec3(600, 400, 250)}},
       {{"s1", Vec3(250, 180, 100)}, {"s2", Vec3(350, 250, 200)}},
       {{"cube", Vec3(300, 300, 300)}, {"flat", Vec3(400, 200, 150)}},
-      {{"f1", Vec3(420, 310, 210)}, {"f2", Vec3(390, 290, 160)}}};
+      {{"f1", Vec3(420, 310, 210)}, {"f2", Vec3(390, 290, 160)}},
+      {{"p", Vec3(500, 300, 200)}, {"q", Vec3(300, 200, 150)}},
+      {{"h200", Vec3(350, 250, 200)},
+       {"h150", Vec3(350, 250, 150)},
+       {"h250", Vec3(350, 250, 250)}}};
   for (const auto& models : sets) {
     Eval3dConfig c;
     c.seed = 11;
